@@ -1,0 +1,47 @@
+"""The ``cocarry`` command line: one entry point, one module per subcommand.
+
+Each subcommand lives in its own module exposing ``main(argv: list[str]) -> int``
+with its own argument parser; this file only dispatches, so that importing the
+CLI stays cheap and subcommands stay independent.
+"""
+
+from __future__ import annotations
+
+import importlib
+import sys
+
+# subcommand -> (module, one-line help)
+_COMMANDS: dict[str, tuple[str, str]] = {
+    "robots": ("cocarry.robot.cli", "list the robot descriptions and their frames"),
+    "demo": ("cocarry.sim.demo", "simulation-world demos (robot holding an object with a human)"),
+    "wpg": ("cocarry.wpg.cli", "run the walking MPC alone under a wrench profile"),
+    "bench": ("cocarry.bench.cli", "benchmarks: wpg, wbc"),
+}
+
+
+def _usage() -> str:
+    lines = ["usage: cocarry COMMAND [ARGS...]", "", "commands:"]
+    lines += [f"  {name:<10} {text}" for name, (_, text) in _COMMANDS.items()]
+    lines.append("\n`cocarry COMMAND --help` describes one command.")
+    return "\n".join(lines)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Dispatch ``cocarry COMMAND ...`` to the command's module."""
+    args = sys.argv[1:] if argv is None else argv
+    if not args or args[0] in ("-h", "--help"):
+        print(_usage())
+        return 0
+    command, rest = args[0], args[1:]
+    if command not in _COMMANDS:
+        print(
+            f"cocarry: unknown command {command!r}; valid commands: {', '.join(_COMMANDS)}",
+            file=sys.stderr,
+        )
+        return 2
+    module = importlib.import_module(_COMMANDS[command][0])
+    return int(module.main(rest) or 0)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

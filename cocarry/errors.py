@@ -1,0 +1,62 @@
+"""One root error class for cocarry; subclasses carry the data that explains them."""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+
+class CocarryError(Exception):
+    """Root of every error raised on purpose by cocarry."""
+
+
+class UnknownNameError(CocarryError, KeyError):
+    """A name (robot, frame, object, scenario, option...) that does not exist.
+
+    Attributes:
+        kind: What was looked up, e.g. ``"robot"`` or ``"frame"``.
+        name: The name that was asked for.
+        valid: Every name that would have been accepted.
+    """
+
+    def __init__(self, kind: str, name: object, valid: Iterable[str], where: str = "") -> None:
+        self.kind = kind
+        self.name = name
+        self.valid = sorted(valid)
+        self.where = where
+        location = f" in {where}" if where else ""
+        shown = ", ".join(self.valid)
+        super().__init__(f"unknown {kind} {name!r}{location}; valid {kind}s: {shown}")
+
+    def __str__(self) -> str:  # KeyError would quote the message
+        return str(self.args[0])
+
+
+class InvalidValueError(CocarryError, ValueError):
+    """A parameter whose value is out of its valid domain.
+
+    Attributes:
+        name: The parameter's name.
+        value: The bad value.
+        expected: A human-readable statement of what is valid.
+    """
+
+    def __init__(self, name: str, value: object, expected: str) -> None:
+        self.name = name
+        self.value = value
+        self.expected = expected
+        super().__init__(f"invalid {name} = {value!r}: expected {expected}")
+
+
+def require_positive(name: str, value: float) -> float:
+    """Return ``value`` if it is a finite number > 0, else raise :class:`InvalidValueError`."""
+    if not (isinstance(value, int | float) and value > 0 and value < float("inf")):
+        raise InvalidValueError(name, value, "a finite number > 0")
+    return float(value)
+
+
+def require_choice(kind: str, name: str, valid: Iterable[str], where: str = "") -> str:
+    """Return ``name`` if it is one of ``valid``, else raise :class:`UnknownNameError`."""
+    valid = list(valid)
+    if name not in valid:
+        raise UnknownNameError(kind, name, valid, where)
+    return name

@@ -1,0 +1,125 @@
+"""The controllers' model of a robot: a Pinocchio model built from a description.
+
+:class:`RobotModel` is the one place where URDF link names are resolved. It adds
+cocarry's operational frames (soles, grasp frames, wrist F/T frames, body
+surfaces, torso) to the Pinocchio model, so controllers address frames by
+cocarry names, and it holds the reference configuration with the soles on the
+ground.
+
+Pinocchio conventions are kept as they are: ``q = [p_world_base (3),
+quat_world_base (x, y, z, w), joint angles]``, ``v = [base linear velocity in the
+base frame, base angular velocity in the base frame, joint velocities]``.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.errors import UnknownNameError
+from cocarry.robot import assets
+from cocarry.robot.description import SIDES, FrameSpec, RobotDescription
+from cocarry.robot.robots import get_description
+
+
+class RobotModel:
+    """Pinocchio model, operational frames and reference posture of one robot.
+
+    Attributes:
+        description: The robot description the model was built from.
+        model: The Pinocchio model (free-flyer root), with cocarry's frames added.
+        data: A Pinocchio data for ``model``; controllers may keep their own.
+        q_reference: Reference configuration: the description's posture, base
+            placed so that both soles lie on the plane z = 0 [m, rad].
+        mass_kg: Total mass [kg].
+    """
+
+    def __init__(self, description: RobotDescription) -> None:
+        self.description = description
+        urdf = assets.robot_file(description.urdf)
+        self.model: pin.Model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
+        self.model.armature[6:] = description.armature_kg_m2
+        for name, spec in description.operational_frames().items():
+            self._add_frame(name, spec)
+        self.data: pin.Data = self.model.createData()
+        self.mass_kg = float(pin.computeTotalMass(self.model))
+        self.q_reference = self._reference_configuration()
+
+    # ------------------------------------------------------------------ names
+    @functools.cached_property
+    def joint_names(self) -> tuple[str, ...]:
+        """Actuated joint names in Pinocchio order (the free-flyer excluded)."""
+        return tuple(self.model.names[i] for i in range(2, self.model.njoints))
+
+    def frame_id(self, name: str) -> int:
+        """Id of a frame (a cocarry operational frame or any URDF frame)."""
+        if not self.model.existFrame(name):
+            raise UnknownNameError(
+                "frame", name, [f.name for f in self.model.frames], where=self.description.name
+            )
+        return int(self.model.getFrameId(name))
+
+    def joint_id(self, name: str) -> int:
+        """Pinocchio joint id of an actuated joint."""
+        if name not in self.joint_names:
+            raise UnknownNameError("joint", name, self.joint_names, where=self.description.name)
+        return int(self.model.getJointId(name))
+
+    def idx_q(self, joint: str) -> int:
+        """Index of a one-dof joint in ``q``."""
+        return int(self.model.joints[self.joint_id(joint)].idx_q)
+
+    def idx_v(self, joint: str) -> int:
+        """Index of a one-dof joint in ``v``."""
+        return int(self.model.joints[self.joint_id(joint)].idx_v)
+
+    # ------------------------------------------------------------ kinematics
+    def frame_pose(self, q: np.ndarray, name: str) -> pin.SE3:
+        """World pose of a frame at configuration ``q`` (uses and updates ``self.data``)."""
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return self.data.oMf[self.frame_id(name)].copy()
+
+    def com(self, q: np.ndarray) -> np.ndarray:
+        """Centre of mass in the world frame [m]."""
+        return np.array(pin.centerOfMass(self.model, self.data, q))
+
+    # ------------------------------------------------------------- internals
+    def _add_frame(self, name: str, spec: FrameSpec) -> None:
+        parent = self.frame_id(spec.parent)
+        parent_frame = self.model.frames[parent]
+        placement_in_parent = pin.SE3(pin.rpy.rpyToMatrix(*spec.rpy_rad), np.array(spec.xyz_m))
+        frame = pin.Frame(
+            name,
+            parent_frame.parentJoint,
+            parent,
+            parent_frame.placement * placement_in_parent,
+            pin.FrameType.OP_FRAME,
+        )
+        self.model.addFrame(frame, False)
+
+    def _reference_configuration(self) -> np.ndarray:
+        q = pin.neutral(self.model)
+        desc = self.description
+        if desc.srdf is not None and desc.srdf_reference_state is not None:
+            pin.loadReferenceConfigurations(self.model, str(assets.robot_file(desc.srdf)), False)
+            q = self.model.referenceConfigurations[desc.srdf_reference_state].copy()
+        for joint, angle in desc.reference_posture_rad.items():
+            q[self.idx_q(joint)] = angle
+        q[:3] = 0.0
+        q[3:7] = (0.0, 0.0, 0.0, 1.0)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        sole_z = [self.data.oMf[self.frame_id(f"{side}_sole")].translation[2] for side in SIDES]
+        q[2] = -float(np.mean(sole_z))
+        return q
+
+
+@functools.cache
+def load_robot(name: str) -> RobotModel:
+    """The :class:`RobotModel` of a registered robot (built once per process).
+
+    Treat the result as read-only: callers that need scratch space create their
+    own ``pin.Data`` with ``robot.model.createData()``.
+    """
+    return RobotModel(get_description(name))

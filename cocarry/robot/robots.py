@@ -1,0 +1,153 @@
+"""The registry of robot descriptions shipped with cocarry.
+
+Adding a robot: write a function returning a :class:`RobotDescription` and add
+it to ``_REGISTRY``. Frame offsets were read off each URDF at the all-zero
+configuration, where every link used here is aligned with the base frame.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+
+from cocarry.errors import UnknownNameError
+from cocarry.robot.description import (
+    SIDES,
+    FootSpec,
+    FrameSpec,
+    GainRule,
+    HandSpec,
+    RobotDescription,
+    Side,
+)
+
+HALF_PI = 0.5 * math.pi
+
+
+def _mirror_y(side: Side, y: float) -> float:
+    """A lateral offset given for the left side, mirrored for the right [m]."""
+    return y if side == "left" else -y
+
+
+def talos() -> RobotDescription:
+    """PAL Robotics Talos (the default robot), from example-robot-data's reduced model."""
+    feet = {
+        side: FootSpec(sole=FrameSpec(f"{side}_sole_link"), length_m=0.22, width_m=0.13)
+        for side in SIDES
+    }
+    hands = {
+        side: HandSpec(
+            grasp=FrameSpec(f"arm_{side}_7_link", xyz_m=(0.0, 0.0, -0.17)),
+            ft_sensor=FrameSpec(f"wrist_{side}_ft_link"),
+            ft_link=f"wrist_{side}_ft_tool_link",
+        )
+        for side in SIDES
+    }
+    surfaces: dict[str, FrameSpec] = {
+        "chest": FrameSpec("torso_2_link", xyz_m=(0.15, 0.0, 0.28), rpy_rad=(0.0, HALF_PI, 0.0)),
+    }
+    for side in SIDES:
+        sign = 1.0 if side == "left" else -1.0
+        surfaces[f"{side}_shoulder"] = FrameSpec(f"arm_{side}_2_link", xyz_m=(0.0, 0.0, 0.08))
+        surfaces[f"{side}_forearm"] = FrameSpec(
+            f"arm_{side}_4_link",
+            xyz_m=(0.02, _mirror_y(side, -0.05), -0.13),
+            rpy_rad=(sign * HALF_PI, 0.0, 0.0),
+        )
+    return RobotDescription(
+        name="talos",
+        urdf="talos_data/robots/talos_reduced.urdf",
+        srdf="talos_data/srdf/talos.srdf",
+        srdf_reference_state="half_sitting",
+        reference_posture_rad={},
+        feet=feet,
+        hands=hands,
+        surfaces=surfaces,
+        torso=FrameSpec("torso_2_link"),
+        gains=(
+            GainRule(r"^(leg|torso)_", kp=4000.0, kd=40.0),
+            GainRule(r"^(arm|head|gripper)_", kp=500.0, kd=10.0),
+        ),
+        armature_kg_m2=0.1,
+        gripper_joints=("gripper_left_joint", "gripper_right_joint"),
+        notes="Armature from the SRDF rotor parameters (1e-5 kg x 100^2).",
+    )
+
+
+def g1() -> RobotDescription:
+    """Unitree G1 (29 DoF), from example-robot-data."""
+    feet = {
+        side: FootSpec(
+            sole=FrameSpec(f"{side}_ankle_roll_link", xyz_m=(0.035, 0.0, -0.035)),
+            length_m=0.18,
+            width_m=0.07,
+        )
+        for side in SIDES
+    }
+    hands = {
+        side: HandSpec(
+            grasp=FrameSpec(f"{side}_rubber_hand", xyz_m=(0.05, 0.0, 0.0)),
+            ft_sensor=FrameSpec(f"{side}_rubber_hand"),
+            ft_link=f"{side}_rubber_hand",
+        )
+        for side in SIDES
+    }
+    surfaces: dict[str, FrameSpec] = {
+        "chest": FrameSpec("torso_link", xyz_m=(0.10, 0.0, 0.22), rpy_rad=(0.0, HALF_PI, 0.0)),
+    }
+    posture: dict[str, float] = {}
+    for side in SIDES:
+        sign = 1.0 if side == "left" else -1.0
+        surfaces[f"{side}_shoulder"] = FrameSpec(
+            f"{side}_shoulder_roll_link", xyz_m=(0.0, 0.0, 0.05)
+        )
+        surfaces[f"{side}_forearm"] = FrameSpec(
+            f"{side}_elbow_link",
+            xyz_m=(0.10, _mirror_y(side, -0.03), 0.0),
+            rpy_rad=(sign * HALF_PI, 0.0, 0.0),
+        )
+        posture.update(
+            {
+                f"{side}_hip_pitch_joint": -0.312,
+                f"{side}_knee_joint": 0.669,
+                f"{side}_ankle_pitch_joint": -0.363,
+                f"{side}_shoulder_pitch_joint": 0.2,
+                f"{side}_shoulder_roll_joint": sign * 0.2,
+                f"{side}_elbow_joint": 0.6,
+            }
+        )
+    return RobotDescription(
+        name="g1",
+        urdf="g1_description/urdf/g1_29dof_rev_1_0.urdf",
+        srdf=None,
+        srdf_reference_state=None,
+        reference_posture_rad=posture,
+        feet=feet,
+        hands=hands,
+        surfaces=surfaces,
+        torso=FrameSpec("torso_link"),
+        gains=(
+            GainRule(r"_(hip|knee|ankle)_|^waist_", kp=400.0, kd=10.0),
+            GainRule(r"_(shoulder|elbow|wrist)_", kp=100.0, kd=4.0),
+        ),
+        armature_kg_m2=0.01,
+        notes="No F/T sensor in the URDF: a virtual one sits at the wrist-to-hand joint.",
+    )
+
+
+_REGISTRY: dict[str, Callable[[], RobotDescription]] = {"talos": talos, "g1": g1}
+DEFAULT_ROBOT = "talos"
+
+
+def robot_names() -> list[str]:
+    """Names of every registered robot."""
+    return sorted(_REGISTRY)
+
+
+def get_description(name: str) -> RobotDescription:
+    """The description of a registered robot; an unknown name lists the valid ones."""
+    try:
+        factory = _REGISTRY[name]
+    except KeyError:
+        raise UnknownNameError("robot", name, _REGISTRY) from None
+    return factory()

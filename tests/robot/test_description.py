@@ -1,0 +1,40 @@
+"""Robot descriptions and the Pinocchio model built from them."""
+
+import numpy as np
+import pytest
+
+from cocarry.errors import UnknownNameError
+from cocarry.robot import SIDES, get_description, load_robot, robot_names
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_reference_posture_puts_soles_on_the_ground(name: str) -> None:
+    robot = load_robot(name)
+    for side in SIDES:
+        pose = robot.frame_pose(robot.q_reference, f"{side}_sole")
+        assert abs(pose.translation[2]) < 1e-9
+        # soles are flat: their z axis is the world's
+        assert pose.rotation[2, 2] > np.cos(np.radians(1.0))
+    com = robot.com(robot.q_reference)
+    left = robot.frame_pose(robot.q_reference, "left_sole").translation
+    right = robot.frame_pose(robot.q_reference, "right_sole").translation
+    # the CoM projects between the feet, within 5 cm of their midpoint
+    assert np.linalg.norm(com[:2] - 0.5 * (left + right)[:2]) < 0.05
+    assert com[2] > 0.4
+
+
+def test_talos_mass_matches_the_urdf() -> None:
+    assert load_robot("talos").mass_kg == pytest.approx(90.272192, abs=1e-6)
+
+
+def test_unknown_robot_names_the_valid_ones() -> None:
+    with pytest.raises(UnknownNameError) as err:
+        get_description("hrp4")
+    assert "hrp4" in str(err.value) and "talos" in str(err.value) and "g1" in str(err.value)
+
+
+def test_missing_frame_names_the_valid_ones() -> None:
+    robot = load_robot("talos")
+    with pytest.raises(UnknownNameError) as err:
+        robot.frame_id("left_elbow_pad")
+    assert "left_elbow_pad" in str(err.value) and "left_grasp" in str(err.value)
