@@ -1,0 +1,218 @@
+"""Constraints of the whole-body QP (paper eq. 31, 32, 36-40 and 44-46).
+
+Each constraint is a small object whose :meth:`Constraint.blocks` returns named
+blocks for the tick. The name is what the infeasibility diagnostic reports:
+``contact:<name>``, ``hold:<a>-<b>``, ``dynamics:floating_base``,
+``torque_limits``, ``joint_velocity_limits``, ``joint_position_limits``,
+``friction_cone``.
+"""
+
+from __future__ import annotations
+
+import abc
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.wbc.contacts import SurfaceContact
+from cocarry.wbc.kinematics import KinematicState, skew
+from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
+
+
+@dataclass
+class TickData:
+    """What every constraint reads at one tick.
+
+    Attributes:
+        kin: The robot's kinematics and dynamics at the tick.
+        layout: Layout of ``x``.
+        dt_s: Control period of eq. 34 [s].
+        tau_ext: Generalised force of the known external wrenches (carried object
+            and partner) on the robot, ``sum_e J_e^T w_e`` (nv,) [N, N m].
+        JtG: Contact name -> ``J_frame^T G`` (nv x 4m): generalised force per unit
+            generator weight (eq. 38's ``J_con^T K_fc``).
+    """
+
+    kin: KinematicState
+    layout: QpLayout
+    dt_s: float
+    tau_ext: np.ndarray
+    JtG: dict[str, np.ndarray]
+
+    @classmethod
+    def build(
+        cls,
+        kin: KinematicState,
+        layout: QpLayout,
+        dt_s: float,
+        wrenches: dict[str, np.ndarray],
+    ) -> TickData:
+        """Compute the contact terms and the external generalised force."""
+        JtG = {}
+        for contact in layout.contacts:
+            frame = kin.frame(contact.frame)
+            JtG[contact.name] = frame.J.T @ contact.wrench_matrix(frame.T_world_frame.rotation)
+        tau_ext = np.zeros(layout.nv)
+        for name, wrench in wrenches.items():
+            tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
+        return cls(kin, layout, dt_s, tau_ext, JtG)
+
+    def contact_torque_matrix(self) -> np.ndarray:
+        """``J_con^T K_fc`` of eq. 38 over all contacts (nv x n_lambda)."""
+        if not self.JtG:
+            return np.zeros((self.layout.nv, 0))
+        return np.hstack([self.JtG[c.name] for c in self.layout.contacts])
+
+
+class Constraint(abc.ABC):
+    """A constraint contributing named blocks to the QP."""
+
+    name: str
+
+    @abc.abstractmethod
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        """The constraint's blocks at the current tick."""
+
+
+def _pad(A_qdd: np.ndarray, layout: QpLayout) -> np.ndarray:
+    A = np.zeros((A_qdd.shape[0], layout.n_x))
+    A[:, : layout.nv] = A_qdd
+    return A
+
+
+class ContactConstraint(Constraint):
+    """Contact (31, 32): zero acceleration of the contact frame, ``J qdd = -Jd qd``.
+
+    ``velocity_gain`` [1/s] optionally adds ``-gain * velocity`` to the desired
+    acceleration (0, the paper's form, by default).
+    """
+
+    def __init__(self, contact: SurfaceContact, velocity_gain: float = 0.0) -> None:
+        self.contact = contact
+        self.name = f"contact:{contact.name}"
+        self.velocity_gain = velocity_gain
+
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        frame = tick.kin.frame(self.contact.frame)
+        rhs = -frame.drift - self.velocity_gain * frame.velocity
+        return [ConstraintBlock(self.name, _pad(frame.J, tick.layout), rhs, rhs, equality=True)]
+
+
+class HoldConstraint(Constraint):
+    """Hold (44-46): no relative motion between two consecutive grasp frames.
+
+    The paper writes ``pdd_gr,i - pdd_gr,i+1 = 0``. We constrain the motion of
+    frame ``b`` relative to frame ``a`` (so the grasp may rotate as one rigid
+    cage) and add a stabilising term on the relative pose recorded when the hold
+    is switched on (``T_a_b_ref``), so numerical drift does not open the grasp:
+
+        a_rel = -K e_rel - B v_rel,   e_rel = relative pose error [m, rad].
+    """
+
+    def __init__(
+        self, frame_a: str, frame_b: str, stiffness: float = 100.0, damping: float | None = None
+    ) -> None:
+        self.frame_a = frame_a
+        self.frame_b = frame_b
+        self.name = f"hold:{frame_a}-{frame_b}"
+        self.K = float(stiffness)
+        self.B = 2.0 * np.sqrt(self.K) if damping is None else float(damping)
+        self.T_a_b_ref: pin.SE3 | None = None
+
+    def relative_error(self, kin: KinematicState) -> np.ndarray:
+        """``[p_err; rot_err]`` of the relative pose, world axes [m, rad] (zero when held)."""
+        Ta, Tb = kin.frame(self.frame_a).T_world_frame, kin.frame(self.frame_b).T_world_frame
+        ref = self.T_a_b_ref if self.T_a_b_ref is not None else Ta.actInv(Tb)
+        T_world_bref = Ta * ref
+        err = np.empty(6)
+        err[:3] = Tb.translation - T_world_bref.translation
+        err[3:] = pin.log3(Tb.rotation @ T_world_bref.rotation.T)
+        return err
+
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        kin = tick.kin
+        a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
+        if self.T_a_b_ref is None:
+            self.T_a_b_ref = a.T_world_frame.actInv(b.T_world_frame)
+        r = b.T_world_frame.translation - a.T_world_frame.translation
+        omega_a = a.velocity[3:]
+        J = b.J - a.J
+        J[:3] += skew(r) @ a.J[3:]
+        v_rel = b.velocity - a.velocity
+        v_rel[:3] -= np.cross(omega_a, r)
+        drift = b.drift - a.drift
+        drift[:3] += np.cross(r, a.drift[3:]) - np.cross(omega_a, b.velocity[:3] - a.velocity[:3])
+        rhs = -self.K * self.relative_error(kin) - self.B * v_rel - drift
+        return [ConstraintBlock(self.name, _pad(J, tick.layout), rhs, rhs, equality=True)]
+
+
+class DynamicsConstraint(Constraint):
+    """Dynamics (38, 39): zero floating-base torque (equality) and actuated torque bounds.
+
+    ``tau = H qdd + C qd + tau_g - J_con^T K_fc lambda - sum_e J_e^T w_e``: the six
+    floating-base rows must be zero, the actuated rows lie within the model's
+    effort limits [N m].
+    """
+
+    name = "dynamics"
+
+    def __init__(self, tau_max: np.ndarray) -> None:
+        self.tau_max = np.asarray(tau_max, dtype=float)
+
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        kin, layout = tick.kin, tick.layout
+        A = np.hstack([kin.H, -tick.contact_torque_matrix()])
+        offset = kin.nle - tick.tau_ext
+        base = ConstraintBlock(
+            "dynamics:floating_base", A[:6], -offset[:6], -offset[:6], equality=True
+        )
+        torque = ConstraintBlock(
+            "torque_limits", A[6:], -self.tau_max - offset[6:], self.tau_max - offset[6:]
+        )
+        del layout
+        return [base, torque]
+
+
+class JointVelocityLimit(Constraint):
+    """Joint velocity bounds through the integration (40a): ``qd + qdd dt`` within limits."""
+
+    name = "joint_velocity_limits"
+
+    def __init__(self, v_max: np.ndarray) -> None:
+        self.v_max = np.asarray(v_max, dtype=float)
+
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        v = tick.kin.v[6:]
+        idx = np.arange(6, tick.layout.nv)
+        dt = tick.dt_s
+        return [BoundBlock(self.name, idx, (-self.v_max - v) / dt, (self.v_max - v) / dt)]
+
+
+class JointPositionLimit(Constraint):
+    """Joint position bounds through the integration (40b): ``q + qd dt + qdd dt^2 / 2``."""
+
+    name = "joint_position_limits"
+
+    def __init__(self, q_min: np.ndarray, q_max: np.ndarray) -> None:
+        self.q_min = np.asarray(q_min, dtype=float)
+        self.q_max = np.asarray(q_max, dtype=float)
+
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        q, v, dt = tick.kin.q[7:], tick.kin.v[6:], tick.dt_s
+        idx = np.arange(6, tick.layout.nv)
+        scale = 2.0 / dt**2
+        lb = scale * (self.q_min - q - v * dt)
+        ub = scale * (self.q_max - q - v * dt)
+        return [BoundBlock(self.name, idx, lb, ub)]
+
+
+class FrictionConeConstraint(Constraint):
+    """``lambda >= 0`` (36a, 37): every contact force inside its linearised friction cone."""
+
+    name = "friction_cone"
+
+    def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
+        layout = tick.layout
+        idx = np.arange(layout.nv, layout.n_x)
+        return [BoundBlock(self.name, idx, np.zeros(idx.size), np.full(idx.size, np.inf))]

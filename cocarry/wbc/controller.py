@@ -1,0 +1,435 @@
+"""The whole-body controller: per-tick API for the carrying FSM (paper Sec. V).
+
+One :class:`WholeBodyController` per robot. Every 5 ms the FSM calls
+:meth:`WholeBodyController.step` with the active state's
+:class:`~cocarry.wbc.states.StateProblem` and the tick's :class:`WbcTargets`;
+the controller composes the QP (eq. 25) from its reusable tasks and
+constraints, solves it, integrates ``qdd`` with eq. 34 into joint set-points
+and computes the torques of eq. 38. It never raises: a failed solve returns a
+flagged fallback (hold the last feasible posture, velocities damped) with the
+conflicting constraint blocks named.
+
+State used by the QP: by default the controller's own integrated state
+``(q_cmd, v_cmd)`` (the paper's position-controlled HRP-4: set-points are the
+integral of the QP's accelerations, the servos track them). With
+``measured=`` given to :meth:`step` and ``WbcParams.feedback == "measured"``,
+the QP runs at the measured state instead (torque control, or closing the loop
+on the estimator); with ``"integrated"`` the measured state is only used to
+re-anchor the floating base when ``reanchor_base`` is set.
+
+The carried load enters the dynamics as known external wrenches at the grasp
+frames (``WbcTargets.wrenches``): the wrist F/T sensors measure the object's
+weight and the partner's force together, so no object inertia model is needed
+and the same path serves the partner's pull, a bucket and a table.
+"""
+
+from __future__ import annotations
+
+import itertools
+import logging
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.errors import InvalidValueError, UnknownNameError, require_choice, require_positive
+from cocarry.robot import SIDES, RobotModel
+from cocarry.wbc import states
+from cocarry.wbc.constraints import (
+    Constraint,
+    ContactConstraint,
+    DynamicsConstraint,
+    FrictionConeConstraint,
+    HoldConstraint,
+    JointPositionLimit,
+    JointVelocityLimit,
+    TickData,
+)
+from cocarry.wbc.contacts import FrictionParams, SurfaceContact
+from cocarry.wbc.kinematics import KinematicState
+from cocarry.wbc.qp import (
+    BoundBlock,
+    ConstraintBlock,
+    CostTerm,
+    QpLayout,
+    QpProblem,
+    assemble_costs,
+)
+from cocarry.wbc.solver import BlockResidual, QpSolution, SolveStatus, solve_qp
+from cocarry.wbc.states import StateProblem
+from cocarry.wbc.tasks import (
+    ComTask,
+    ForceRegularisationTask,
+    FrameTask,
+    PointReference,
+    PoseReference,
+    PostureTask,
+    Task,
+    TaskGains,
+)
+
+log = logging.getLogger(__name__)
+
+Feedback = Literal["integrated", "measured"]
+
+
+@dataclass(frozen=True)
+class WbcParams:
+    """Parameters of the whole-body controller.
+
+    Attributes:
+        dt_s: Control period of eq. 34 [s] (5 ms, as on the HRP-4).
+        friction: Friction cone of every foot corner (mu, generators).
+        com: CoM task gains [1/s^2, 1/s] and weight [-].
+        swing_foot: Swing-foot task gains and weight.
+        grasp: Grasp-frame set-point task gains and weight.
+        object: Object-frame set-point task gains and weight.
+        posture: Posture task (33) gains and weight (low: a default posture).
+        force_weight: Weight of ``||lambda||^2`` (35) [1/N^2].
+        hold_stiffness: Stabilising stiffness of the hold constraints [1/s^2].
+        regularisation: Added to the QP Hessian's diagonal [-].
+        feedback: QP state: ``"integrated"`` (own state) or ``"measured"``.
+        sag_feedforward: Add ``(tau + kv qd_cmd) / kp`` to the joint set-points
+            (position-controlled joints, notes/walking-facts.md).
+        fallback_damping_1_s: Velocity damping of the fallback command [1/s].
+        fast: Use the reduced (equality-eliminated) QP path, checked by KKT.
+    """
+
+    dt_s: float = 0.005
+    friction: FrictionParams = field(default_factory=lambda: FrictionParams())
+    com: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=100.0))
+    swing_foot: TaskGains = field(default_factory=lambda: TaskGains(stiffness=400.0, weight=100.0))
+    grasp: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=10.0))
+    object: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=10.0))
+    posture: TaskGains = field(default_factory=lambda: TaskGains(stiffness=10.0, weight=0.1))
+    force_weight: float = 1e-6
+    hold_stiffness: float = 400.0
+    regularisation: float = 1e-9
+    feedback: Feedback = "integrated"
+    sag_feedforward: bool = True
+    fallback_damping_1_s: float = 20.0
+    fast: bool = True
+
+    def __post_init__(self) -> None:
+        require_positive("dt_s", self.dt_s)
+        require_choice("feedback", self.feedback, ("integrated", "measured"))
+        if self.force_weight < 0:
+            raise InvalidValueError("force_weight", self.force_weight, ">= 0")
+
+
+@dataclass(frozen=True)
+class WbcTargets:
+    """References for one tick, as the FSM gets them from the MPC and the plan.
+
+    Every field may be left at None: the task then keeps its last reference
+    (the value at the tick it first ran, if it never had one).
+
+    Attributes:
+        com: CoM position [m], velocity [m/s], acceleration [m/s^2].
+        swing_foot: Swing sole pose trajectory (single support).
+        frames: Frame name -> set-point (pregrasp / squeeze poses).
+        object: Object-frame set-point while holding.
+        object_in_grasp: Pose of the object frame in the first grasp frame,
+            read when a hold starts (default: midpoint of the grasp frames,
+            orientation of the first) [m, -].
+        posture: Desired configuration (full q; base ignored) [rad].
+        wrenches: Frame name -> measured wrench applied *to the robot* by the
+            object and partner, world axes at the frame origin ``[f; n]`` [N, N m].
+    """
+
+    com: PointReference | None = None
+    swing_foot: PoseReference | None = None
+    frames: Mapping[str, PoseReference] = field(default_factory=dict)
+    object: PoseReference | None = None
+    object_in_grasp: pin.SE3 | None = None
+    posture: np.ndarray | None = None
+    wrenches: Mapping[str, np.ndarray] = field(default_factory=dict)
+
+
+@dataclass(frozen=True)
+class MeasuredState:
+    """Measured robot state.
+
+    Attributes:
+        q: Configuration [m, -, rad].
+        v: Generalised velocity [m/s, rad/s].
+    """
+
+    q: np.ndarray
+    v: np.ndarray
+
+
+@dataclass(frozen=True)
+class WbcResult:
+    """Output of one control tick.
+
+    Attributes:
+        state: Name of the state problem that ran.
+        status: Status of the QP solve.
+        fallback: True when the command is the safe fallback, not a QP answer.
+        qdd: Generalised accelerations [m/s^2, rad/s^2] (nv).
+        tau: Actuated joint torques of eq. 38 [N m] (nv - 6).
+        contact_wrenches: Contact name -> wrench on the robot at the contact
+            frame origin, world axes ``[f; n]`` [N, N m].
+        q_command: Integrated configuration (34) [m, -, rad].
+        v_command: Integrated velocity (34) [m/s, rad/s].
+        joint_setpoints: Position set-points of the actuated joints [rad]
+            (``q_command``, plus the sag feed-forward when enabled).
+        conflicts: Per-block residuals when the QP was infeasible.
+        solution: The raw QP solution (path, KKT residual, iterations).
+        message: Human-readable note on a fallback.
+    """
+
+    state: str
+    status: SolveStatus
+    fallback: bool
+    qdd: np.ndarray
+    tau: np.ndarray
+    contact_wrenches: dict[str, np.ndarray]
+    q_command: np.ndarray
+    v_command: np.ndarray
+    joint_setpoints: np.ndarray
+    conflicts: tuple[BlockResidual, ...] = ()
+    solution: QpSolution | None = None
+    message: str = ""
+
+
+class WholeBodyController:
+    """Weighted whole-body QP over ``[qdd; lambda]`` for one robot (paper Sec. V).
+
+    Args:
+        robot: The robot model (frames by cocarry names).
+        params: Controller parameters.
+    """
+
+    # The per-state problem factories, re-exported for the FSM's convenience.
+    double_support = staticmethod(states.double_support)
+    single_support = staticmethod(states.single_support)
+    grasp = staticmethod(states.grasp)
+    hold_lift_place = staticmethod(states.hold_lift_place)
+    hold_walk = staticmethod(states.hold_walk)
+
+    def __init__(self, robot: RobotModel, params: WbcParams | None = None) -> None:
+        self.robot = robot
+        self.params = params = params or WbcParams()
+        model = robot.model
+        self.kin = KinematicState(robot)
+        self.contacts: dict[str, SurfaceContact] = {}
+        for side in SIDES:
+            foot = robot.description.feet[side]
+            self.add_contact(
+                SurfaceContact(
+                    states.foot_contact(side),
+                    states.sole_frame(side),
+                    foot.length_m,
+                    foot.width_m,
+                    params.friction,
+                )
+            )
+        self.com_task = ComTask(params.com)
+        self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
+        self.force_task = ForceRegularisationTask(params.force_weight)
+        self._frame_tasks: dict[str, FrameTask] = {}
+        self._object_task: FrameTask | None = None
+        self._holds: dict[tuple[str, str], HoldConstraint] = {}
+        self._active_holds: tuple[str, ...] = ()
+        self._base_constraints: list[Constraint] = [
+            DynamicsConstraint(model.effortLimit[6:]),
+            JointVelocityLimit(model.velocityLimit[6:]),
+            JointPositionLimit(model.lowerPositionLimit[7:], model.upperPositionLimit[7:]),
+            FrictionConeConstraint(),
+        ]
+        gains = [robot.description.gains_for(j) for j in robot.joint_names]
+        self._kp = np.array([g.kp for g in gains])
+        self._kd = np.array([g.kd for g in gains])
+        self.q_cmd = robot.q_reference.copy()
+        self.v_cmd = np.zeros(model.nv)
+        self._last_feasible: WbcResult | None = None
+
+    # ------------------------------------------------------------ set-up
+    def add_contact(self, contact: SurfaceContact) -> None:
+        """Register a contact (switched on by the states that name it)."""
+        self.robot.frame_id(contact.frame)  # fails early, listing the valid frames
+        self.contacts[contact.name] = contact
+
+    def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
+        """Set the integrated state (e.g. to the measured state at start-up)."""
+        self.q_cmd = np.array(q, dtype=float)
+        self.v_cmd = np.zeros(self.robot.model.nv) if v is None else np.array(v, dtype=float)
+        self._last_feasible = None
+
+    # ------------------------------------------------------------ building
+    def _frame_task(self, servo: states.FrameServo) -> FrameTask:
+        task = self._frame_tasks.get(servo.frame)
+        if task is None:
+            gains = self.params.swing_foot if servo.role == "swing" else self.params.grasp
+            task = FrameTask(f"frame:{servo.frame}", servo.frame, gains)
+            self._frame_tasks[servo.frame] = task
+        return task
+
+    def _start_hold(self, frames: tuple[str, ...], targets: WbcTargets) -> None:
+        """Record the grasp's relative poses and attach the object frame (start of a hold)."""
+        for pair in itertools.pairwise(frames):
+            hold = self._holds.setdefault(pair, HoldConstraint(*pair, self.params.hold_stiffness))
+            hold.T_a_b_ref = None
+        T_first = self.kin.frame(frames[0]).T_world_frame
+        T_in_grasp = targets.object_in_grasp
+        if T_in_grasp is None:
+            mid = np.mean([self.kin.frame(f).T_world_frame.translation for f in frames], axis=0)
+            T_in_grasp = pin.SE3(np.eye(3), T_first.rotation.T @ (mid - T_first.translation))
+        self._object_task = FrameTask(
+            "object", frames[0], self.params.object, T_frame_point=T_in_grasp
+        )
+        self._active_holds = frames
+
+    def _tasks(self, problem: StateProblem, targets: WbcTargets) -> list[Task]:
+        com = targets.com
+        if com is not None:
+            self.com_task.set_reference(com if problem.com == "tracking" else com.as_set_point())
+        elif self.com_task.reference is None:
+            self.com_task.set_reference(PointReference(self.kin.com().p_world_com))
+        self.posture_task.set_reference(
+            self.robot.q_reference if targets.posture is None else targets.posture
+        )
+        tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
+        for servo in problem.frames:
+            task = self._frame_task(servo)
+            ref = targets.swing_foot if servo.role == "swing" else targets.frames.get(servo.frame)
+            if ref is not None:
+                task.set_reference(ref if servo.mode == "tracking" else ref.as_set_point())
+            elif task.reference is None:
+                task.set_reference(PoseReference(self.kin.frame(servo.frame).T_world_frame))
+            tasks.append(task)
+        if problem.object_task and self._object_task is not None:
+            task = self._object_task
+            if targets.object is not None:
+                task.set_reference(targets.object.as_set_point())
+            elif task.reference is None:
+                task.set_reference(PoseReference(task.kinematics(self.kin).T_world_frame))
+            tasks.append(task)
+        return tasks
+
+    def build(self, problem: StateProblem, targets: WbcTargets) -> QpProblem:
+        """Assemble the QP of ``problem`` at the current kinematic state (inspectable)."""
+        for name in problem.contacts:
+            if name not in self.contacts:
+                raise UnknownNameError("contact", name, self.contacts)
+        if problem.holds != self._active_holds:
+            if problem.holds:
+                self._start_hold(problem.holds, targets)
+            else:
+                self._active_holds, self._object_task = (), None
+        layout = QpLayout(self.robot.model.nv, tuple(self.contacts[c] for c in problem.contacts))
+        costs: list[CostTerm] = [t.cost(self.kin, layout) for t in self._tasks(problem, targets)]
+        tick = TickData.build(self.kin, layout, self.params.dt_s, dict(targets.wrenches))
+        constraints: list[Constraint] = [
+            ContactConstraint(self.contacts[c]) for c in problem.contacts
+        ]
+        constraints += [self._holds[pair] for pair in problem.hold_pairs()]
+        constraints += self._base_constraints
+        blocks: list[ConstraintBlock] = []
+        bounds: list[BoundBlock] = []
+        for constraint in constraints:
+            for block in constraint.blocks(tick):
+                (bounds if isinstance(block, BoundBlock) else blocks).append(block)  # type: ignore[arg-type]
+        P, g = assemble_costs(layout, costs, self.params.regularisation)
+        self._tick = tick
+        return QpProblem(layout, P, g, costs, blocks, bounds)
+
+    # ------------------------------------------------------------ the tick
+    def step(
+        self,
+        problem: StateProblem,
+        targets: WbcTargets | None = None,
+        measured: MeasuredState | None = None,
+    ) -> WbcResult:
+        """One control tick: build, solve, integrate (34), torques (38). Never raises."""
+        targets = targets or WbcTargets()
+        try:
+            if measured is not None and self.params.feedback == "measured":
+                q, v = np.asarray(measured.q, dtype=float), np.asarray(measured.v, dtype=float)
+            else:
+                q, v = self.q_cmd, self.v_cmd
+            self.kin.update(q, v)
+            qp = self.build(problem, targets)
+            solution = solve_qp(qp, fast=self.params.fast)
+        except Exception as exc:  # a control loop must survive any failure
+            log.exception("whole-body tick failed in state %s", problem.name)
+            return self._fallback(problem, None, f"tick failed: {exc!r}")
+        if not solution.ok:
+            names = ", ".join(c.name for c in solution.conflicts) or "unknown"
+            return self._fallback(
+                problem, solution, f"QP {solution.status.value}; conflicts: {names}"
+            )
+        return self._command(problem, qp, solution)
+
+    def _command(self, problem: StateProblem, qp: QpProblem, solution: QpSolution) -> WbcResult:
+        kin, layout, dt = self.kin, qp.layout, self.params.dt_s
+        x = solution.x
+        qdd, lam = x[: layout.nv], x[layout.nv :]
+        tick = self._tick
+        tau_full = kin.H @ qdd + kin.nle - tick.contact_torque_matrix() @ lam - tick.tau_ext
+        wrenches = {}
+        for contact in layout.contacts:
+            R = kin.frame(contact.frame).T_world_frame.rotation
+            wrenches[contact.name] = (
+                contact.wrench_matrix(R) @ x[layout.lambda_slices[contact.name]]
+            )
+        v_next = kin.v + qdd * dt
+        q_next = pin.integrate(kin.model, kin.q, kin.v * dt + 0.5 * qdd * dt**2)
+        self.q_cmd, self.v_cmd = q_next, v_next
+        result = WbcResult(
+            state=problem.name,
+            status=solution.status,
+            fallback=False,
+            qdd=qdd,
+            tau=tau_full[6:],
+            contact_wrenches=wrenches,
+            q_command=q_next,
+            v_command=v_next,
+            joint_setpoints=self.joint_setpoints(q_next, v_next, tau_full[6:]),
+            solution=solution,
+        )
+        self._last_feasible = result
+        return result
+
+    def joint_setpoints(self, q: np.ndarray, v: np.ndarray, tau: np.ndarray) -> np.ndarray:
+        """Position set-points of the actuated joints [rad].
+
+        ``q_des + (tau_des + kv qd_des) / kp`` with the sag feed-forward (gains
+        from the description), else ``q_des``.
+        """
+        q_joints = q[7:]
+        if not self.params.sag_feedforward:
+            return q_joints.copy()
+        return q_joints + (tau + self._kd * v[6:]) / self._kp
+
+    def _fallback(
+        self, problem: StateProblem, solution: QpSolution | None, message: str
+    ) -> WbcResult:
+        """Hold the last feasible posture, joint velocities damped; flagged."""
+        log.warning("whole-body fallback in state %s: %s", problem.name, message)
+        nv, dt = self.robot.model.nv, self.params.dt_s
+        last = self._last_feasible
+        q_hold = self.q_cmd if last is None else last.q_command
+        tau = np.zeros(nv - 6) if last is None else last.tau
+        v_next = self.v_cmd * max(0.0, 1.0 - self.params.fallback_damping_1_s * dt)
+        q_next = pin.integrate(self.robot.model, q_hold, v_next * dt)
+        qdd = (v_next - self.v_cmd) / dt
+        self.q_cmd, self.v_cmd = q_next, v_next
+        return WbcResult(
+            state=problem.name,
+            status=SolveStatus.FAILED if solution is None else solution.status,
+            fallback=True,
+            qdd=qdd,
+            tau=tau,
+            contact_wrenches={},
+            q_command=q_next,
+            v_command=v_next,
+            joint_setpoints=self.joint_setpoints(q_next, v_next, tau),
+            conflicts=() if solution is None else solution.conflicts,
+            solution=solution,
+            message=message,
+        )

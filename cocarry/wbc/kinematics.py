@@ -1,0 +1,156 @@
+"""One tick of Pinocchio work: the kinematic and dynamic terms every task and constraint reads.
+
+:class:`KinematicState` runs Pinocchio once per control tick at ``(q, v)`` and
+caches what the whole-body QP needs: the joint-space inertia ``H`` and the
+nonlinear effects ``C qd + tau_g`` of eq. 38, the frame Jacobians ``J_e`` of
+eq. 27 and the drift terms ``Jd_e qd`` of eq. 28 (the acceleration a frame has
+when ``qdd = 0``). Tasks and constraints never call Pinocchio themselves.
+
+Conventions: every frame Jacobian is expressed at the frame origin with world
+axes (``LOCAL_WORLD_ALIGNED``): rows 0-2 give the linear velocity of the origin
+in the world frame [m/s], rows 3-5 the angular velocity in the world frame
+[rad/s]. Drift terms are *classical* accelerations (the second derivative of
+the origin's world position [m/s^2] and the angular acceleration [rad/s^2]).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.robot import RobotModel
+
+_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+
+
+def skew(p: np.ndarray) -> np.ndarray:
+    """Cross-product matrix: ``skew(p) @ u == np.cross(p, u)``."""
+    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+
+
+@dataclass(frozen=True)
+class FrameKinematics:
+    """Pose, velocity, Jacobian and drift of one operational frame at the current tick.
+
+    Attributes:
+        T_world_frame: Pose of the frame in the world [m, -].
+        velocity: Spatial velocity ``[v; omega]`` of the origin, world axes [m/s, rad/s].
+        J: Jacobian (6 x nv), ``velocity = J @ qd`` (eq. 27), world axes.
+        drift: Classical acceleration at ``qdd = 0``, ``Jd @ qd`` (eq. 28)
+            [m/s^2, rad/s^2], world axes.
+    """
+
+    T_world_frame: pin.SE3
+    velocity: np.ndarray
+    J: np.ndarray
+    drift: np.ndarray
+
+    def offset(self, T_frame_point: pin.SE3) -> FrameKinematics:
+        """Kinematics of a frame rigidly attached to this one (e.g. the held object's frame)."""
+        R = self.T_world_frame.rotation
+        r_world = R @ T_frame_point.translation
+        omega = self.velocity[3:]
+        J = self.J.copy()
+        J[:3] -= skew(r_world) @ self.J[3:]
+        velocity = self.velocity.copy()
+        velocity[:3] += np.cross(omega, r_world)
+        drift = self.drift.copy()
+        drift[:3] += np.cross(self.drift[3:], r_world) + np.cross(omega, np.cross(omega, r_world))
+        return FrameKinematics(self.T_world_frame * T_frame_point, velocity, J, drift)
+
+
+@dataclass(frozen=True)
+class ComKinematics:
+    """Centre of mass at the current tick.
+
+    Attributes:
+        p_world_com: CoM position [m].
+        v_world_com: CoM velocity [m/s].
+        J: CoM Jacobian (3 x nv).
+        drift: CoM acceleration at ``qdd = 0`` [m/s^2].
+    """
+
+    p_world_com: np.ndarray
+    v_world_com: np.ndarray
+    J: np.ndarray
+    drift: np.ndarray
+
+
+class KinematicState:
+    """The robot's state at one tick and everything Pinocchio computes from it.
+
+    Call :meth:`update` once per tick; the getters then read cached values.
+    Frames are addressed by cocarry names (resolved once through the robot).
+
+    Attributes:
+        q: Configuration [m, -, rad] (Pinocchio layout, quaternion x, y, z, w).
+        v: Generalised velocity [m/s, rad/s] (base twist in the base frame).
+        H: Joint-space inertia matrix (nv x nv), symmetric [kg, kg m, kg m^2].
+        nle: Nonlinear effects ``C qd + tau_g`` of eq. 38 [N, N m].
+    """
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        self.model = robot.model
+        self.data = robot.model.createData()
+        nv = self.model.nv
+        self.q = robot.q_reference.copy()
+        self.v = np.zeros(nv)
+        self.H = np.zeros((nv, nv))
+        self.nle = np.zeros(nv)
+        self._zero = np.zeros(nv)
+        self._frame_ids: dict[str, int] = {}
+        self._frames: dict[str, FrameKinematics] = {}
+        self._com: ComKinematics | None = None
+
+    def frame_id(self, name: str) -> int:
+        """Pinocchio id of a frame, resolved once (unknown names list the valid ones)."""
+        fid = self._frame_ids.get(name)
+        if fid is None:
+            fid = self._frame_ids[name] = self.robot.frame_id(name)
+        return fid
+
+    def update(self, q: np.ndarray, v: np.ndarray) -> None:
+        """Run Pinocchio at ``(q, v)``: inertia, nonlinear effects, Jacobians, drifts."""
+        model, data = self.model, self.data
+        self.q = np.array(q, dtype=float)
+        self.v = np.array(v, dtype=float)
+        pin.computeJointJacobians(model, data, self.q)
+        pin.crba(model, data, self.q)
+        M = data.M
+        self.H = np.triu(M) + np.triu(M, 1).T
+        # rnea with qdd = 0: the nonlinear effects, and data.a holds the drift accelerations.
+        self.nle = np.array(pin.rnea(model, data, self.q, self.v, self._zero))
+        pin.updateFramePlacements(model, data)
+        self._frames.clear()
+        self._com = None
+
+    def frame(self, name: str) -> FrameKinematics:
+        """Kinematics of a frame at the current tick (computed on first use, then cached)."""
+        cached = self._frames.get(name)
+        if cached is not None:
+            return cached
+        model, data = self.model, self.data
+        fid = self.frame_id(name)
+        J = pin.getFrameJacobian(model, data, fid, _LWA)
+        velocity = pin.getFrameVelocity(model, data, fid, _LWA).vector
+        drift = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
+        kin = FrameKinematics(
+            data.oMf[fid].copy(), np.array(velocity), np.array(J), np.array(drift)
+        )
+        self._frames[name] = kin
+        return kin
+
+    def com(self) -> ComKinematics:
+        """CoM position, velocity, Jacobian and drift at the current tick."""
+        if self._com is None:
+            model, data = self.model, self.data
+            J = np.array(pin.jacobianCenterOfMass(model, data, self.q, False))
+            pin.centerOfMass(model, data, self.q, self.v, self._zero, False)
+            self._com = ComKinematics(
+                np.array(data.com[0]), np.array(data.vcom[0]), J, np.array(data.acom[0])
+            )
+            # centerOfMass re-ran forward kinematics with qdd = 0: frame data stay valid.
+        return self._com

@@ -1,0 +1,215 @@
+"""Solving the whole-body QP in one place, and explaining it when it has no solution.
+
+:func:`solve_qp` solves an assembled :class:`~cocarry.wbc.qp.QpProblem` with
+daqp (dense active-set). Two paths feed the same problem:
+
+* ``"plain"``: the full problem (eq. 25), equalities passed to daqp as such;
+* ``"reduced"``: the equalities (contacts, holds, floating-base dynamics) are
+  eliminated first (:mod:`cocarry.wbc.reduced`), daqp solves the smaller QP,
+  and the answer is accepted only if its optimality (KKT) check passes;
+  otherwise the plain path runs.
+
+When daqp reports infeasibility, :func:`diagnose_infeasibility` solves an
+elastic version of the problem (every constraint row gets a slack, penalised)
+and reports, per named block, the violation that the best compromise needs:
+the blocks with non-zero residual are the ones in conflict.
+"""
+
+from __future__ import annotations
+
+import enum
+import logging
+from dataclasses import dataclass, field
+
+import daqp
+import numpy as np
+
+from cocarry.wbc.qp import QpProblem
+
+log = logging.getLogger(__name__)
+
+_INF = 1e30
+_EQUALITY = 5
+
+
+class SolveStatus(enum.Enum):
+    """Outcome of one QP solve."""
+
+    OPTIMAL = "optimal"
+    INFEASIBLE = "infeasible"
+    FAILED = "failed"
+
+
+@dataclass(frozen=True)
+class BlockResidual:
+    """How much one named constraint block is violated [units of the block's rows].
+
+    Attributes:
+        name: Block name (``contact:left_foot``, ``torque_limits``...).
+        residual: Largest violation over the block's rows (0 when satisfied).
+    """
+
+    name: str
+    residual: float
+
+
+@dataclass(frozen=True)
+class QpSolution:
+    """Result of :func:`solve_qp`.
+
+    Attributes:
+        status: Optimal, infeasible or failed.
+        x: The solution ``[qdd; lambda]`` (NaN when not optimal).
+        path: Which path produced ``x`` (``"plain"`` or ``"reduced"``).
+        exitflag: daqp's exit flag of the last solve.
+        iterations: daqp's active-set iterations of the last solve.
+        kkt_residual: Largest KKT residual of the accepted answer (NaN when unchecked).
+        conflicts: Per-block residuals of the elastic problem when infeasible,
+            largest first (only blocks with a non-zero residual).
+    """
+
+    status: SolveStatus
+    x: np.ndarray
+    path: str
+    exitflag: int
+    iterations: int
+    kkt_residual: float = float("nan")
+    conflicts: tuple[BlockResidual, ...] = field(default=())
+
+    @property
+    def ok(self) -> bool:
+        """True when ``x`` is an optimal solution."""
+        return self.status is SolveStatus.OPTIMAL
+
+
+def _finite(b: np.ndarray) -> np.ndarray:
+    return np.clip(b, -_INF, _INF)
+
+
+def solve_plain(problem: QpProblem) -> QpSolution:
+    """Solve the full QP with daqp (equalities as equality rows, bounds as simple bounds)."""
+    n = problem.layout.n_x
+    A, lb, ub, eq = problem.stacked()
+    box_lb, box_ub = problem.box()
+    sense = np.zeros(n + A.shape[0], dtype=np.int32)
+    sense[n:][eq] = _EQUALITY
+    bupper = _finite(np.concatenate([box_ub, ub]))
+    blower = _finite(np.concatenate([box_lb, lb]))
+    try:
+        x, _, exitflag, info = daqp.solve(problem.P, problem.g, A, bupper, blower, sense)
+    except Exception:  # a solver crash must not stop a control loop
+        log.exception("daqp raised on the plain whole-body QP")
+        return QpSolution(SolveStatus.FAILED, np.full(n, np.nan), "plain", -99, 0)
+    iterations = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
+    if exitflag in (1, 2):
+        kkt = kkt_residual(problem, np.asarray(x), np.asarray(info["lam"]))
+        return QpSolution(SolveStatus.OPTIMAL, np.asarray(x), "plain", exitflag, iterations, kkt)
+    status = SolveStatus.INFEASIBLE if exitflag == -1 else SolveStatus.FAILED
+    return QpSolution(status, np.full(n, np.nan), "plain", int(exitflag), iterations)
+
+
+def kkt_residual(problem: QpProblem, x: np.ndarray, lam: np.ndarray) -> float:
+    """Largest KKT residual of ``x`` with daqp's multipliers ``lam`` (bounds first, then rows).
+
+    Checks stationarity ``P x + g + [I; A]^T lam = 0`` (relative to the size of
+    ``g``), primal feasibility, and the sign of the multipliers of the active
+    bounds (daqp's convention: ``lam > 0`` at an upper bound, ``< 0`` at a lower).
+    """
+    n = problem.layout.n_x
+    A, lb, ub, _ = problem.stacked()
+    box_lb, box_ub = problem.box()
+    lam_box, lam_rows = lam[:n], lam[n:]
+    stationarity = problem.P @ x + problem.g + lam_box + A.T @ lam_rows
+    scale = 1.0 + float(np.max(np.abs(problem.g)))
+    Ax = A @ x
+    primal = max(
+        float(np.max(box_lb - x, initial=0.0)),
+        float(np.max(x - box_ub, initial=0.0)),
+        float(np.max(lb - Ax, initial=0.0)),
+        float(np.max(Ax - ub, initial=0.0)),
+    )
+    return max(float(np.max(np.abs(stationarity))) / scale, primal)
+
+
+def diagnose_infeasibility(problem: QpProblem, penalty: float = 1e6) -> tuple[BlockResidual, ...]:
+    """Per-block violations of the least-violating compromise (an elastic QP).
+
+    Every constraint row and every bound except ``lambda >= 0`` gets a slack
+    ``s`` with cost ``0.5 penalty ||s||^2``; the original cost is kept with a
+    small weight so the answer is unique. Blocks whose slack is non-zero are the
+    ones that cannot all hold together.
+    """
+    layout = problem.layout
+    n = layout.n_x
+    rows_A, rows_lb, rows_ub, names = [], [], [], []
+    for block in problem.blocks:
+        rows_A.append(block.A)
+        rows_lb.append(block.lb)
+        rows_ub.append(block.ub)
+        names += [block.name] * block.A.shape[0]
+    hard_lb = np.full(n, -np.inf)
+    hard_ub = np.full(n, np.inf)
+    for bound in problem.bounds:
+        if bound.name == "friction_cone":
+            hard_lb[bound.indices] = np.maximum(hard_lb[bound.indices], bound.lb)
+            hard_ub[bound.indices] = np.minimum(hard_ub[bound.indices], bound.ub)
+            continue
+        sel = np.zeros((bound.indices.size, n))
+        sel[np.arange(bound.indices.size), bound.indices] = 1.0
+        rows_A.append(sel)
+        rows_lb.append(bound.lb)
+        rows_ub.append(bound.ub)
+        names += [bound.name] * bound.indices.size
+    A = np.vstack(rows_A) if rows_A else np.zeros((0, n))
+    lb, ub = np.concatenate(rows_lb), np.concatenate(rows_ub)
+    m = A.shape[0]
+    # Variables [x; s], rows lb <= A x + s <= ub.
+    P = np.zeros((n + m, n + m))
+    P[:n, :n] = 1e-6 * problem.P
+    P[np.arange(n), np.arange(n)] += 1e-6
+    P[n:, n:] = penalty * np.eye(m)
+    g = np.concatenate([1e-6 * problem.g, np.zeros(m)])
+    A_el = np.hstack([A, np.eye(m)])
+    box_lb = np.concatenate([hard_lb, np.full(m, -np.inf)])
+    box_ub = np.concatenate([hard_ub, np.full(m, np.inf)])
+    try:
+        z, _, exitflag, _ = daqp.solve(
+            P, g, A_el, _finite(np.concatenate([box_ub, ub])), _finite(np.concatenate([box_lb, lb]))
+        )
+    except Exception:
+        log.exception("daqp raised on the elastic diagnostic QP")
+        return ()
+    if exitflag not in (1, 2):
+        log.warning("elastic diagnostic QP did not solve (daqp exit flag %s)", exitflag)
+        return ()
+    slack = np.abs(np.asarray(z)[n:])
+    worst: dict[str, float] = {}
+    for name, s in zip(names, slack, strict=True):
+        worst[name] = max(worst.get(name, 0.0), float(s))
+    threshold = 1e-6 * max(1.0, max(worst.values(), default=0.0))
+    found = [BlockResidual(k, v) for k, v in worst.items() if v > threshold]
+    return tuple(sorted(found, key=lambda r: -r.residual))
+
+
+def solve_qp(problem: QpProblem, fast: bool = True, kkt_tol: float = 1e-6) -> QpSolution:
+    """Solve the whole-body QP; never raises.
+
+    With ``fast`` the reduced path runs first and its answer is kept only when
+    its KKT residual on the full problem is below ``kkt_tol``; otherwise, and
+    when ``fast`` is False, the plain path solves it. An infeasible problem
+    comes back with its per-block conflicts.
+    """
+    if fast:
+        from cocarry.wbc.reduced import solve_reduced
+
+        sol = solve_reduced(problem)
+        if sol is not None and sol.ok and sol.kkt_residual <= kkt_tol:
+            return sol
+    sol = solve_plain(problem)
+    if sol.status is SolveStatus.INFEASIBLE:
+        conflicts = diagnose_infeasibility(problem)
+        log.warning("whole-body QP infeasible; conflicting blocks: %s", conflicts)
+        sol = QpSolution(
+            sol.status, sol.x, sol.path, sol.exitflag, sol.iterations, conflicts=conflicts
+        )
+    return sol

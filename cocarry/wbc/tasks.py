@@ -1,0 +1,222 @@
+"""Reusable objectives of the whole-body QP (paper Sec. V-B and V-C).
+
+Each task is a small object holding its gains, weights and current reference;
+:meth:`Task.cost` turns it into a :class:`~cocarry.wbc.qp.CostTerm` for the tick.
+Operational-space tasks minimise the residual of eq. 29,
+
+    || K (e_des - e) + B (ed_des - ed) + edd_des - (J qdd + Jd qd) ||^2,
+
+which is the set-point objective (30) when ``ed_des = edd_des = 0``. Gains are
+per axis; ``B = 2 sqrt(K)`` (critical damping) unless given.
+"""
+
+from __future__ import annotations
+
+import abc
+from collections.abc import Sequence
+from dataclasses import dataclass, field
+from typing import Literal
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.errors import InvalidValueError, require_choice
+from cocarry.wbc.kinematics import FrameKinematics, KinematicState
+from cocarry.wbc.qp import CostTerm, QpLayout
+
+FrameMode = Literal["pose", "position", "orientation"]
+FRAME_MODES: tuple[FrameMode, ...] = ("pose", "position", "orientation")
+
+
+def _per_axis(name: str, value: float | Sequence[float], n: int) -> np.ndarray:
+    arr = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
+    if not np.all(np.isfinite(arr)) or np.any(arr < 0):
+        raise InvalidValueError(name, value, f"a finite number >= 0 or {n} of them")
+    return arr
+
+
+@dataclass(frozen=True)
+class TaskGains:
+    """Gains and weights of an operational-space or joint task (eq. 29, 30, 33).
+
+    Attributes:
+        stiffness: ``K`` per axis [1/s^2] (one number or one per axis).
+        damping: ``B`` per axis [1/s]; None means ``2 sqrt(K)`` (critically damped).
+        weight: Task weight ``w`` per axis [-] (one number or one per axis).
+    """
+
+    stiffness: float | tuple[float, ...] = 100.0
+    damping: float | tuple[float, ...] | None = None
+    weight: float | tuple[float, ...] = 1.0
+
+    def resolve(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``(K, B, w)`` as arrays of length ``n``."""
+        K = _per_axis("stiffness", self.stiffness, n)
+        B = 2.0 * np.sqrt(K) if self.damping is None else _per_axis("damping", self.damping, n)
+        return K, B, _per_axis("weight", self.weight, n)
+
+
+@dataclass(frozen=True)
+class PoseReference:
+    """Desired trajectory of a frame at one instant (eq. 29); zeros make it a set-point (30).
+
+    Attributes:
+        T_world_target: Desired pose in the world [m, -].
+        velocity: Desired ``[v; omega]`` of the origin, world axes [m/s, rad/s].
+        acceleration: Desired ``[a; alpha]``, world axes [m/s^2, rad/s^2].
+    """
+
+    T_world_target: pin.SE3
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    acceleration: np.ndarray = field(default_factory=lambda: np.zeros(6))
+
+    def as_set_point(self) -> PoseReference:
+        """The same pose with zero velocity and acceleration (eq. 30)."""
+        return PoseReference(self.T_world_target)
+
+
+@dataclass(frozen=True)
+class PointReference:
+    """Desired trajectory of a point (the CoM) at one instant.
+
+    Attributes:
+        position: Desired position in the world [m].
+        velocity: Desired velocity [m/s].
+        acceleration: Desired acceleration [m/s^2].
+    """
+
+    position: np.ndarray
+    velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
+
+    def as_set_point(self) -> PointReference:
+        """The same position with zero velocity and acceleration (eq. 30)."""
+        return PointReference(np.asarray(self.position, dtype=float))
+
+
+class Task(abc.ABC):
+    """A weighted least-squares objective on ``x = [qdd; lambda]``.
+
+    Attributes:
+        name: Unique task name (appears in the problem's cost terms).
+    """
+
+    name: str
+
+    @abc.abstractmethod
+    def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
+        """The task's cost term at the current tick."""
+
+
+def _frame_residual(
+    kin_frame: FrameKinematics, ref: PoseReference, K: np.ndarray, B: np.ndarray
+) -> np.ndarray:
+    """Desired minus drift acceleration of eq. 29 for a pose task, 6 rows [m/s^2, rad/s^2]."""
+    T = kin_frame.T_world_frame
+    err = np.empty(6)
+    err[:3] = ref.T_world_target.translation - T.translation
+    err[3:] = pin.log3(ref.T_world_target.rotation @ T.rotation.T)
+    return K * err + B * (ref.velocity - kin_frame.velocity) + ref.acceleration - kin_frame.drift
+
+
+class FrameTask(Task):
+    """Tracking (29) or set-point (30) task on an operational frame.
+
+    The frame is a cocarry frame (sole, grasp, surface, torso), or a frame
+    rigidly attached to one (``T_frame_point``, e.g. the held object's frame).
+    ``mode`` selects the position rows, the orientation rows or both; the
+    orientation error is ``log3(R_des R^T)`` in world axes [rad].
+    """
+
+    def __init__(
+        self,
+        name: str,
+        frame: str,
+        gains: TaskGains,
+        mode: FrameMode = "pose",
+        T_frame_point: pin.SE3 | None = None,
+    ) -> None:
+        self.name = name
+        self.frame = frame
+        self.mode: FrameMode = require_choice("frame task mode", mode, FRAME_MODES)  # type: ignore[assignment]
+        self.K, self.B, self.w = gains.resolve(6)
+        self.T_frame_point = T_frame_point
+        self.reference: PoseReference | None = None
+        rows = {"pose": range(6), "position": range(3), "orientation": range(3, 6)}[self.mode]
+        self._rows = np.array(list(rows))
+
+    def kinematics(self, kin: KinematicState) -> FrameKinematics:
+        """The task frame's kinematics (offset applied)."""
+        base = kin.frame(self.frame)
+        return base if self.T_frame_point is None else base.offset(self.T_frame_point)
+
+    def set_reference(self, reference: PoseReference) -> None:
+        """Set the desired trajectory sample for the next ticks."""
+        self.reference = reference
+
+    def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
+        frame = self.kinematics(kin)
+        ref = self.reference or PoseReference(frame.T_world_frame)
+        b = _frame_residual(frame, ref, self.K, self.B)
+        r = self._rows
+        return CostTerm(self.name, frame.J[r], b[r], self.w[r])
+
+
+class ComTask(Task):
+    """Tracking (29) or set-point (30) task on the centre of mass."""
+
+    def __init__(self, gains: TaskGains, name: str = "com") -> None:
+        self.name = name
+        self.K, self.B, self.w = gains.resolve(3)
+        self.reference: PointReference | None = None
+
+    def set_reference(self, reference: PointReference) -> None:
+        """Set the desired CoM trajectory sample."""
+        self.reference = reference
+
+    def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
+        com = kin.com()
+        ref = self.reference or PointReference(com.p_world_com)
+        b = (
+            self.K * (ref.position - com.p_world_com)
+            + self.B * (ref.velocity - com.v_world_com)
+            + ref.acceleration
+            - com.drift
+        )
+        return CostTerm(self.name, com.J, b, self.w)
+
+
+class PostureTask(Task):
+    """Posture task (33): joint set-point ``q_des`` with zero velocity and acceleration.
+
+    Acts on the actuated joints only (the floating base is left to the other tasks).
+    """
+
+    def __init__(self, gains: TaskGains, nv: int, q_des: np.ndarray, name: str = "posture") -> None:
+        self.name = name
+        n_joints = nv - 6
+        self.K, self.B, self.w = gains.resolve(n_joints)
+        self.q_des = np.array(q_des, dtype=float)
+        self._A = np.hstack([np.zeros((n_joints, 6)), np.eye(n_joints)])
+
+    def set_reference(self, q_des: np.ndarray) -> None:
+        """Set the desired configuration (full ``q``, base part ignored) [m, -, rad]."""
+        self.q_des = np.array(q_des, dtype=float)
+
+    def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
+        err = pin.difference(kin.model, kin.q, self.q_des)[6:]
+        b = self.K * err - self.B * kin.v[6:]
+        return CostTerm(self.name, self._A, b, self.w)
+
+
+class ForceRegularisationTask(Task):
+    """``||lambda||^2`` (eq. 35), weighted; it also picks one force split among the feet."""
+
+    def __init__(self, weight: float, name: str = "force_regularisation") -> None:
+        self.name = name
+        self.weight = float(weight)
+
+    def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
+        n = layout.n_lambda
+        # eq. 35 has no 1/2: weight 2 w in the 0.5-scaled form.
+        return CostTerm(self.name, np.eye(n), np.zeros(n), np.full(n, 2.0 * self.weight), layout.nv)
