@@ -1,0 +1,1 @@
+"""Estimation from raw sensors: wrist F/T processing, the external wrench at the CoM."""

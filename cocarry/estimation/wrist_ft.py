@@ -1,0 +1,271 @@
+"""Wrist force/torque processing, as on the paper's HRP-4 (Sec. VI-B).
+
+Raw six-axis readings (:class:`cocarry.interface.WristReading`: the wrench the
+arm applies to the hand, sensor frame) go through three stages:
+
+1. **Low-pass filter**: a second-order Butterworth filter per channel at the
+   control rate (configurable cut-off).
+2. **Hand compensation**: the weight of the hand beyond the sensor, calibrated
+   from readings with an empty hand (the paper: "each hand weighs 7 N"), is
+   removed. The static balance of the hand gives the wrench that the *object
+   and partner apply to the robot's hand*:
+   ``f_ext = -(f_s - f_hand)``, ``n_ext = -(n_s - r_hand x f_hand)`` with
+   ``f_hand = -m_hand g`` in the sensor frame.
+3. **Wrench at the CoM** (the input of eq. 3): the external wrenches of all
+   hands, moved to the robot's centre of mass in a world-aligned frame,
+   ``h = [f; n]`` with ``f = sum f_i`` and ``n = sum (n_i + (p_i - c) x f_i)``.
+
+Sign convention of ``h``: the wrench applied *on the robot* by the object and
+the partner. Holding an object makes ``f_z`` negative; a partner ahead of the
+robot (+x) pulling it forward makes ``f_x`` positive.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+from scipy.signal import butter
+
+from cocarry.errors import InvalidValueError
+from cocarry.interface import RobotSensors, WristReading
+from cocarry.robot.description import SIDES, Side
+from cocarry.robot.model import RobotModel
+
+GRAVITY_WORLD_M_S2 = np.array([0.0, 0.0, -9.81])
+
+
+class LowPassFilter:
+    """Second-order Butterworth low-pass filter on a vector signal (direct form II)."""
+
+    def __init__(self, cutoff_hz: float, sample_period_s: float, size: int) -> None:
+        nyquist_hz = 0.5 / sample_period_s
+        if not 0 < cutoff_hz < nyquist_hz:
+            raise InvalidValueError(
+                "cutoff_hz", cutoff_hz, f"in (0, {nyquist_hz:g}) Hz (the Nyquist rate)"
+            )
+        b, a = butter(2, cutoff_hz / nyquist_hz)
+        self._b, self._a = np.asarray(b), np.asarray(a)
+        self._state = np.zeros((2, size))
+        self._primed = False
+
+    def reset(self, value: np.ndarray) -> None:
+        """Start at steady state on ``value`` (no start-up transient)."""
+        # steady state of direct form II: w = x / sum(a)
+        w = np.asarray(value, dtype=float) / self._a.sum()
+        self._state[:] = w
+        self._primed = True
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        """Filter one sample."""
+        if not self._primed:
+            self.reset(x)
+        w = x - self._a[1] * self._state[0] - self._a[2] * self._state[1]
+        y = self._b[0] * w + self._b[1] * self._state[0] + self._b[2] * self._state[1]
+        self._state[1] = self._state[0]
+        self._state[0] = w
+        return y
+
+
+@dataclass(frozen=True)
+class HandLoad:
+    """The hand beyond a wrist sensor, as calibrated.
+
+    Attributes:
+        mass_kg: Mass beyond the sensor [kg].
+        com_sensor_m: Its centre of mass in the sensor frame [m].
+        force_offset_n: Sensor force offset, sensor frame [N].
+        torque_offset_nm: Sensor torque offset, sensor frame [N m].
+    """
+
+    mass_kg: float
+    com_sensor_m: np.ndarray
+    force_offset_n: np.ndarray
+    torque_offset_nm: np.ndarray
+
+    @property
+    def weight_n(self) -> float:
+        """Weight of the hand [N]."""
+        return self.mass_kg * float(np.linalg.norm(GRAVITY_WORLD_M_S2))
+
+
+def _skew(v: np.ndarray) -> np.ndarray:
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def calibrate_hand_load(
+    readings: Sequence[WristReading],
+    R_world_sensor: Sequence[np.ndarray],
+    with_offsets: bool = False,
+) -> HandLoad:
+    """Identify the hand beyond a sensor from static readings with an empty hand.
+
+    Model: ``f_s = -m R^T g + f_0`` and ``n_s = r x f_hand + n_0``. With one
+    orientation the mass and the CoM components across gravity are identified
+    (the component along gravity is set to its minimum-norm value); with
+    several distinct orientations everything is, and offsets may be identified
+    too (``with_offsets``, needs at least three orientations).
+
+    Args:
+        readings: Filtered static readings, empty hand.
+        R_world_sensor: Orientation of the sensor frame for each reading.
+        with_offsets: Also identify constant force/torque offsets.
+    """
+    if len(readings) == 0 or len(readings) != len(R_world_sensor):
+        raise InvalidValueError(
+            "calibration samples", len(readings), "one orientation per reading, at least one"
+        )
+    if with_offsets and len(readings) < 3:
+        raise InvalidValueError(
+            "calibration samples", len(readings), ">= 3 orientations with offsets"
+        )
+    # force rows: f_s = [-R^T g, I] [m; f0]
+    A_f, b_f = [], []
+    for reading, R in zip(readings, R_world_sensor, strict=True):
+        row = [(-R.T @ GRAVITY_WORLD_M_S2)[:, None]]
+        if with_offsets:
+            row.append(np.eye(3))
+        A_f.append(np.hstack(row))
+        b_f.append(reading.force_n)
+    x_f = np.linalg.lstsq(np.vstack(A_f), np.concatenate(b_f), rcond=None)[0]
+    mass = float(x_f[0])
+    f0 = x_f[1:4] if with_offsets else np.zeros(3)
+    # torque rows: n_s = -[f_hand]x r + n0
+    A_n, b_n = [], []
+    for reading, R in zip(readings, R_world_sensor, strict=True):
+        f_hand = -mass * (R.T @ GRAVITY_WORLD_M_S2)
+        row = [-_skew(f_hand)]
+        if with_offsets:
+            row.append(np.eye(3))
+        A_n.append(np.hstack(row))
+        b_n.append(reading.torque_nm)
+    x_n = np.linalg.lstsq(np.vstack(A_n), np.concatenate(b_n), rcond=None)[0]
+    return HandLoad(
+        mass_kg=mass,
+        com_sensor_m=x_n[:3],
+        force_offset_n=f0,
+        torque_offset_nm=x_n[3:6] if with_offsets else np.zeros(3),
+    )
+
+
+def external_wrench_on_hand(
+    reading: WristReading, R_world_sensor: np.ndarray, load: HandLoad
+) -> np.ndarray:
+    """Wrench the object and partner apply to the hand, sensor frame, about the sensor origin.
+
+    Returns ``[f_ext (N), n_ext (N m)]`` (see the module docstring).
+    """
+    f_hand = -load.mass_kg * (R_world_sensor.T @ GRAVITY_WORLD_M_S2)
+    f = -(reading.force_n - load.force_offset_n - f_hand)
+    n = -(reading.torque_nm - load.torque_offset_nm - np.cross(load.com_sensor_m, f_hand))
+    return np.concatenate([f, n])
+
+
+def shift_wrench(
+    wrench_world_at_p: np.ndarray, p_world_from_m: np.ndarray, p_world_to_m: np.ndarray
+) -> np.ndarray:
+    """Move a world-aligned wrench from point ``from`` to point ``to``: ``n_to = n + (p_from - p_to) x f``."""
+    f = wrench_world_at_p[:3]
+    return np.concatenate([f, wrench_world_at_p[3:] + np.cross(p_world_from_m - p_world_to_m, f)])
+
+
+@dataclass(frozen=True)
+class ExternalWrench:
+    """The processed wrist wrenches of one tick.
+
+    Attributes:
+        hands_world: Side -> external wrench on that hand, world-aligned, about the
+            sensor origin [N, N m].
+        p_world_sensor_m: Side -> sensor origin, world frame [m].
+        at_com: ``h = [f; n]`` at the CoM, world-aligned (eq. 3's wrench) [N, N m].
+        p_world_com_m: The CoM the wrench was moved to [m].
+    """
+
+    hands_world: dict[Side, np.ndarray]
+    p_world_sensor_m: dict[Side, np.ndarray]
+    at_com: np.ndarray
+    p_world_com_m: np.ndarray
+
+
+class WristWrenchEstimator:
+    """Filters, compensates and moves the wrist F/T readings to the CoM every tick."""
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        sample_period_s: float,
+        cutoff_hz: float = 10.0,
+        loads: dict[Side, HandLoad] | None = None,
+    ) -> None:
+        """
+        Args:
+            robot: The robot model (sensor frames, CoM).
+            sample_period_s: Control period [s].
+            cutoff_hz: Low-pass cut-off frequency [Hz].
+            loads: Calibrated hands; None until :meth:`calibrate` is called.
+        """
+        self.robot = robot
+        self._data = robot.model.createData()
+        self._filters = {side: LowPassFilter(cutoff_hz, sample_period_s, 6) for side in SIDES}
+        self._sensor_frames = {side: robot.frame_id(f"{side}_wrist_ft") for side in SIDES}
+        self.loads: dict[Side, HandLoad] | None = loads
+
+    def filtered(self, sensors: RobotSensors) -> dict[Side, WristReading]:
+        """Low-pass filtered readings of this tick (updates the filters)."""
+        out = {}
+        for side in SIDES:
+            raw = sensors.wrists[side]
+            y = self._filters[side](np.concatenate([raw.force_n, raw.torque_nm]))
+            out[side] = WristReading(force_n=y[:3], torque_nm=y[3:])
+        return out
+
+    def sensor_rotations(self, q: np.ndarray) -> dict[Side, np.ndarray]:
+        """World orientation of each sensor frame at ``q`` (updates internal kinematics)."""
+        pin.framesForwardKinematics(self.robot.model, self._data, q)
+        return {
+            side: self._data.oMf[fid].rotation.copy() for side, fid in self._sensor_frames.items()
+        }
+
+    def calibrate(
+        self, samples: Sequence[RobotSensors], with_offsets: bool = False
+    ) -> dict[Side, HandLoad]:
+        """Calibrate both hands from static samples with empty hands (filtered first)."""
+        per_side: dict[Side, tuple[list[WristReading], list[np.ndarray]]] = {
+            s: ([], []) for s in SIDES
+        }
+        for sample in samples:
+            readings = self.filtered(sample)
+            rotations = self.sensor_rotations(sample.q)
+            for side in SIDES:
+                per_side[side][0].append(readings[side])
+                per_side[side][1].append(rotations[side])
+        self.loads = {
+            side: calibrate_hand_load(r, R, with_offsets=with_offsets)
+            for side, (r, R) in per_side.items()
+        }
+        return self.loads
+
+    def update(self, sensors: RobotSensors) -> ExternalWrench:
+        """Process one tick of readings into the external wrench at the CoM."""
+        if self.loads is None:
+            raise InvalidValueError(
+                "WristWrenchEstimator.loads", None, "calibrated hand loads (call calibrate)"
+            )
+        readings = self.filtered(sensors)
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, sensors.q)
+        p_com = np.array(pin.centerOfMass(model, data, sensors.q, False))
+        hands, points = {}, {}
+        h = np.zeros(6)
+        for side in SIDES:
+            T = data.oMf[self._sensor_frames[side]]
+            local = external_wrench_on_hand(readings[side], T.rotation, self.loads[side])
+            world = np.concatenate([T.rotation @ local[:3], T.rotation @ local[3:]])
+            hands[side] = world
+            points[side] = T.translation.copy()
+            h += shift_wrench(world, T.translation, p_com)
+        return ExternalWrench(
+            hands_world=hands, p_world_sensor_m=points, at_com=h, p_world_com_m=p_com
+        )

@@ -1,0 +1,189 @@
+"""A simulated human partner holding the far end of the carried object.
+
+The human is part of the environment: its hands may be driven kinematically,
+and what it does to the object is a force at its grip, applied to the object
+body every physics step. The model has two layers:
+
+* **Body admittance** (intention + compliance). The human's body moves in the
+  horizontal plane with velocity ``v_body`` following
+  ``M_h dv_body/dt + B_h (v_body - v_intent(t)) = -f_xy``, where ``v_intent``
+  is its intention (a path of segments of speed, heading and duration; speed 0
+  is a stop) and ``f`` the force it applies to the object (so ``-f`` is the
+  object's reaction on the human). With ``v_intent = 0`` the human follows
+  whatever the object does (the robot leads); with a path it leads, slowed
+  down by the robot's resistance. At steady state ``f_xy = B_h (v_intent - v_body)``.
+* **Hand impedance**. The hand is a point fixed to the body at the grip's
+  initial offset and height; the force on the object is
+  ``f = K_h (p_hand - p_grip) + D_h (v_hand - v_grip) + [0, 0, share m g]``:
+  the human supports its share of the weight and keeps its end level.
+
+Sign convention: ``force_on_object_n`` is the force the human applies to the
+object, world frame [N]; a human ahead of the robot (+x) pulling the robot
+forward applies +x.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from cocarry.errors import InvalidValueError
+
+GRAVITY_M_S2 = 9.81
+
+
+@dataclass(frozen=True)
+class PathSegment:
+    """One piece of a walking intention.
+
+    Attributes:
+        speed_mps: Walking speed [m/s] (0 for a stop).
+        heading_rad: Walking direction in the world frame [rad] (0 = +x).
+        duration_s: Duration of the segment [s].
+    """
+
+    speed_mps: float
+    heading_rad: float
+    duration_s: float
+
+    def __post_init__(self) -> None:
+        if not self.duration_s > 0:
+            raise InvalidValueError("PathSegment.duration_s", self.duration_s, "> 0 [s]")
+        if not self.speed_mps >= 0:
+            raise InvalidValueError("PathSegment.speed_mps", self.speed_mps, ">= 0 [m/s]")
+
+
+def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
+    """Intended horizontal velocity at time ``t_s`` [m/s] (zero after the path ends)."""
+    start = 0.0
+    for seg in path:
+        if start <= t_s < start + seg.duration_s:
+            return seg.speed_mps * np.array([np.cos(seg.heading_rad), np.sin(seg.heading_rad)])
+        start += seg.duration_s
+    return np.zeros(2)
+
+
+@dataclass(frozen=True)
+class HumanParams:
+    """Compliance of the simulated human.
+
+    Attributes:
+        admittance_mass_kg: Virtual mass of the body admittance M_h [kg].
+        admittance_damping_n_s_per_m: Damping of the body admittance B_h [N s/m].
+        hand_stiffness_n_per_m: Hand spring K_h, per world axis [N/m].
+        hand_damping_n_s_per_m: Hand damper D_h, per world axis [N s/m].
+        weight_share: Fraction of the object's weight the human supports [-].
+        max_force_n: Force norm the human never exceeds [N].
+        start_delay_s: Time before the intention starts [s].
+    """
+
+    admittance_mass_kg: float = 10.0
+    admittance_damping_n_s_per_m: float = 100.0
+    hand_stiffness_n_per_m: tuple[float, float, float] = (800.0, 800.0, 800.0)
+    hand_damping_n_s_per_m: tuple[float, float, float] = (60.0, 60.0, 60.0)
+    weight_share: float = 0.5
+    max_force_n: float = 200.0
+    start_delay_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        for name in ("admittance_mass_kg", "admittance_damping_n_s_per_m", "max_force_n"):
+            if not getattr(self, name) > 0:
+                raise InvalidValueError(f"HumanParams.{name}", getattr(self, name), "> 0")
+        if not 0.0 <= self.weight_share <= 1.0:
+            raise InvalidValueError("HumanParams.weight_share", self.weight_share, "in [0, 1]")
+
+
+@dataclass
+class HumanLog:
+    """What the human did, one row per physics step (lists of arrays, appended)."""
+
+    time_s: list[float] = field(default_factory=list)
+    p_world_body_m: list[np.ndarray] = field(default_factory=list)
+    v_world_body_mps: list[np.ndarray] = field(default_factory=list)
+    v_intent_mps: list[np.ndarray] = field(default_factory=list)
+    p_world_hand_m: list[np.ndarray] = field(default_factory=list)
+    force_on_object_n: list[np.ndarray] = field(default_factory=list)
+
+    def arrays(self) -> dict[str, np.ndarray]:
+        """The log as arrays, one row per sample."""
+        return {k: np.array(v) for k, v in self.__dict__.items()}
+
+
+class HumanPartner:
+    """The human's state and its force on the object (see the module docstring)."""
+
+    def __init__(
+        self,
+        params: HumanParams,
+        path: tuple[PathSegment, ...],
+        p_world_grip_m: np.ndarray,
+        heading_rad: float,
+        object_mass_kg: float,
+        body_offset_m: float = 0.35,
+        log_every: int = 5,
+    ) -> None:
+        """Place the human ``body_offset_m`` behind its grip along ``heading_rad``.
+
+        Args:
+            params: Compliance parameters.
+            path: Intention (segments start after ``params.start_delay_s``).
+            p_world_grip_m: Initial grip position on the object, world frame [m].
+            heading_rad: Direction the human faces [rad] (pi when facing the robot
+                at -x from a grip on the +x end).
+            object_mass_kg: Mass of the carried object [kg].
+            body_offset_m: Horizontal distance from the body centre to the hand [m].
+            log_every: Log one sample every this many physics steps.
+        """
+        self.params = params
+        self.path = path
+        self.heading_rad = heading_rad
+        self.object_mass_kg = object_mass_kg
+        facing = np.array([np.cos(heading_rad), np.sin(heading_rad)])
+        self.p_world_body_m = np.asarray(p_world_grip_m[:2], dtype=float) - body_offset_m * facing
+        self.v_world_body_mps = np.zeros(2)
+        self.hand_offset_m = np.append(body_offset_m * facing, 0.0)
+        self.hand_height_m = float(p_world_grip_m[2])
+        self.force_on_object_n = np.zeros(3)
+        self.log = HumanLog()
+        self._log_every = log_every
+        self._steps = 0
+
+    @property
+    def p_world_hand_m(self) -> np.ndarray:
+        """Hand position, world frame [m]."""
+        return np.append(self.p_world_body_m, self.hand_height_m) + self.hand_offset_m
+
+    def intent(self, t_s: float) -> np.ndarray:
+        """Intended horizontal velocity [m/s]."""
+        return path_velocity(self.path, t_s - self.params.start_delay_s)
+
+    def step(
+        self, t_s: float, dt_s: float, p_world_grip_m: np.ndarray, v_world_grip_mps: np.ndarray
+    ) -> np.ndarray:
+        """Advance the human by ``dt_s`` and return its force on the object, world frame [N]."""
+        p = self.params
+        v_hand = np.append(self.v_world_body_mps, 0.0)
+        force = np.asarray(p.hand_stiffness_n_per_m) * (self.p_world_hand_m - p_world_grip_m)
+        force += np.asarray(p.hand_damping_n_s_per_m) * (v_hand - v_world_grip_mps)
+        force[2] += p.weight_share * self.object_mass_kg * GRAVITY_M_S2
+        norm = np.linalg.norm(force)
+        if norm > p.max_force_n:
+            force *= p.max_force_n / norm
+        self.force_on_object_n = force
+        v_intent = self.intent(t_s)
+        accel = (
+            p.admittance_damping_n_s_per_m * (v_intent - self.v_world_body_mps) - force[:2]
+        ) / p.admittance_mass_kg
+        self.v_world_body_mps = self.v_world_body_mps + accel * dt_s
+        self.p_world_body_m = self.p_world_body_m + self.v_world_body_mps * dt_s
+        if self._steps % self._log_every == 0:
+            log = self.log
+            log.time_s.append(t_s)
+            log.p_world_body_m.append(self.p_world_body_m.copy())
+            log.v_world_body_mps.append(self.v_world_body_mps.copy())
+            log.v_intent_mps.append(v_intent)
+            log.p_world_hand_m.append(self.p_world_hand_m)
+            log.force_on_object_n.append(force.copy())
+        self._steps += 1
+        return force

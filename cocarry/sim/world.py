@@ -1,0 +1,522 @@
+"""The MuJoCo world: floor, robot, carried object, simulated human partner.
+
+The world knows no controller. A controller reads :class:`RobotSensors` with
+:meth:`World.read` and sends a :class:`JointCommand` with :meth:`World.send`;
+:meth:`World.step` advances the physics by one control period (several physics
+steps, the human updated at every one of them).
+
+Grasps: :meth:`World.grasp` establishes a hold between a robot link and the
+object when the squeeze has brought them into contact (detected from the
+contact forces between the robot link's geoms and the object's geoms). The
+hold itself is a MuJoCo weld equality constraint, created inactive at build
+time and activated with the relative pose of the moment (so nothing jumps);
+:meth:`World.release` deactivates it. This stands for a firm grasp: the weld
+transmits any wrench, so slipping out of a weak grasp is not modelled.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import dataclass, field
+
+import mujoco
+import numpy as np
+import pinocchio as pin
+
+from cocarry.errors import InvalidValueError, UnknownNameError, require_choice
+from cocarry.interface import FootReading, JointCommand, RobotSensors, WristReading
+from cocarry.robot.description import SIDES, Side
+from cocarry.robot.model import RobotModel, load_robot
+from cocarry.sim import robot_spec as rs
+from cocarry.sim.conventions import StateMap, quat_xyzw_to_wxyz
+from cocarry.sim.human import HumanParams, HumanPartner, PathSegment
+from cocarry.sim.objects import ObjectSpec
+
+log = logging.getLogger(__name__)
+
+OBJECT_BODY = "object"
+CONTACT_FORCE_FOR_GRASP_N = 2.0
+
+
+@dataclass(frozen=True)
+class WorldConfig:
+    """How to build a world.
+
+    Attributes:
+        robot: Robot registry name.
+        actuators: ``"position"`` (servo set-points, the default) or ``"torque"``.
+        timestep_s: Physics time step [s].
+        control_period_s: Control period [s]; a multiple of ``timestep_s``.
+        floor_friction: Sliding friction coefficient between floor and feet [-].
+        object_anchor_damping_n_s_per_m: If set, the object is not free: it
+            slides along world x on a viscous anchor of this damping [N s/m]
+            (used to test the human partner against a known resistance).
+    """
+
+    robot: str = "talos"
+    actuators: rs.ActuatorMode = "position"
+    timestep_s: float = 0.001
+    control_period_s: float = 0.005
+    floor_friction: float = 1.0
+    object_anchor_damping_n_s_per_m: float | None = None
+
+    def __post_init__(self) -> None:
+        require_choice("actuator mode", self.actuators, rs.ACTUATOR_MODES)
+        if not self.timestep_s > 0:
+            raise InvalidValueError("WorldConfig.timestep_s", self.timestep_s, "> 0 [s]")
+        ratio = self.control_period_s / self.timestep_s
+        if ratio < 1 or abs(ratio - round(ratio)) > 1e-9:
+            raise InvalidValueError(
+                "WorldConfig.control_period_s",
+                self.control_period_s,
+                f"a positive multiple of timestep_s = {self.timestep_s} s",
+            )
+
+    @property
+    def substeps(self) -> int:
+        """Physics steps per control period."""
+        return round(self.control_period_s / self.timestep_s)
+
+
+@dataclass(frozen=True)
+class HumanSetup:
+    """The human partner of a world.
+
+    Attributes:
+        params: Compliance.
+        path: Intention.
+        handle: Object handle the human holds.
+    """
+
+    params: HumanParams = field(default_factory=HumanParams)
+    path: tuple[PathSegment, ...] = ()
+    handle: str = "human"
+
+
+@dataclass(frozen=True)
+class GraspPoint:
+    """A place where the robot may hold the object.
+
+    Attributes:
+        name: Robot operational frame name (``left_grasp``, ``chest``...).
+        link: MuJoCo body of the robot that holds (its geoms detect the contact).
+    """
+
+    name: str
+    link: str
+
+
+class World:
+    """A compiled MuJoCo world with one robot, optionally an object and a human."""
+
+    def __init__(
+        self,
+        config: WorldConfig,
+        obj: ObjectSpec | None = None,
+        T_world_object: pin.SE3 | None = None,
+        human: HumanSetup | None = None,
+        q_initial: np.ndarray | None = None,
+    ) -> None:
+        """Build and compile the world, robot at ``q_initial`` (default: reference posture).
+
+        Args:
+            config: World configuration.
+            obj: The carried object, or None.
+            T_world_object: Initial object pose (required with ``obj``).
+            human: The human partner (requires ``obj``), or None.
+            q_initial: Initial robot configuration (Pinocchio convention).
+        """
+        if human is not None and obj is None:
+            raise InvalidValueError("World human", human, "a world with an object to hold")
+        if obj is not None and T_world_object is None:
+            raise InvalidValueError("World T_world_object", None, "an initial pose for the object")
+        self.config = config
+        self.robot: RobotModel = load_robot(config.robot)
+        self.object_spec = obj
+        spec, self.elements = rs.robot_spec(self.robot, config.actuators)
+        self._add_environment(spec)
+        self._weld_names: dict[str, str] = {}
+        if obj is not None and T_world_object is not None:
+            self._add_object(spec, obj, T_world_object)
+        if human is not None:
+            self._add_human_avatar(spec)
+        self.model: mujoco.MjModel = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self.state_map = StateMap.build(self.robot, self.model, self.elements.free_joint)
+        self._resolve_ids()
+        q0 = self.robot.q_reference if q_initial is None else np.asarray(q_initial)
+        self.state_map.write_q(q0, self.data.qpos)
+        if (
+            obj is not None
+            and T_world_object is not None
+            and config.object_anchor_damping_n_s_per_m is None
+        ):
+            adr = self.model.jnt_qposadr[self.model.body_jntadr[self._object_body]]
+            self.data.qpos[adr : adr + 3] = T_world_object.translation
+            self.data.qpos[adr + 3 : adr + 7] = quat_xyzw_to_wxyz(
+                pin.Quaternion(T_world_object.rotation).coeffs()
+            )
+        mujoco.mj_forward(self.model, self.data)
+        self._gain_kp = np.array(
+            [self.robot.description.gains_for(j).kp for j in self.robot.joint_names]
+        )
+        self.send(JointCommand(q_set_rad=q0[7:].copy()))
+        self.human: HumanPartner | None = None
+        if human is not None and obj is not None:
+            p_grip = self.site_position(f"handle_{human.handle}")
+            base = self.data.xpos[self.model.body(self.elements.base_body).id]
+            to_robot = base[:2] - p_grip[:2]
+            self.human = HumanPartner(
+                human.params,
+                human.path,
+                p_grip,
+                heading_rad=float(np.arctan2(to_robot[1], to_robot[0])),
+                object_mass_kg=obj.mass_kg,
+            )
+            self._human_site = self._site_id(f"handle_{human.handle}")
+            self._update_avatar()
+
+    # ------------------------------------------------------------ building
+    def _add_environment(self, spec: mujoco.MjSpec) -> None:
+        spec.option.timestep = self.config.timestep_s
+        spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+        spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        spec.visual.global_.offwidth = 1280
+        spec.visual.global_.offheight = 720
+        floor = spec.worldbody.add_geom(
+            name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1]
+        )
+        floor.contype = rs.FLOOR_BIT
+        floor.conaffinity = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
+        floor.friction = np.array([self.config.floor_friction, 0.005, 0.0001])
+        floor.rgba = np.array([0.82, 0.84, 0.86, 1.0])
+        light = spec.worldbody.add_light(name="sun", pos=[0, 0, 4], dir=[0, 0.2, -1])
+        light.castshadow = False
+
+    def _add_object(self, spec: mujoco.MjSpec, obj: ObjectSpec, T_world_object: pin.SE3) -> None:
+        body = spec.worldbody.add_body(name=OBJECT_BODY)
+        anchor = self.config.object_anchor_damping_n_s_per_m
+        if anchor is None:
+            body.add_freejoint(name="object_root")
+        else:
+            body.pos = T_world_object.translation.copy()
+            body.quat = quat_xyzw_to_wxyz(pin.Quaternion(T_world_object.rotation).coeffs())
+            slide = body.add_joint(
+                name="object_anchor", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0]
+            )
+            slide.damping = anchor
+        body.explicitinertial = True
+        body.mass = obj.mass_kg
+        body.ipos = obj.com_m()
+        inertia = obj.inertia_kg_m2()
+        body.fullinertia = np.array(
+            [
+                inertia[0, 0],
+                inertia[1, 1],
+                inertia[2, 2],
+                inertia[0, 1],
+                inertia[0, 2],
+                inertia[1, 2],
+            ]
+        )
+        for i, part in enumerate(obj.parts):
+            geom = body.add_geom(name=f"object_part{i}")
+            geom.pos = np.array(part.xyz_m)
+            if part.shape == "box":
+                geom.type = mujoco.mjtGeom.mjGEOM_BOX
+                geom.size = np.array(part.size_m) / 2
+            else:
+                geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
+                geom.size = np.array([part.size_m[0], part.size_m[2] / 2, 0.0])
+                if part.axis != "z":
+                    geom.quat = (
+                        np.array([1.0, 0.0, 1.0, 0.0]) / np.sqrt(2)
+                        if part.axis == "x"
+                        else (np.array([1.0, -1.0, 0.0, 0.0]) / np.sqrt(2))
+                    )
+            geom.contype = rs.OBJECT_BIT
+            geom.conaffinity = rs.FLOOR_BIT | rs.FEET_BIT | rs.BODY_BIT
+            geom.rgba = np.array(obj.rgba)
+            geom.mass = 0.0
+            geom.density = 0.0
+        for handle, xyz in obj.handles.items():
+            site = body.add_site(name=f"handle_{handle}", pos=np.array(xyz), size=[0.012, 0, 0])
+            site.rgba = np.array([0.9, 0.2, 0.2, 0.6])
+        for grasp in self.grasp_points():
+            weld = spec.add_equality(
+                name=f"hold_{grasp.name}",
+                type=mujoco.mjtEq.mjEQ_WELD,
+                objtype=mujoco.mjtObj.mjOBJ_BODY,
+                name1=grasp.link,
+                name2=OBJECT_BODY,
+            )
+            weld.active = False
+            weld.solref = np.array([0.005, 1.0])
+            self._weld_names[grasp.name] = weld.name
+
+    def _add_human_avatar(self, spec: mujoco.MjSpec) -> None:
+        body = spec.worldbody.add_body(name="human", mocap=True)
+        parts = [
+            (
+                "torso",
+                mujoco.mjtGeom.mjGEOM_CAPSULE,
+                [0.15, 0.25, 0],
+                [0, 0, 1.15],
+                [0.2, 0.4, 0.7, 1],
+            ),
+            ("head", mujoco.mjtGeom.mjGEOM_SPHERE, [0.11, 0, 0], [0, 0, 1.62], [0.9, 0.75, 0.6, 1]),
+            (
+                "legs",
+                mujoco.mjtGeom.mjGEOM_CAPSULE,
+                [0.12, 0.4, 0],
+                [0, 0, 0.5],
+                [0.25, 0.25, 0.3, 1],
+            ),
+        ]
+        for name, kind, size, pos, rgba in parts:
+            geom = body.add_geom(name=f"human_{name}", type=kind, size=size, pos=pos, rgba=rgba)
+            geom.contype = 0
+            geom.conaffinity = 0
+        hand = spec.worldbody.add_body(name="human_hand", mocap=True)
+        geom = hand.add_geom(
+            name="human_hand",
+            type=mujoco.mjtGeom.mjGEOM_SPHERE,
+            size=[0.04, 0, 0],
+            rgba=[0.9, 0.75, 0.6, 1],
+        )
+        geom.contype = 0
+        geom.conaffinity = 0
+
+    def _resolve_ids(self) -> None:
+        m = self.model
+        self._sensor_adr = {
+            side: (
+                m.sensor_adr[m.sensor(self.elements.ft_force_sensors[side]).id],
+                m.sensor_adr[m.sensor(self.elements.ft_torque_sensors[side]).id],
+            )
+            for side in SIDES
+        }
+        self._foot_geom = {side: m.geom(self.elements.foot_geoms[side]).id for side in SIDES}
+        self._foot_body = {side: m.geom_bodyid[self._foot_geom[side]] for side in SIDES}
+        self._object_body = m.body(OBJECT_BODY).id if self.object_spec is not None else -1
+        self._weld_ids = {name: m.equality(eq).id for name, eq in self._weld_names.items()}
+        self._robot_bodies = set(range(1, m.nbody)) - {self._object_body}
+        if self.object_spec is not None:
+            self._robot_bodies -= {b for b in range(m.nbody) if m.body_mocapid[b] >= 0}
+        self._qvel_kp = self.state_map.qvel_joints
+
+    def _site_id(self, name: str) -> int:
+        sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
+        if sid < 0:
+            valid = [self.model.site(i).name for i in range(self.model.nsite)]
+            raise UnknownNameError("site", name, valid)
+        return int(sid)
+
+    # ------------------------------------------------------------- queries
+    def grasp_points(self) -> list[GraspPoint]:
+        """Every robot frame that may hold the object, with the MuJoCo body that holds."""
+        points = [GraspPoint(f"{side}_grasp", self.elements.hand_bodies[side]) for side in SIDES]
+        for surface in self.robot.description.surfaces:
+            points.append(GraspPoint(surface, rs.joint_link(self.robot, surface)[0]))
+        return points
+
+    def site_position(self, name: str) -> np.ndarray:
+        """World position of a site [m]."""
+        return self.data.site_xpos[self._site_id(name)].copy()
+
+    def site_velocity(self, name: str) -> np.ndarray:
+        """World linear velocity of a site [m/s]."""
+        return self._site_velocity(self._site_id(name))
+
+    def _site_velocity(self, sid: int) -> np.ndarray:
+        res = np.zeros(6)
+        mujoco.mj_objectVelocity(self.model, self.data, mujoco.mjtObj.mjOBJ_SITE, sid, res, 0)
+        return res[3:]
+
+    @property
+    def time_s(self) -> float:
+        """Simulation time [s]."""
+        return float(self.data.time)
+
+    def object_pose(self) -> pin.SE3:
+        """World pose of the object frame."""
+        b = self._object_body
+        return pin.SE3(self.data.xmat[b].reshape(3, 3).copy(), self.data.xpos[b].copy())
+
+    def contact_force_with_object(self, link: str) -> float:
+        """Sum of normal contact forces between a robot body's geoms and the object [N]."""
+        if self._object_body < 0:
+            return 0.0
+        body = self.model.body(link).id
+        total = 0.0
+        wrench = np.zeros(6)
+        for i in range(self.data.ncon):
+            c = self.data.contact[i]
+            b1, b2 = self.model.geom_bodyid[c.geom1], self.model.geom_bodyid[c.geom2]
+            if {b1, b2} == {body, self._object_body}:
+                mujoco.mj_contactForce(self.model, self.data, i, wrench)
+                total += abs(wrench[0])
+        return total
+
+    def is_held(self, grasp: str) -> bool:
+        """Whether the hold of ``grasp`` (a grasp point name) is active."""
+        return bool(self.data.eq_active[self._weld(grasp)])
+
+    def robot_floor_contacts(self) -> list[str]:
+        """Names of robot bodies other than the feet touching the floor (a fall)."""
+        floor = self.model.geom("floor").id
+        feet = set(self._foot_geom.values())
+        touching = []
+        for i in range(self.data.ncon):
+            c = self.data.contact[i]
+            if floor in (c.geom1, c.geom2):
+                other = c.geom2 if c.geom1 == floor else c.geom1
+                if other not in feet and self.model.geom_bodyid[other] in self._robot_bodies:
+                    touching.append(self.model.body(self.model.geom_bodyid[other]).name)
+        return touching
+
+    # ------------------------------------------------------- the interface
+    def read(self) -> RobotSensors:
+        """One sensor sample: state, wrist F/T, foot ground reactions."""
+        d = self.data
+        q = self.state_map.q_from_mujoco(d.qpos)
+        v = self.state_map.v_from_mujoco(d.qpos, d.qvel)
+        wrists = {}
+        for side in SIDES:
+            fa, ta = self._sensor_adr[side]
+            wrists[side] = WristReading(
+                force_n=d.sensordata[fa : fa + 3].copy(), torque_nm=d.sensordata[ta : ta + 3].copy()
+            )
+        return RobotSensors(
+            time_s=float(d.time), q=q, v=v, wrists=wrists, feet=self._foot_readings()
+        )
+
+    def _foot_readings(self) -> dict[Side, FootReading]:
+        floor = self.model.geom("floor").id
+        force = {side: np.zeros(3) for side in SIDES}
+        moment_xy = {side: np.zeros(2) for side in SIDES}
+        wrench = np.zeros(6)
+        geom_side = {g: side for side, g in self._foot_geom.items()}
+        for i in range(self.data.ncon):
+            c = self.data.contact[i]
+            if floor not in (c.geom1, c.geom2):
+                continue
+            other = c.geom2 if c.geom1 == floor else c.geom1
+            side = geom_side.get(other)
+            if side is None:
+                continue
+            mujoco.mj_contactForce(self.model, self.data, i, wrench)
+            frame = c.frame.reshape(3, 3)
+            f_world = frame.T @ wrench[:3]
+            if (
+                c.geom1 != floor
+            ):  # force on geom2 from geom1: flip to get the floor's push on the foot
+                f_world = -f_world
+            force[side] += f_world
+            moment_xy[side] += f_world[2] * c.pos[:2]
+        readings = {}
+        for side in SIDES:
+            fz = force[side][2]
+            cop = np.append(moment_xy[side] / fz, 0.0) if fz > 1.0 else np.full(3, np.nan)
+            readings[side] = FootReading(force_world_n=force[side], cop_world_m=cop)
+        return readings
+
+    def send(self, command: JointCommand) -> None:
+        """Apply joint set-points (position mode) or torques (torque mode)."""
+        acts = self.state_map.actuators
+        if self.config.actuators == "position":
+            kv = np.array([self.robot.description.gains_for(j).kd for j in self.robot.joint_names])
+            ctrl = (
+                command.q_set_rad + (kv * command.v_set_rad_s + command.tau_ff_nm) / self._gain_kp
+            )
+        else:
+            ctrl = command.tau_ff_nm
+        self.data.ctrl[acts] = ctrl
+
+    def step(self) -> None:
+        """Advance one control period (the human and its force updated every physics step)."""
+        dt = self.config.timestep_s
+        for _ in range(self.config.substeps):
+            if self.human is not None:
+                self._apply_human_force(self.human, dt)
+            mujoco.mj_step(self.model, self.data)
+        if self.human is not None:
+            self._update_avatar()
+
+    # -------------------------------------------------------------- grasps
+    def _weld(self, grasp: str) -> int:
+        if grasp not in self._weld_ids:
+            raise UnknownNameError("grasp point", grasp, self._weld_ids)
+        return self._weld_ids[grasp]
+
+    def grasp(self, grasp: str, require_contact: bool = True) -> bool:
+        """Establish the hold of a grasp point on the object.
+
+        With ``require_contact`` the hold is made only if the holding link
+        touches the object with at least ``CONTACT_FORCE_FOR_GRASP_N``; returns
+        whether the hold is active afterwards.
+        """
+        eq = self._weld(grasp)
+        link = next(p.link for p in self.grasp_points() if p.name == grasp)
+        if require_contact and self.contact_force_with_object(link) < CONTACT_FORCE_FOR_GRASP_N:
+            return False
+        m, d = self.model, self.data
+        b1, b2 = m.eq_obj1id[eq], m.eq_obj2id[eq]
+        T1 = pin.SE3(d.xmat[b1].reshape(3, 3), d.xpos[b1])
+        T2 = pin.SE3(d.xmat[b2].reshape(3, 3), d.xpos[b2])
+        T12 = T1.actInv(T2)
+        # weld data: anchor (3), relative pose of body 2 in body 1 (pos 3, quat wxyz 4), torque scale
+        m.eq_data[eq, 0:3] = 0.0
+        m.eq_data[eq, 3:6] = T12.translation
+        m.eq_data[eq, 6:10] = quat_xyzw_to_wxyz(pin.Quaternion(T12.rotation).coeffs())
+        m.eq_data[eq, 10] = 1.0
+        d.eq_active[eq] = 1
+        self._update_object_collisions()
+        log.info("t=%.3f s: hold of %s established", d.time, grasp)
+        return True
+
+    def release(self, grasp: str) -> None:
+        """Deactivate the hold of a grasp point."""
+        self.data.eq_active[self._weld(grasp)] = 0
+        self._update_object_collisions()
+        log.info("t=%.3f s: hold of %s released", self.data.time, grasp)
+
+    def _update_object_collisions(self) -> None:
+        """Robot-object contacts are off while any hold is active (the welds hold the
+        object, and geoms that interpenetrate at the grasp would fight them), on otherwise."""
+        m = self.model
+        held = bool(np.any(self.data.eq_active))
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] == self._object_body:
+                mask = rs.BODY_BIT | rs.FEET_BIT
+            elif m.geom_bodyid[g] in self._robot_bodies:
+                mask = rs.OBJECT_BIT
+            else:
+                continue
+            if m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0:
+                continue
+            if held:
+                m.geom_conaffinity[g] &= ~mask
+            else:
+                m.geom_conaffinity[g] |= mask
+
+    # --------------------------------------------------------------- human
+    def _apply_human_force(self, human: HumanPartner, dt: float) -> None:
+        sid = self._human_site
+        p_grip = self.data.site_xpos[sid]
+        force = human.step(float(self.data.time), dt, p_grip, self._site_velocity(sid))
+        b = self._object_body
+        torque = np.cross(p_grip - self.data.xipos[b], force)
+        self.data.xfrc_applied[b, :3] = force
+        self.data.xfrc_applied[b, 3:] = torque
+
+    def _update_avatar(self) -> None:
+        if self.human is None:
+            return
+        m = self.model
+        body = m.body("human").mocapid[0]
+        hand = m.body("human_hand").mocapid[0]
+        self.data.mocap_pos[body] = np.append(self.human.p_world_body_m, 0.0)
+        yaw = self.human.heading_rad
+        self.data.mocap_quat[body] = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
+        self.data.mocap_pos[hand] = self.human.p_world_hand_m
