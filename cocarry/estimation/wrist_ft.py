@@ -166,7 +166,7 @@ def external_wrench_on_hand(
 def shift_wrench(
     wrench_world_at_p: np.ndarray, p_world_from_m: np.ndarray, p_world_to_m: np.ndarray
 ) -> np.ndarray:
-    """Move a world-aligned wrench from point ``from`` to point ``to``: ``n_to = n + (p_from - p_to) x f``."""
+    """Move a world-aligned wrench between points: ``n_to = n + (p_from - p_to) x f``."""
     f = wrench_world_at_p[:3]
     return np.concatenate([f, wrench_world_at_p[3:] + np.cross(p_world_from_m - p_world_to_m, f)])
 

@@ -105,7 +105,7 @@ class StateMap:
         qpos[self.qpos_joints] = q[7:]
 
     def write_v(self, q: np.ndarray, v: np.ndarray, qvel: np.ndarray) -> None:
-        """Write a Pinocchio velocity into MuJoCo ``qvel`` (in place); ``q`` gives the base rotation."""
+        """Write a Pinocchio velocity into MuJoCo ``qvel`` in place (``q`` gives base rotation)."""
         d = self.qvel_base
         R_world_base = rotation_from_wxyz(quat_xyzw_to_wxyz(q[3:7]))
         qvel[d : d + 3] = R_world_base @ v[:3]

@@ -130,7 +130,7 @@ class ObjectSpec:
 
 
 def box() -> ObjectSpec:
-    """The paper's 15 N carton box, held by the robot's hands on its sides, the human at the far end."""
+    """The paper's 15 N carton box: robot hands on its sides, the human at the far end."""
     length, width, height = 0.60, 0.34, 0.22
     return ObjectSpec(
         name="box",

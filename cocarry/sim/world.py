@@ -465,7 +465,7 @@ class World:
         T1 = pin.SE3(d.xmat[b1].reshape(3, 3), d.xpos[b1])
         T2 = pin.SE3(d.xmat[b2].reshape(3, 3), d.xpos[b2])
         T12 = T1.actInv(T2)
-        # weld data: anchor (3), relative pose of body 2 in body 1 (pos 3, quat wxyz 4), torque scale
+        # weld data: anchor (3), pose of body 2 in body 1 (pos 3, quat wxyz 4), torque scale
         m.eq_data[eq, 0:3] = 0.0
         m.eq_data[eq, 3:6] = T12.translation
         m.eq_data[eq, 6:10] = quat_xyzw_to_wxyz(pin.Quaternion(T12.rotation).coeffs())
