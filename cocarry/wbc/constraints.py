@@ -16,7 +16,7 @@ import numpy as np
 import pinocchio as pin
 
 from cocarry.wbc.contacts import SurfaceContact
-from cocarry.wbc.kinematics import KinematicState, skew
+from cocarry.wbc.kinematics import KinematicState, cross, skew
 from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
 
 
@@ -140,9 +140,9 @@ class HoldConstraint(Constraint):
         J = b.J - a.J
         J[:3] += skew(r) @ a.J[3:]
         v_rel = b.velocity - a.velocity
-        v_rel[:3] -= np.cross(omega_a, r)
+        v_rel[:3] -= cross(omega_a, r)
         drift = b.drift - a.drift
-        drift[:3] += np.cross(r, a.drift[3:]) - np.cross(omega_a, b.velocity[:3] - a.velocity[:3])
+        drift[:3] += cross(r, a.drift[3:]) - cross(omega_a, b.velocity[:3] - a.velocity[:3])
         rhs = -self.K * self.relative_error(kin) - self.B * v_rel - drift
         return [ConstraintBlock(self.name, _pad(J, tick.layout), rhs, rhs, equality=True)]
 

@@ -12,6 +12,7 @@ generator weights to the wrench at the frame origin (world axes).
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -79,21 +80,36 @@ class SurfaceContact:
 
     def point_force_matrix(self, R_world_frame: np.ndarray) -> np.ndarray:
         """``K_fc`` of eq. 24 for this contact (12 x 4m): corner forces, world axes [N per unit]."""
-        gens_world = R_world_frame @ self.generators_local()
-        m = self.friction.n_generators
-        K = np.zeros((12, 4 * m))
-        for i in range(4):
-            K[3 * i : 3 * i + 3, m * i : m * (i + 1)] = gens_world
-        return K
+        return np.kron(np.eye(4), R_world_frame) @ self._local_point_forces
 
     def wrench_matrix(self, R_world_frame: np.ndarray) -> np.ndarray:
-        """``G`` (6 x 4m): wrench ``[f; n]`` at the frame origin, world axes, per unit weight."""
-        gens_world = R_world_frame @ self.generators_local()
-        corners_world = self.corners_local() @ R_world_frame.T
+        """``G`` (6 x 4m): wrench ``[f; n]`` at the frame origin, world axes, per unit weight.
+
+        ``G = diag(R, R) G_local``: force and moment about the origin of each
+        corner's generators, computed once in the contact frame.
+        """
+        G_local = self._local_wrenches
+        G = np.empty_like(G_local)
+        G[:3] = R_world_frame @ G_local[:3]
+        G[3:] = R_world_frame @ G_local[3:]
+        return G
+
+    @functools.cached_property
+    def _local_point_forces(self) -> np.ndarray:
         m = self.friction.n_generators
-        G = np.zeros((6, 4 * m))
+        K = np.zeros((12, 4 * m))
+        gens = self.generators_local()
         for i in range(4):
+            K[3 * i : 3 * i + 3, m * i : m * (i + 1)] = gens
+        return K
+
+    @functools.cached_property
+    def _local_wrenches(self) -> np.ndarray:
+        m = self.friction.n_generators
+        gens = self.generators_local()
+        G = np.zeros((6, 4 * m))
+        for i, corner in enumerate(self.corners_local()):
             cols = slice(m * i, m * (i + 1))
-            G[:3, cols] = gens_world
-            G[3:, cols] = np.cross(corners_world[i], gens_world.T).T
+            G[:3, cols] = gens
+            G[3:, cols] = np.cross(corner, gens.T).T
         return G

@@ -95,6 +95,8 @@ class WbcParams:
             (position-controlled joints, notes/walking-facts.md).
         fallback_damping_1_s: Velocity damping of the fallback command [1/s].
         fast: Use the reduced (equality-eliminated) QP path, checked by KKT.
+        torque_limits: ``(joint, limit)`` pairs overriding the model's effort
+            limits [N m] (e.g. a derated actuator).
     """
 
     dt_s: float = 0.005
@@ -111,6 +113,7 @@ class WbcParams:
     sag_feedforward: bool = True
     fallback_damping_1_s: float = 20.0
     fast: bool = True
+    torque_limits: tuple[tuple[str, float], ...] = ()
 
     def __post_init__(self) -> None:
         require_positive("dt_s", self.dt_s)
@@ -137,6 +140,8 @@ class WbcTargets:
         posture: Desired configuration (full q; base ignored) [rad].
         wrenches: Frame name -> measured wrench applied *to the robot* by the
             object and partner, world axes at the frame origin ``[f; n]`` [N, N m].
+        hold_references: ``(frame_a, frame_b)`` -> pose of ``b`` in ``a`` that a
+            hold keeps, read when the hold starts (default: as found then).
     """
 
     com: PointReference | None = None
@@ -146,6 +151,7 @@ class WbcTargets:
     object_in_grasp: pin.SE3 | None = None
     posture: np.ndarray | None = None
     wrenches: Mapping[str, np.ndarray] = field(default_factory=dict)
+    hold_references: Mapping[tuple[str, str], pin.SE3] = field(default_factory=dict)
 
 
 @dataclass(frozen=True)
@@ -171,6 +177,8 @@ class WbcResult:
         fallback: True when the command is the safe fallback, not a QP answer.
         qdd: Generalised accelerations [m/s^2, rad/s^2] (nv).
         tau: Actuated joint torques of eq. 38 [N m] (nv - 6).
+        tau_floating_base: The six floating-base rows of eq. 38, zero up to the
+            solver's tolerance [N, N m].
         contact_wrenches: Contact name -> wrench on the robot at the contact
             frame origin, world axes ``[f; n]`` [N, N m].
         q_command: Integrated configuration (34) [m, -, rad].
@@ -187,6 +195,7 @@ class WbcResult:
     fallback: bool
     qdd: np.ndarray
     tau: np.ndarray
+    tau_floating_base: np.ndarray
     contact_wrenches: dict[str, np.ndarray]
     q_command: np.ndarray
     v_command: np.ndarray
@@ -235,8 +244,11 @@ class WholeBodyController:
         self._object_task: FrameTask | None = None
         self._holds: dict[tuple[str, str], HoldConstraint] = {}
         self._active_holds: tuple[str, ...] = ()
+        tau_max = model.effortLimit[6:].copy()
+        for joint, limit in params.torque_limits:
+            tau_max[robot.idx_v(joint) - 6] = require_positive(f"torque limit of {joint}", limit)
         self._base_constraints: list[Constraint] = [
-            DynamicsConstraint(model.effortLimit[6:]),
+            DynamicsConstraint(tau_max),
             JointVelocityLimit(model.velocityLimit[6:]),
             JointPositionLimit(model.lowerPositionLimit[7:], model.upperPositionLimit[7:]),
             FrictionConeConstraint(),
@@ -273,7 +285,7 @@ class WholeBodyController:
         """Record the grasp's relative poses and attach the object frame (start of a hold)."""
         for pair in itertools.pairwise(frames):
             hold = self._holds.setdefault(pair, HoldConstraint(*pair, self.params.hold_stiffness))
-            hold.T_a_b_ref = None
+            hold.T_a_b_ref = targets.hold_references.get(pair)
         T_first = self.kin.frame(frames[0]).T_world_frame
         T_in_grasp = targets.object_in_grasp
         if T_in_grasp is None:
@@ -386,6 +398,7 @@ class WholeBodyController:
             fallback=False,
             qdd=qdd,
             tau=tau_full[6:],
+            tau_floating_base=tau_full[:6],
             contact_wrenches=wrenches,
             q_command=q_next,
             v_command=v_next,
@@ -425,6 +438,7 @@ class WholeBodyController:
             fallback=True,
             qdd=qdd,
             tau=tau,
+            tau_floating_base=np.zeros(6),
             contact_wrenches={},
             q_command=q_next,
             v_command=v_next,

@@ -25,6 +25,13 @@ from cocarry.robot import RobotModel
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
+def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Cross product of two 3-vectors (``np.cross`` is slow on small arrays)."""
+    return np.array(
+        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
+    )
+
+
 def skew(p: np.ndarray) -> np.ndarray:
     """Cross-product matrix: ``skew(p) @ u == np.cross(p, u)``."""
     return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
@@ -55,9 +62,9 @@ class FrameKinematics:
         J = self.J.copy()
         J[:3] -= skew(r_world) @ self.J[3:]
         velocity = self.velocity.copy()
-        velocity[:3] += np.cross(omega, r_world)
+        velocity[:3] += cross(omega, r_world)
         drift = self.drift.copy()
-        drift[:3] += np.cross(self.drift[3:], r_world) + np.cross(omega, np.cross(omega, r_world))
+        drift[:3] += cross(self.drift[3:], r_world) + cross(omega, cross(omega, r_world))
         return FrameKinematics(self.T_world_frame * T_frame_point, velocity, J, drift)
 
 
@@ -121,8 +128,9 @@ class KinematicState:
         pin.crba(model, data, self.q)
         M = data.M
         self.H = np.triu(M) + np.triu(M, 1).T
-        # rnea with qdd = 0: the nonlinear effects, and data.a holds the drift accelerations.
-        self.nle = np.array(pin.rnea(model, data, self.q, self.v, self._zero))
+        self.nle = np.array(pin.nonLinearEffects(model, data, self.q, self.v))
+        # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28.
+        pin.forwardKinematics(model, data, self.q, self.v, self._zero)
         pin.updateFramePlacements(model, data)
         self._frames.clear()
         self._com = None

@@ -1,0 +1,12 @@
+"""Fixtures of the whole-body controller tests (the Talos model is loaded once per session)."""
+
+from __future__ import annotations
+
+import pytest
+
+from cocarry.robot import RobotModel, load_robot
+
+
+@pytest.fixture(scope="session")
+def talos() -> RobotModel:
+    return load_robot("talos")
