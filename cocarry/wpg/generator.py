@@ -1,0 +1,422 @@
+"""The online walking pattern generator: one call per control period.
+
+:class:`WalkingPatternGenerator` owns the MPC's own CoM state (never reset from a
+measured CoM, walking-facts), the walking state machine, the wrench predictor and
+the swing foot. Each :meth:`~WalkingPatternGenerator.update` takes the measured
+wrench at the CoM, re-solves the MPC over the preview, advances one control
+period and returns a :class:`WalkingReference` for the whole-body controller.
+
+It never raises once constructed: a failed QP or an unusable wrench gives a
+flagged reference (``qp.fallback``) built from the previous plan, and a log
+record saying why.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+from collections.abc import Mapping
+from dataclasses import dataclass
+from types import MappingProxyType
+
+import numpy as np
+
+from cocarry.errors import InvalidValueError
+from cocarry.robot.description import SIDES, Side, other_side
+from cocarry.wpg.model import FloatArray, integrate, zmp_from_wrench, zmp_offset_m
+from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
+from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
+from cocarry.wpg.predictors import WrenchPredictor, make_predictor
+from cocarry.wpg.roles import LeaderPath, Role
+from cocarry.wpg.timing import FootPose, SupportBox, WalkingStateMachine
+from cocarry.wpg.trajectories import SwingFoot, SwingReference
+
+log = logging.getLogger(__name__)
+
+
+@dataclass(frozen=True)
+class QpReport:
+    """How the MPC iteration went.
+
+    Attributes:
+        ok: The QP was solved to optimality and its plan is used.
+        status: ``"optimal"`` or the solver's failure.
+        fallback: The reference comes from the previous plan (QP failed or the
+            wrench was unusable).
+        reason: Why a fallback or a wrench correction happened ("" if none).
+        solve_ms: MPC build + solve time [ms].
+        n_variables: Size of the QP's decision vector.
+    """
+
+    ok: bool
+    status: str
+    fallback: bool
+    reason: str
+    solve_ms: float
+    n_variables: int
+
+
+@dataclass(frozen=True)
+class WalkingReference:
+    """What the whole-body controller tracks at the next control tick.
+
+    Attributes:
+        t_s: Time of this reference [s].
+        p_world_com: (3,) CoM position [m] (z constant).
+        v_world_com: (3,) CoM velocity [m/s].
+        a_world_com: (3,) CoM acceleration [m/s^2].
+        p_world_zmp: (2,) model ZMP (eq. 3) with the predicted wrench (the
+            planned wrench variables for a leader) [m].
+        zmp_bounds: The box the ZMP is constrained to now.
+        support: ``"double"``, or the stance side ``"left"`` / ``"right"``.
+        feet: Side -> pose of each foot on the ground (the swing foot's is its
+            lift-off pose).
+        swing: The swing foot set-point in single support, else None.
+        footsteps: The planned future footsteps.
+        touchdown: The side that just landed at this tick, or None.
+        leader_wrench: (4,) planned ``[n_y, f_x, n_x, f_y]`` [N m, N] of the
+            next sample (leader and blend), else None.
+        walking: Whether a walk is in progress (walking or stopping).
+        mode: ``"standing"``, ``"walking"`` or ``"stopping"``.
+        role: The active role's name.
+        qp: Solver report.
+    """
+
+    t_s: float
+    p_world_com: FloatArray
+    v_world_com: FloatArray
+    a_world_com: FloatArray
+    p_world_zmp: FloatArray
+    zmp_bounds: SupportBox
+    support: str
+    feet: Mapping[Side, FootPose]
+    swing: SwingReference | None
+    footsteps: tuple[PlannedStep, ...]
+    touchdown: Side | None
+    leader_wrench: FloatArray | None
+    walking: bool
+    mode: str
+    role: str
+    qp: QpReport
+
+
+def feet_side_by_side(
+    p_world_mid: FloatArray, distance_m: float, yaw_rad: float = 0.0
+) -> dict[Side, FootPose]:
+    """Both feet at ``distance_m`` [m] apart around ``p_world_mid`` (2,) [m], yaw [rad]."""
+    mid = FootPose(float(p_world_mid[0]), float(p_world_mid[1]), yaw_rad)
+    return {"left": mid.offset(0.0, 0.5 * distance_m), "right": mid.offset(0.0, -0.5 * distance_m)}
+
+
+class WalkingPatternGenerator:
+    """Force-aware walking MPC with its step timing, per-tick online API.
+
+    Args:
+        params: All parameters (robot, timing, weights, impedance, gains).
+        feet: Initial foot poses; default side by side around the origin at the
+            nominal distance.
+        role: Initial role (``"follower"``, ``"leader"``, ``"blend"``).
+        leader_weight: Leader share for ``"blend"`` in [0, 1].
+        path: Leader reference path (required before leading).
+        predictor: Wrench predictor name (``"constant"``, ``"linear"``) or object.
+
+    Raises:
+        InvalidValueError, UnknownNameError: bad setup (never during updates).
+    """
+
+    def __init__(
+        self,
+        params: WalkingParams | None = None,
+        feet: Mapping[Side, FootPose] | None = None,
+        role: str = "follower",
+        leader_weight: float | None = None,
+        path: LeaderPath | None = None,
+        predictor: str | WrenchPredictor = "constant",
+    ) -> None:
+        self.params = params if params is not None else WalkingParams()
+        p = self.params
+        if feet is None:
+            feet = feet_side_by_side(np.zeros(2), p.robot.feet_distance_m)
+        missing = [s for s in SIDES if s not in feet]
+        if missing:
+            raise InvalidValueError("feet", sorted(feet), "a pose for both 'left' and 'right'")
+        self.machine = WalkingStateMachine(p.robot, p.timing, dict(feet))
+        self.mpc = WalkingMpc(p)
+        self.predictor = make_predictor(predictor) if isinstance(predictor, str) else predictor
+        mid = 0.5 * (feet["left"].p_world_foot + feet["right"].p_world_foot)
+        self._state = np.zeros((3, 2))
+        self._state[0] = mid
+        self._path: LeaderPath | None = None
+        self._path_anchor = np.zeros(2)
+        self._path_t0 = 0.0
+        self._equilibrium = mid.copy()
+        self._role = Role.make("follower")
+        self._last: MpcSolution | None = None
+        self._last_t = 0.0
+        self._swing: SwingFoot | None = None
+        self._quiet_since: float | None = None
+        self._last_wrench = np.zeros(6)
+        self.set_role(role, leader_weight=leader_weight, path=path)
+
+    # ----- configuration (any tick) -----------------------------------------
+    @property
+    def t_s(self) -> float:
+        """Current time of the generator [s]."""
+        return self.machine.t_s()
+
+    @property
+    def role(self) -> Role:
+        """The active role."""
+        return self._role
+
+    @property
+    def state(self) -> FloatArray:
+        """(3, 2) the MPC's own CoM state ``[c, cd, cdd]`` per axis [m, m/s, m/s^2]."""
+        return self._state.copy()
+
+    def set_role(
+        self, name: str, leader_weight: float | None = None, path: LeaderPath | None = None
+    ) -> None:
+        """Switch role now; the CoM state carries over, so its reference stays continuous.
+
+        A new ``path`` is anchored at the current CoM position and time. The
+        follower's impedance equilibrium is reset to the current CoM.
+
+        Raises:
+            UnknownNameError: unknown role. InvalidValueError: weight outside
+            [0, 1], or a leader share without any path.
+        """
+        role = Role.make(name, leader_weight)
+        if path is not None:
+            self.set_leader_path(path)
+        if role.leader_weight > 0.0 and self._path is None:
+            raise InvalidValueError("path", None, f"a LeaderPath for the {role.name} role")
+        self._role = role
+        self._equilibrium = self._state[0].copy()
+
+    def set_leader_path(self, path: LeaderPath) -> None:
+        """Use ``path`` as the leader's reference, starting now from the current CoM."""
+        self._path = path
+        self._path_anchor = self._state[0].copy()
+        self._path_t0 = self.t_s
+
+    def set_equilibrium(self, p_world_equilibrium: FloatArray) -> None:
+        """Set the follower impedance equilibrium point c_eq (2,) [m] (eq. 16)."""
+        value = np.asarray(p_world_equilibrium, dtype=float)
+        if value.shape != (2,) or not np.all(np.isfinite(value)):
+            raise InvalidValueError("p_world_equilibrium", value.tolist(), "two finite numbers [m]")
+        self._equilibrium = value.copy()
+
+    def anchor_foot(self, side: Side, pose: FootPose) -> None:
+        """Re-anchor the plan on a measured foot pose (walking-facts warning 1).
+
+        Call it at touchdown with the measured stance foot; the swing foot's
+        pose is ignored while it is in the air.
+        """
+        if side != self.machine.swing_side:
+            self.machine.anchor(side, pose)
+
+    # ----- the per-tick update --------------------------------------------
+    def update(self, h_world_com: FloatArray) -> WalkingReference:
+        """Advance one control period with the measured wrench at the CoM.
+
+        Args:
+            h_world_com: (6,) ``[f; n]`` at the CoM in a world-aligned frame [N, N m].
+
+        Returns:
+            The reference at the next tick (``t_s + control_period``).
+        """
+        p = self.params
+        timing, robot, machine = p.timing, p.robot, self.machine
+        reasons: list[str] = []
+        h = self._usable_wrench(h_world_com, reasons)
+        t_now = self.t_s
+        self.predictor.update(t_now, h)
+        self._decide_walking(h, t_now)
+
+        tps = timing.ticks_per_sample
+        dt = timing.control_period_s
+        first = machine.tick + (tps - machine.tick % tps)
+        sample_ticks = first + tps * np.arange(timing.horizon_samples)
+        first_dt = (first - machine.tick) * dt
+        sample_t = (sample_ticks * dt).astype(np.float64)
+        schedule = machine.schedule(sample_ticks)
+        wrench = self.predictor.predict(np.append(sample_t, t_now + dt))
+        objective = self._objective(sample_t, wrench[-2], schedule.box)
+        prev_next = (
+            self._last.steps[0].pose if self._last is not None and self._last.steps else None
+        )
+        tick_box = machine.physical_support(machine.tick + 1, prev_next)
+        solution = self.mpc.solve(
+            self._state, first_dt, dt, wrench[:-1], wrench[-1], schedule, objective, tick_box
+        )
+
+        fallback = not solution.ok
+        if solution.ok:
+            jerk = solution.jerk[0]
+            self._last, self._last_t = solution, t_now
+        else:
+            reasons.append(solution.status)
+            jerk = self._fallback_jerk(t_now)
+            log.warning(
+                "walking MPC at t = %.3f s: %s; using the previous plan", t_now, solution.status
+            )
+        plan = solution if solution.ok else self._last
+        steps = plan.steps if plan is not None else ()
+        next_step = steps[0].pose if steps else None
+
+        if machine.needs_freeze() and next_step is not None:
+            machine.freeze(next_step)
+        bounds = machine.physical_support(machine.tick + 1, next_step)
+        self._state = integrate(self._state, jerk, dt)
+        swing_side_before = machine.swing_side
+        touchdown = machine.advance(next_step)
+        swing_ref = self._advance_swing(next_step, swing_side_before)
+
+        leader_wrench = None
+        h_zmp = wrench[-1].copy()
+        if plan is not None and plan.wrench is not None and self._role.has_wrench_variables:
+            leader_wrench = plan.wrench[0].copy()
+            h_zmp[4], h_zmp[0], h_zmp[3], h_zmp[1] = leader_wrench
+        p_zmp = zmp_from_wrench(
+            self._state[0], self._state[2], h_zmp, robot.mass_kg, robot.com_height_m
+        )
+        z = robot.com_height_m
+        return WalkingReference(
+            t_s=self.t_s,
+            p_world_com=np.array([self._state[0, 0], self._state[0, 1], z]),
+            v_world_com=np.array([self._state[1, 0], self._state[1, 1], 0.0]),
+            a_world_com=np.array([self._state[2, 0], self._state[2, 1], 0.0]),
+            p_world_zmp=p_zmp,
+            zmp_bounds=bounds,
+            support=machine.phase(),
+            feet=MappingProxyType(dict(machine.feet)),
+            swing=swing_ref,
+            footsteps=tuple(s for s in steps if s.t_land_s > self.t_s + 1e-9),
+            touchdown=touchdown,
+            leader_wrench=leader_wrench,
+            walking=machine.mode != "standing",
+            mode=machine.mode,
+            role=self._role.name,
+            qp=QpReport(
+                ok=solution.ok,
+                status=solution.status,
+                fallback=fallback,
+                reason="; ".join(reasons),
+                solve_ms=solution.solve_ms,
+                n_variables=solution.n_variables,
+            ),
+        )
+
+    # ----- internals ---------------------------------------------------------
+    def _usable_wrench(self, h_world_com: FloatArray, reasons: list[str]) -> FloatArray:
+        """The wrench the model can use; flags and corrects an unusable one."""
+        robot = self.params.robot
+        h = np.zeros(6)
+        raw = np.asarray(h_world_com, dtype=float).ravel()
+        if raw.shape != (6,) or not np.all(np.isfinite(raw)):
+            reasons.append(f"unusable wrench {raw.tolist()}: previous one held")
+            log.warning("walking MPC: unusable wrench %s, holding the previous one", raw.tolist())
+            return self._last_wrench.copy()
+        h[:] = raw
+        weight = robot.mass_kg * GRAVITY_MPS2
+        if h[2] > 0.5 * weight:
+            reasons.append(f"f_z = {h[2]:.1f} N lifts the robot (m g = {weight:.1f} N): clipped")
+            log.warning("walking MPC: f_z = %.1f N clipped to half the weight", h[2])
+            h[2] = 0.5 * weight
+        lean = float(np.linalg.norm(zmp_offset_m(h, robot.mass_kg, robot.com_height_m)))
+        if lean > robot.max_lean_m:
+            scale = robot.max_lean_m / lean
+            h[[0, 1, 3, 4]] *= scale
+            reasons.append(
+                f"wrench needs a {lean:.3f} m lean > max_lean_m = {robot.max_lean_m} m: "
+                f"not balanceable, scaled by {scale:.2f}"
+            )
+            log.warning("walking MPC: wrench beyond balance (lean %.3f m), scaled", lean)
+        self._last_wrench = h.copy()
+        return h
+
+    def _decide_walking(self, h: FloatArray, t_now: float) -> None:
+        p, machine = self.params, self.machine
+        rho = self._role.leader_weight
+        force = float(math.hypot(h[0], h[1]))
+        pulled = force > p.start_force_n
+        if pulled:
+            self._quiet_since = None
+        elif self._quiet_since is None:
+            self._quiet_since = t_now
+        follower_wants = pulled or (
+            self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s
+        )
+        horizon_s = p.timing.horizon_samples * p.timing.sample_period_s
+        leader_wants = self._path is not None and self._path.moving_between(
+            t_now - self._path_t0, t_now - self._path_t0 + horizon_s
+        )
+        if rho == 0.0:
+            wants = follower_wants
+        elif rho == 1.0:
+            wants = leader_wants
+        else:
+            wants = follower_wants or leader_wants
+        if machine.mode == "standing" and wants and (rho > 0.0 or pulled):
+            if rho == 0.0 or (not leader_wants):
+                direction = h[:2]
+            else:
+                assert self._path is not None
+                direction = self._path.direction_at(t_now - self._path_t0 + horizon_s / 2)
+            lateral = direction[1]
+            first: Side = "left" if lateral >= -0.5 * abs(direction[0]) else "right"
+            if abs(lateral) > 0.5 * abs(direction[0]):
+                first = "left" if lateral > 0 else "right"
+            machine.start(first)
+        elif machine.mode == "walking" and not wants:
+            machine.stop()
+
+    def _objective(
+        self, sample_t: FloatArray, h_last: FloatArray, box: SupportBox | None
+    ) -> MpcObjective:
+        p = self.params
+        standing = self.machine.mode == "standing"
+        stand = self._state[0].copy()
+        if box is not None:
+            stand = box.p_world_centre - zmp_offset_m(h_last, p.robot.mass_kg, p.robot.com_height_m)
+        reference = None
+        if self._path is not None and self._role.leader_weight > 0.0:
+            reference = self._path.sample(sample_t - self._path_t0, self._path_anchor)
+        return MpcObjective(
+            leader_weight=self._role.leader_weight,
+            standing=standing,
+            p_world_equilibrium=self._equilibrium,
+            reference=reference,
+            p_world_stand=stand,
+        )
+
+    def _fallback_jerk(self, t_now: float) -> FloatArray:
+        """Jerk of the previous plan at t_now, or one that brings the acceleration to 0."""
+        plan = self._last
+        if plan is not None:
+            ends = self._last_t + np.cumsum(plan.dt_s)
+            k = int(np.searchsorted(ends, t_now + 1e-12, side="right"))
+            if k < len(ends):
+                return plan.jerk[k].copy()
+        return -self._state[2] / self.params.timing.sample_period_s
+
+    def _advance_swing(
+        self, target: FootPose | None, swing_before: Side | None
+    ) -> SwingReference | None:
+        machine, p = self.machine, self.params
+        side = machine.swing_side
+        if side is None:
+            self._swing = None
+            return None
+        if self._swing is None or self._swing.side != side or swing_before is None:
+            self._swing = SwingFoot(
+                side, machine.feet[side], p.timing.single_support_s, p.robot.step_height_m
+            )
+        if machine.stop_index == 1:
+            goal = machine.stop_pose(machine.feet[other_side(side)], side)
+        elif machine.frozen_target is not None:
+            goal = machine.frozen_target
+        else:
+            goal = target if target is not None else machine.feet[side]
+        return self._swing.advance(goal, p.timing.control_period_s, machine.target_frozen)

@@ -1,0 +1,330 @@
+"""Parameters of the walking pattern generator: robot, timing, weights, roles.
+
+Every parameter set is a frozen dataclass validated at construction; a bad
+value raises :class:`cocarry.errors.InvalidValueError` naming the field and its
+valid range. Defaults suit Talos (90.27 kg, CoM at about 0.87 m, soles
+0.22 x 0.13 m, feet 0.17 m apart); nothing in the generator assumes Talos:
+pass your robot's figures.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+from cocarry.errors import InvalidValueError, require_positive
+
+GRAVITY_MPS2 = 9.81
+"""Magnitude of gravity [m/s^2]."""
+
+
+def _require_nonnegative(name: str, value: float) -> float:
+    if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
+        raise InvalidValueError(name, value, "a finite number >= 0")
+    return float(value)
+
+
+def _require_ordered(name_lo: str, lo: float, name_hi: str, hi: float) -> None:
+    if not lo <= hi:
+        raise InvalidValueError(name_lo, lo, f"<= {name_hi} = {hi!r} (lower bound above upper)")
+
+
+def _require_multiple(name: str, value: float, of_name: str, of: float) -> int:
+    ratio = value / of
+    count = round(ratio)
+    if count < 1 or abs(ratio - count) > 1e-9:
+        raise InvalidValueError(name, value, f"a positive integer multiple of {of_name} = {of!r}")
+    return int(count)
+
+
+@dataclass(frozen=True)
+class RobotParams:
+    """What the reduced model knows of the robot.
+
+    Attributes:
+        mass_kg: Total robot mass m [kg].
+        com_height_m: Constant CoM height c_z above the ground [m].
+        sole_length_m: Sole length along the foot x axis [m].
+        sole_width_m: Sole width along the foot y axis [m].
+        zmp_margin_x_m: Safety margin between the ZMP bound and the sole edge,
+            along the foot x axis [m] (walking-facts: at least 0.025-0.03).
+        zmp_margin_y_m: Same along the foot y axis [m].
+        feet_distance_m: Nominal lateral distance between the sole centres when
+            standing [m].
+        feet_distance_min_m: Smallest lateral distance between the feet centres
+            in a step, in the frame of the preceding foot [m].
+        feet_distance_max_m: Largest lateral distance [m].
+        step_length_min_m: Smallest (most backward) step displacement along the
+            preceding foot's x axis [m] (negative = backwards).
+        step_length_max_m: Largest forward step displacement [m].
+        step_height_m: Apex height of the swing foot [m] (paper: 0.07).
+        max_lean_m: Largest horizontal CoM-ZMP offset the robot can hold
+            against a steady wrench [m]; a wrench that needs more is reported
+            as not balanceable (eq. 3: offset = (c_z |f| + |n|)/(m g - f_z)).
+    """
+
+    mass_kg: float = 90.27
+    com_height_m: float = 0.87
+    sole_length_m: float = 0.22
+    sole_width_m: float = 0.13
+    zmp_margin_x_m: float = 0.03
+    zmp_margin_y_m: float = 0.03
+    feet_distance_m: float = 0.17
+    feet_distance_min_m: float = 0.16
+    feet_distance_max_m: float = 0.30
+    step_length_min_m: float = -0.15
+    step_length_max_m: float = 0.25
+    step_height_m: float = 0.07
+    max_lean_m: float = 0.25
+
+    def __post_init__(self) -> None:
+        for name in ("mass_kg", "com_height_m", "sole_length_m", "sole_width_m", "max_lean_m"):
+            require_positive(name, getattr(self, name))
+        for name in ("zmp_margin_x_m", "zmp_margin_y_m", "step_height_m"):
+            _require_nonnegative(name, getattr(self, name))
+        if 2 * self.zmp_margin_x_m >= self.sole_length_m:
+            raise InvalidValueError(
+                "zmp_margin_x_m",
+                self.zmp_margin_x_m,
+                f"< sole_length_m / 2 = {self.sole_length_m / 2}",
+            )
+        if 2 * self.zmp_margin_y_m >= self.sole_width_m:
+            raise InvalidValueError(
+                "zmp_margin_y_m",
+                self.zmp_margin_y_m,
+                f"< sole_width_m / 2 = {self.sole_width_m / 2}",
+            )
+        require_positive("feet_distance_min_m", self.feet_distance_min_m)
+        _require_ordered(
+            "feet_distance_min_m",
+            self.feet_distance_min_m,
+            "feet_distance_max_m",
+            self.feet_distance_max_m,
+        )
+        if not self.feet_distance_min_m <= self.feet_distance_m <= self.feet_distance_max_m:
+            raise InvalidValueError(
+                "feet_distance_m",
+                self.feet_distance_m,
+                f"in [feet_distance_min_m, feet_distance_max_m] = "
+                f"[{self.feet_distance_min_m}, {self.feet_distance_max_m}]",
+            )
+        _require_ordered(
+            "step_length_min_m", self.step_length_min_m, "step_length_max_m", self.step_length_max_m
+        )
+        if not self.step_length_min_m <= 0.0 <= self.step_length_max_m:
+            raise InvalidValueError(
+                "step_length_min_m..step_length_max_m",
+                (self.step_length_min_m, self.step_length_max_m),
+                "an interval that contains 0 (the robot must be able to stop)",
+            )
+
+    @property
+    def zmp_half_length_m(self) -> float:
+        """Half-length of the ZMP box in the sole frame, margins removed [m]."""
+        return 0.5 * self.sole_length_m - self.zmp_margin_x_m
+
+    @property
+    def zmp_half_width_m(self) -> float:
+        """Half-width of the ZMP box in the sole frame, margins removed [m]."""
+        return 0.5 * self.sole_width_m - self.zmp_margin_y_m
+
+
+@dataclass(frozen=True)
+class TimingParams:
+    """Sampling of the MPC and timing of the steps.
+
+    All phase durations are integer multiples of the sample period, which is an
+    integer multiple of the control period, so that every event falls on a tick.
+
+    Attributes:
+        control_period_s: Period of the online update (whole-body control) [s].
+        sample_period_s: MPC sample period T [s] (paper's code: 0.1).
+        horizon_samples: Number N of preview samples (paper's code: 16).
+        single_support_s: Swing duration [s] (paper: 0.7).
+        transition_s: Double-support transition after each touchdown [s]; the
+            ZMP is already bound to the new foot (paper's code: 0.1).
+        initial_double_support_s: Double support before the first lift-off [s]
+            (paper's code: 0.3); its last ``transition_s`` binds the ZMP to the
+            first stance foot.
+        freeze_before_touchdown_s: The landing target stops being optimised this
+            long before touchdown [s] (DESIGN.md: about 0.15).
+    """
+
+    control_period_s: float = 0.005
+    sample_period_s: float = 0.1
+    horizon_samples: int = 16
+    single_support_s: float = 0.7
+    transition_s: float = 0.1
+    initial_double_support_s: float = 0.3
+    freeze_before_touchdown_s: float = 0.15
+
+    def __post_init__(self) -> None:
+        require_positive("control_period_s", self.control_period_s)
+        require_positive("sample_period_s", self.sample_period_s)
+        if not (isinstance(self.horizon_samples, int) and self.horizon_samples >= 2):
+            raise InvalidValueError("horizon_samples", self.horizon_samples, "an integer >= 2")
+        _require_multiple(
+            "sample_period_s", self.sample_period_s, "control_period_s", self.control_period_s
+        )
+        for name in ("single_support_s", "transition_s", "initial_double_support_s"):
+            _require_multiple(name, getattr(self, name), "sample_period_s", self.sample_period_s)
+        if self.initial_double_support_s < self.transition_s + self.sample_period_s - 1e-12:
+            raise InvalidValueError(
+                "initial_double_support_s",
+                self.initial_double_support_s,
+                f">= transition_s + sample_period_s = {self.transition_s + self.sample_period_s}",
+            )
+        _require_nonnegative("freeze_before_touchdown_s", self.freeze_before_touchdown_s)
+        if self.freeze_before_touchdown_s >= self.single_support_s:
+            raise InvalidValueError(
+                "freeze_before_touchdown_s",
+                self.freeze_before_touchdown_s,
+                f"< single_support_s = {self.single_support_s}",
+            )
+
+    def ticks(self, duration_s: float) -> int:
+        """A duration [s] as a whole number of control periods."""
+        return round(duration_s / self.control_period_s)
+
+    @property
+    def ticks_per_sample(self) -> int:
+        """Control periods per MPC sample."""
+        return self.ticks(self.sample_period_s)
+
+    @property
+    def step_period_s(self) -> float:
+        """Duration of one step cycle (transition + swing) [s]."""
+        return self.transition_s + self.single_support_s
+
+
+@dataclass(frozen=True)
+class Impedance:
+    """Follower impedance (eq. 16), the same on x and y.
+
+    ``f = M cdd + B cd + K (c - c_eq)``: K pulls towards the equilibrium point
+    c_eq (the CoM position when the follower role was taken, or one given by
+    the caller), never towards the world origin. With K = 0 a constant force f
+    gives the steady velocity f / B.
+
+    Attributes:
+        mass_kg: Virtual mass M [kg].
+        damping_ns_per_m: Virtual damping B [N s/m].
+        stiffness_n_per_m: Virtual stiffness K [N/m].
+    """
+
+    mass_kg: float = 0.0
+    damping_ns_per_m: float = 100.0
+    stiffness_n_per_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        _require_nonnegative("mass_kg", self.mass_kg)
+        require_positive("damping_ns_per_m", self.damping_ns_per_m)
+        _require_nonnegative("stiffness_n_per_m", self.stiffness_n_per_m)
+
+    def steady_velocity_mps(self, force_n: float) -> float:
+        """Steady CoM velocity under a constant force when K = 0 [m/s]."""
+        return force_n / self.damping_ns_per_m
+
+
+@dataclass(frozen=True)
+class TrackingGains:
+    """Leader tracking law (eq. 19): ``cdd = cdd_ref + B (cd_ref - cd) + K (c_ref - c)``.
+
+    Attributes:
+        damping_per_s: B [1/s].
+        stiffness_per_s2: K [1/s^2].
+    """
+
+    damping_per_s: float = 4.0
+    stiffness_per_s2: float = 4.0
+
+    def __post_init__(self) -> None:
+        require_positive("damping_per_s", self.damping_per_s)
+        require_positive("stiffness_per_s2", self.stiffness_per_s2)
+
+
+@dataclass(frozen=True)
+class WrenchBounds:
+    """Bounds of the leader's wrench variables (eq. 22), symmetric about 0.
+
+    Attributes:
+        force_n: Largest |f_x|, |f_y| the leader may plan with [N].
+        torque_nm: Largest |n_x|, |n_y| [N m].
+    """
+
+    force_n: float = 40.0
+    torque_nm: float = 10.0
+
+    def __post_init__(self) -> None:
+        _require_nonnegative("force_n", self.force_n)
+        _require_nonnegative("torque_nm", self.torque_nm)
+
+
+@dataclass(frozen=True)
+class MpcWeights:
+    """Weights of the MPC objectives (eq. 18, 22, 47).
+
+    Attributes:
+        jerk: w_com on ||CoM jerk||^2 (eq. 10) [1/(m/s^3)^2].
+        zmp: w_zmp on ||ZMP - support centre||^2 (eq. 11) [1/m^2]; keep it
+            moderate (walking-facts: a large one doubled the sway).
+        follower: w_fol on the impedance residual (eq. 17) [1/N^2].
+        leader: w_lea on the tracking residual (eq. 20) [1/(m/s^2)^2].
+        wrench: w_for on the leader's wrench deviation (eq. 21) [1/N^2].
+        stand: weight of the standing objective (CoM at rest over the support,
+            used when not walking) [1/(m/s^2)^2].
+    """
+
+    jerk: float = 1e-4
+    zmp: float = 1.0
+    follower: float = 1.0
+    leader: float = 50.0
+    wrench: float = 1e-3
+    stand: float = 50.0
+
+    def __post_init__(self) -> None:
+        require_positive("jerk", self.jerk)
+        for name in ("zmp", "follower", "leader", "wrench", "stand"):
+            _require_nonnegative(name, getattr(self, name))
+
+
+@dataclass(frozen=True)
+class WalkingParams:
+    """Everything the walking pattern generator is configured with.
+
+    Attributes:
+        robot: Robot figures (mass, CoM height, soles, step bounds).
+        timing: Sampling and step timing.
+        weights: Objective weights.
+        impedance: Follower impedance (eq. 16).
+        tracking: Leader tracking gains (eq. 19).
+        wrench_bounds: Leader wrench variable bounds (eq. 22).
+        start_force_n: The follower starts walking when the horizontal force
+            exceeds this [N] (paper: 1).
+        stop_delay_s: The follower stops once the force stayed under
+            ``start_force_n`` this long [s] (filters sensor noise).
+        leader_wrench_reference: ``"predicted"``: eq. 21 penalises the distance
+            of the wrench variables to the predicted (measured) wrench, so the
+            model keeps the partner's real wrench while it is within bounds;
+            ``"zero"``: the paper's literal ||f||^2.
+    """
+
+    robot: RobotParams = field(default_factory=RobotParams)
+    timing: TimingParams = field(default_factory=TimingParams)
+    weights: MpcWeights = field(default_factory=MpcWeights)
+    impedance: Impedance = field(default_factory=Impedance)
+    tracking: TrackingGains = field(default_factory=TrackingGains)
+    wrench_bounds: WrenchBounds = field(default_factory=WrenchBounds)
+    start_force_n: float = 1.0
+    stop_delay_s: float = 0.3
+    leader_wrench_reference: str = "predicted"
+
+    def __post_init__(self) -> None:
+        require_positive("start_force_n", self.start_force_n)
+        _require_nonnegative("stop_delay_s", self.stop_delay_s)
+        if self.leader_wrench_reference not in ("predicted", "zero"):
+            raise InvalidValueError(
+                "leader_wrench_reference",
+                self.leader_wrench_reference,
+                "one of 'predicted', 'zero'",
+            )

@@ -1,0 +1,341 @@
+"""The walking state machine: step timing and which support holds the ZMP when.
+
+Time is counted in control ticks (integers) so that every event falls on a tick.
+The machine decides *when* feet lift and land; the MPC decides *where* they land.
+
+Timeline while walking (P = transition + single support)::
+
+    standing | initial DS (box) | ZMP on foot 0 ... | foot 1 lands, ZMP on foot 1 | ...
+             t0                 a0                  a0 + P                        a0 + 2P
+
+Support foot i holds the ZMP on ``(a0 + i P, a0 + (i+1) P]``: first a transition
+of ``transition_s`` with both feet down, then single support while the other
+foot swings to land at ``a0 + (i+1) P``. A stop makes one step land beside its
+preceding foot (feet side by side at the nominal distance), after which the ZMP
+is in the box around both feet again.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cocarry.robot.description import Side, other_side
+from cocarry.wpg.model import FloatArray
+from cocarry.wpg.params import RobotParams, TimingParams
+
+MODES = ("standing", "walking", "stopping")
+
+
+@dataclass(frozen=True)
+class FootPose:
+    """A foot on the ground: sole centre and yaw in the world frame.
+
+    Attributes:
+        x_m: Sole centre x [m].
+        y_m: Sole centre y [m].
+        yaw_rad: Sole yaw [rad].
+    """
+
+    x_m: float
+    y_m: float
+    yaw_rad: float = 0.0
+
+    @property
+    def p_world_foot(self) -> FloatArray:
+        """Sole centre (2,) [m]."""
+        return np.array([self.x_m, self.y_m])
+
+    def offset(self, dx_m: float, dy_m: float) -> FootPose:
+        """The pose displaced by (dx, dy) [m] in this foot's frame, same yaw."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        return FootPose(
+            self.x_m + c * dx_m - s * dy_m, self.y_m + s * dx_m + c * dy_m, self.yaw_rad
+        )
+
+
+@dataclass(frozen=True)
+class SupportBox:
+    """A ZMP box: centre, yaw and half extents (margins already removed).
+
+    Attributes:
+        p_world_centre: (2,) centre [m].
+        yaw_rad: Box orientation [rad].
+        half_x_m: Half length along the box x axis [m].
+        half_y_m: Half width along the box y axis [m].
+    """
+
+    p_world_centre: FloatArray
+    yaw_rad: float
+    half_x_m: float
+    half_y_m: float
+
+    def violation_m(self, p_world_zmp: FloatArray) -> float:
+        """How far a point (2,) [m] is outside the box (0 inside) [m]."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        d = np.asarray(p_world_zmp)[:2] - self.p_world_centre
+        local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+        return float(max(abs(local[0]) - self.half_x_m, abs(local[1]) - self.half_y_m, 0.0))
+
+
+def double_support_box(feet: dict[Side, FootPose], robot: RobotParams) -> SupportBox:
+    """The box around both soles (the feet are assumed nearly parallel)."""
+    left, right = feet["left"], feet["right"]
+    yaw = math.atan2(
+        math.sin(left.yaw_rad) + math.sin(right.yaw_rad),
+        math.cos(left.yaw_rad) + math.cos(right.yaw_rad),
+    )
+    centre = 0.5 * (left.p_world_foot + right.p_world_foot)
+    c, s = math.cos(yaw), math.sin(yaw)
+    d = left.p_world_foot - right.p_world_foot
+    half_x = robot.zmp_half_length_m + 0.5 * abs(c * d[0] + s * d[1])
+    half_y = robot.zmp_half_width_m + 0.5 * abs(-s * d[0] + c * d[1])
+    return SupportBox(centre, yaw, half_x, half_y)
+
+
+def foot_box(foot: FootPose, robot: RobotParams) -> SupportBox:
+    """The ZMP box of one sole."""
+    return SupportBox(
+        foot.p_world_foot, foot.yaw_rad, robot.zmp_half_length_m, robot.zmp_half_width_m
+    )
+
+
+@dataclass(frozen=True)
+class StepSlot:
+    """A support foot of the preview.
+
+    Attributes:
+        index: 0 for the current support foot, 1 for the next landing...
+        side: Which foot.
+        t_land_s: Landing time [s] (the current support's start for index 0).
+        pose: The pose if fixed (on the ground, frozen, or a stop step), else None
+            (the MPC chooses its position; yaw is ``yaw_rad``).
+        yaw_rad: The foot's yaw [rad].
+        is_stop: Whether it is the step that brings the feet side by side.
+    """
+
+    index: int
+    side: Side
+    t_land_s: float
+    pose: FootPose | None
+    yaw_rad: float
+    is_stop: bool = False
+
+
+@dataclass(frozen=True)
+class SupportSchedule:
+    """Which support holds the ZMP at each preview sample.
+
+    Attributes:
+        steps: The support feet appearing in the preview, by index (may be empty
+            when standing).
+        sample_step: (N,) index into ``steps`` for each sample, or -1 for the
+            double-support box.
+        box: The double-support box (used where ``sample_step == -1``), or None.
+    """
+
+    steps: tuple[StepSlot, ...]
+    sample_step: np.ndarray
+    box: SupportBox | None
+
+
+class WalkingStateMachine:
+    """Decides step timing: standing, walking, stopping; lift-offs and touchdowns.
+
+    Args:
+        robot: Robot figures (feet distance for stops and boxes).
+        timing: Periods and phase durations.
+        feet: Initial poses of both feet (on the ground).
+    """
+
+    def __init__(
+        self, robot: RobotParams, timing: TimingParams, feet: dict[Side, FootPose]
+    ) -> None:
+        self.robot = robot
+        self.timing = timing
+        self.feet: dict[Side, FootPose] = dict(feet)
+        self.mode = "standing"
+        self.tick = 0
+        self._tps = timing.ticks_per_sample
+        self._P = timing.ticks(timing.step_period_s)
+        self._tr = timing.ticks(timing.transition_s)
+        self._freeze = timing.ticks(timing.freeze_before_touchdown_s)
+        self.support_side: Side = "right"
+        self.support_start = 0  # a0 [tick]
+        self.walk_start = 0  # t0 [tick]
+        self.steps_landed = 0
+        self.frozen_target: FootPose | None = None
+        self.stop_index: int | None = None  # index of the stop step relative to support
+        self.yaw_rad = feet["left"].yaw_rad
+
+    # ----- queries -------------------------------------------------------------
+    def t_s(self, tick: int | None = None) -> float:
+        """Time of a tick (the current one by default) [s]."""
+        return (self.tick if tick is None else tick) * self.timing.control_period_s
+
+    @property
+    def swing_side(self) -> Side | None:
+        """The foot in the air now, or None."""
+        if self.mode == "standing" or not self._in_single_support(self.tick):
+            return None
+        return other_side(self.support_side)
+
+    def _in_single_support(self, tick: int) -> bool:
+        return tick > self.support_start + self._tr and tick <= self.support_start + self._P
+
+    @property
+    def lift_off_tick(self) -> int:
+        """Tick at which the current swing started (or starts)."""
+        return self.support_start + self._tr
+
+    @property
+    def touchdown_tick(self) -> int:
+        """Tick at which the next foot lands."""
+        return self.support_start + self._P
+
+    def phase(self) -> str:
+        """``"double"`` or the stance side."""
+        side = self.swing_side
+        return "double" if side is None else other_side(side)
+
+    @property
+    def target_frozen(self) -> bool:
+        """Whether the next landing position is no longer optimised."""
+        return self.frozen_target is not None
+
+    def needs_freeze(self) -> bool:
+        """Whether the next landing must be frozen at this tick."""
+        return (
+            self.mode != "standing"
+            and self.frozen_target is None
+            and self.stop_index != 1
+            and self.tick >= self.touchdown_tick - self._freeze
+            and self.tick > self.lift_off_tick
+        )
+
+    # ----- commands ------------------------------------------------------------
+    def start(self, first_swing: Side) -> None:
+        """Begin walking at the next sample boundary; ``first_swing`` lifts first."""
+        if self.mode != "standing":
+            return
+        self.walk_start = -(-self.tick // self._tps) * self._tps
+        self.support_side = other_side(first_swing)
+        self.support_start = (
+            self.walk_start + self.timing.ticks(self.timing.initial_double_support_s) - self._tr
+        )
+        self.frozen_target = None
+        self.stop_index = None
+        self.mode = "walking"
+
+    def stop(self) -> None:
+        """Stop with the feet side by side as soon as the timing allows."""
+        if self.mode != "walking":
+            return
+        if self.steps_landed == 0 and self.tick <= self.lift_off_tick:
+            self.mode = "standing"  # no foot has left the ground yet
+            return
+        self.stop_index = 2 if self.frozen_target is not None else 1
+        self.mode = "stopping"
+
+    def freeze(self, target: FootPose) -> None:
+        """Stop optimising the next landing: it will be ``target``."""
+        self.frozen_target = target
+
+    def anchor(self, side: Side, pose: FootPose) -> None:
+        """Replace a grounded foot's pose by a measured one."""
+        self.feet[side] = pose
+
+    def advance(self, landing: FootPose | None) -> Side | None:
+        """Move one tick forward; returns the side that touched down at the new tick.
+
+        Args:
+            landing: Where the swing foot lands if it lands now (the frozen target
+                or the stop step is used when set).
+        """
+        self.tick += 1
+        if self.mode == "standing" or self.tick != self.touchdown_tick:
+            return None
+        side = other_side(self.support_side)
+        if self.stop_index == 1:
+            target = self.stop_pose(self.feet[self.support_side], side)
+        elif self.frozen_target is not None:
+            target = self.frozen_target
+        else:
+            target = landing if landing is not None else self.feet[side]
+        self.feet[side] = target
+        self.support_side = side
+        self.support_start += self._P
+        self.frozen_target = None
+        self.steps_landed += 1
+        if self.stop_index is not None:
+            self.stop_index -= 1
+            if self.stop_index == 0:
+                self.mode = "standing"
+                self.stop_index = None
+        return side
+
+    def stop_pose(self, preceding: FootPose, side: Side) -> FootPose:
+        """Where a stop step of ``side`` lands: beside ``preceding`` at the nominal distance."""
+        sign = 1.0 if side == "left" else -1.0
+        return preceding.offset(0.0, sign * self.robot.feet_distance_m)
+
+    def physical_support(self, tick: int, landing: FootPose | None) -> SupportBox:
+        """The ZMP box of the feet on the ground at ``tick`` (this tick or later in the
+        current step): the stance sole in single support, else the box around both
+        soles (with the swing foot at ``landing`` at its touchdown tick)."""
+        a0 = self.support_start
+        if self.mode != "standing" and a0 + self._tr < tick < a0 + self._P:
+            return foot_box(self.feet[self.support_side], self.robot)
+        feet = dict(self.feet)
+        if self.mode != "standing" and tick >= a0 + self._P:
+            side = other_side(self.support_side)
+            if self.stop_index == 1:
+                feet[side] = self.stop_pose(self.feet[self.support_side], side)
+            elif self.frozen_target is not None:
+                feet[side] = self.frozen_target
+            elif landing is not None:
+                feet[side] = landing
+        return double_support_box(feet, self.robot)
+
+    # ----- the preview ---------------------------------------------------------
+    def schedule(self, sample_ticks: np.ndarray) -> SupportSchedule:
+        """The support at each preview sample end (ticks, increasing)."""
+        n = len(sample_ticks)
+        robot = self.robot
+        if self.mode == "standing":
+            return SupportSchedule((), np.full(n, -1), double_support_box(self.feet, robot))
+        a0, P = self.support_start, self._P
+        index = np.where(sample_ticks <= a0, -1, (sample_ticks - a0 + P - 1) // P - 1)
+        last = int(index.max())
+        steps: list[StepSlot] = []
+        side = self.support_side
+        pose: FootPose | None = self.feet[side]
+        box = double_support_box(self.feet, robot) if index.min() < 0 else None
+        for i in range(0, max(last, 0) + 1):
+            t_land = self.t_s(a0 + i * P)
+            is_stop = self.stop_index is not None and i == self.stop_index
+            if i == 0:
+                pose = self.feet[side]
+            elif is_stop:
+                assert pose is not None  # the stop step always follows a fixed foot
+                pose = self.stop_pose(pose, side)
+            elif i == 1 and self.frozen_target is not None:
+                pose = self.frozen_target
+            else:
+                pose = None
+            steps.append(StepSlot(i, side, t_land, pose, self.yaw_rad, is_stop))
+            if is_stop:
+                break
+            side = other_side(side)
+        if self.stop_index is not None:
+            stop = self.stop_index
+            after = index >= stop
+            if np.any(after):
+                before, final = steps[stop - 1].pose, steps[stop].pose
+                assert before is not None and final is not None
+                feet = {steps[stop - 1].side: before, steps[stop].side: final}
+                box = double_support_box(feet, robot)
+                index = np.where(after, -1, index)
+        return SupportSchedule(tuple(steps), index.astype(int), box)
