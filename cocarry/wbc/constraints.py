@@ -190,20 +190,31 @@ class JointVelocityLimit(Constraint):
 
 
 class JointPositionLimit(Constraint):
-    """Joint position bounds through the integration (40b): ``q + qd dt + qdd dt^2 / 2``."""
+    """Joint position bounds through the integration (40b), over the tick and a braking horizon.
+
+    (40b) bounds ``q + qd dt + qdd dt^2 / 2`` for one tick only: a joint that
+    reaches its limit fast then needs more deceleration than the torques allow
+    and the QP becomes infeasible at the limit. The same bound is also applied
+    over ``horizon_s`` [s] (``q + qd h + qdd h^2 / 2`` within limits), which
+    makes a joint brake early; the tighter of the two bounds is used.
+    """
 
     name = "joint_position_limits"
 
-    def __init__(self, q_min: np.ndarray, q_max: np.ndarray) -> None:
+    def __init__(self, q_min: np.ndarray, q_max: np.ndarray, horizon_s: float = 0.1) -> None:
         self.q_min = np.asarray(q_min, dtype=float)
         self.q_max = np.asarray(q_max, dtype=float)
+        self.horizon_s = float(horizon_s)
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
-        q, v, dt = tick.kin.q[7:], tick.kin.v[6:], tick.dt_s
+        q, v = tick.kin.q[7:], tick.kin.v[6:]
         idx = np.arange(6, tick.layout.nv)
-        scale = 2.0 / dt**2
-        lb = scale * (self.q_min - q - v * dt)
-        ub = scale * (self.q_max - q - v * dt)
+        lb = np.full(idx.size, -np.inf)
+        ub = np.full(idx.size, np.inf)
+        for h in (tick.dt_s, max(self.horizon_s, tick.dt_s)):
+            scale = 2.0 / h**2
+            lb = np.maximum(lb, scale * (self.q_min - q - v * h))
+            ub = np.minimum(ub, scale * (self.q_max - q - v * h))
         return [BoundBlock(self.name, idx, lb, ub)]
 
 

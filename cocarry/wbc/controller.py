@@ -103,8 +103,8 @@ class WbcParams:
     friction: FrictionParams = field(default_factory=lambda: FrictionParams())
     com: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=100.0))
     swing_foot: TaskGains = field(default_factory=lambda: TaskGains(stiffness=400.0, weight=100.0))
-    grasp: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=10.0))
-    object: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=10.0))
+    grasp: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=100.0))
+    object: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=100.0))
     posture: TaskGains = field(default_factory=lambda: TaskGains(stiffness=10.0, weight=0.1))
     force_weight: float = 1e-6
     hold_stiffness: float = 400.0

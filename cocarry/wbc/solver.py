@@ -30,6 +30,7 @@ log = logging.getLogger(__name__)
 
 _INF = 1e30
 _EQUALITY = 5
+_PLAIN_KKT_TOL = 1e-4
 
 
 class SolveStatus(enum.Enum):
@@ -103,8 +104,13 @@ def solve_plain(problem: QpProblem) -> QpSolution:
     iterations = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
     if exitflag in (1, 2):
         kkt = kkt_residual(problem, np.asarray(x), np.asarray(info["lam"]))
-        return QpSolution(SolveStatus.OPTIMAL, np.asarray(x), "plain", exitflag, iterations, kkt)
-    status = SolveStatus.INFEASIBLE if exitflag == -1 else SolveStatus.FAILED
+        if np.isfinite(kkt) and kkt <= _PLAIN_KKT_TOL:
+            return QpSolution(
+                SolveStatus.OPTIMAL, np.asarray(x), "plain", exitflag, iterations, kkt
+            )
+        log.warning("daqp reported success with KKT residual %.3g: rejected", kkt)
+    # -1: infeasible; -6: the equalities are linearly dependent and inconsistent.
+    status = SolveStatus.INFEASIBLE if exitflag in (-1, -6) else SolveStatus.FAILED
     return QpSolution(status, np.full(n, np.nan), "plain", int(exitflag), iterations)
 
 
@@ -191,6 +197,19 @@ def diagnose_infeasibility(problem: QpProblem, penalty: float = 1e6) -> tuple[Bl
     return tuple(sorted(found, key=lambda r: -r.residual))
 
 
+def nonfinite_blocks(problem: QpProblem) -> tuple[BlockResidual, ...]:
+    """Cost terms and constraint blocks holding NaN or infinite data (bad references...)."""
+    bad = [
+        c.name for c in problem.costs if not (np.all(np.isfinite(c.A)) and np.all(np.isfinite(c.b)))
+    ]
+    for block in problem.blocks:
+        finite = np.all(np.isfinite(block.A)) and not np.any(np.isnan(block.lb))
+        if not (finite and not np.any(np.isnan(block.ub))):
+            bad.append(block.name)
+    bad += [b.name for b in problem.bounds if np.any(np.isnan(b.lb)) or np.any(np.isnan(b.ub))]
+    return tuple(BlockResidual(name, float("inf")) for name in bad)
+
+
 def solve_qp(problem: QpProblem, fast: bool = True, kkt_tol: float = 1e-6) -> QpSolution:
     """Solve the whole-body QP; never raises.
 
@@ -205,8 +224,13 @@ def solve_qp(problem: QpProblem, fast: bool = True, kkt_tol: float = 1e-6) -> Qp
         sol = solve_reduced(problem)
         if sol is not None and sol.ok and sol.kkt_residual <= kkt_tol:
             return sol
+    bad = nonfinite_blocks(problem)
+    if bad:
+        log.warning("whole-body QP has non-finite data in: %s", [b.name for b in bad])
+        n = problem.layout.n_x
+        return QpSolution(SolveStatus.FAILED, np.full(n, np.nan), "plain", 0, 0, conflicts=bad)
     sol = solve_plain(problem)
-    if sol.status is SolveStatus.INFEASIBLE:
+    if not sol.ok:
         conflicts = diagnose_infeasibility(problem)
         log.warning("whole-body QP infeasible; conflicting blocks: %s", conflicts)
         sol = QpSolution(

@@ -1,0 +1,68 @@
+"""A QP that cannot be solved returns a flagged fallback naming the conflicting blocks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.robot import RobotModel
+from cocarry.wbc import PointReference, SurfaceContact, WbcTargets, WholeBodyController
+from cocarry.wbc.states import StateProblem, double_support
+
+GRASPS = ("left_grasp", "right_grasp")
+
+
+def _conflicting_controller(
+    talos: RobotModel,
+) -> tuple[WholeBodyController, StateProblem, WbcTargets]:
+    ctrl = WholeBodyController(talos)
+    for frame in GRASPS:
+        ctrl.add_contact(SurfaceContact(f"{frame}_wall", frame, 0.05, 0.05))
+    problem = StateProblem(
+        "hands_on_wall_pulled_apart",
+        "set_point",
+        ("left_foot", "right_foot", "left_grasp_wall", "right_grasp_wall"),
+        holds=GRASPS,
+    )
+    T_a_b = talos.frame_pose(talos.q_reference, GRASPS[0]).actInv(
+        talos.frame_pose(talos.q_reference, GRASPS[1])
+    )
+    # The hold asks for the hands 10 cm further apart than they are; the wall contacts forbid it.
+    pulled = pin.SE3(T_a_b.rotation, T_a_b.translation + T_a_b.rotation.T @ np.array([0, -0.1, 0]))
+    return ctrl, problem, WbcTargets(hold_references={GRASPS: pulled})
+
+
+def test_infeasible_problem_returns_fallback_with_conflicting_blocks(talos: RobotModel) -> None:
+    ctrl, problem, targets = _conflicting_controller(talos)
+    good = ctrl.step(double_support())
+    assert not good.fallback
+    res = ctrl.step(problem, targets)
+    assert res.fallback
+    names = {c.name for c in res.conflicts}
+    assert {
+        "contact:left_grasp_wall",
+        "contact:right_grasp_wall",
+        "hold:left_grasp-right_grasp",
+    } <= names
+    assert "friction_cone" not in names
+    assert "hold:left_grasp-right_grasp" in res.message
+    # The fallback holds the last feasible posture.
+    assert np.allclose(res.q_command[7:], good.q_command[7:], atol=1e-6)
+    assert np.all(np.isfinite(res.joint_setpoints))
+
+
+def test_feasible_problem_has_no_conflicts(talos: RobotModel) -> None:
+    ctrl = WholeBodyController(talos)
+    res = ctrl.step(double_support())
+    assert not res.fallback and res.conflicts == ()
+
+
+def test_nan_reference_never_raises(talos: RobotModel) -> None:
+    ctrl = WholeBodyController(talos)
+    res = ctrl.step(double_support(), WbcTargets(com=PointReference(np.full(3, np.nan))))
+    assert res.fallback
+    assert np.all(np.isfinite(res.joint_setpoints))
+    assert {c.name for c in res.conflicts} == {"com"}
+    # And the controller recovers on the next tick with a sane reference.
+    sane = WbcTargets(com=PointReference(talos.com(talos.q_reference)))
+    assert not ctrl.step(double_support(), sane).fallback

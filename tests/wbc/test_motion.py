@@ -1,0 +1,97 @@
+"""Closed-form behaviours on the controller's own integrated state (eq. 34)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from cocarry.robot import RobotModel
+from cocarry.wbc import PointReference, PoseReference, WbcParams, WbcTargets, WholeBodyController
+from cocarry.wbc.states import double_support, hold_lift_place
+
+STEP_Y = 0.03  # [m]
+
+
+def test_com_set_point_converges_critically_damped_with_feet_still(talos: RobotModel) -> None:
+    ctrl = WholeBodyController(talos)
+    p0 = talos.com(talos.q_reference)
+    target = p0 + np.array([0.0, STEP_Y, 0.0])
+    feet0 = {
+        s: ctrl.kin.robot.frame_pose(talos.q_reference, f"{s}_sole") for s in ("left", "right")
+    }
+    ys, foot_acc = [], 0.0
+    for _ in range(400):  # 2 s
+        res = ctrl.step(double_support(), WbcTargets(com=PointReference(target)))
+        assert not res.fallback
+        ys.append(ctrl.kin.com().p_world_com[1] - p0[1])
+        for s in ("left", "right"):
+            f = ctrl.kin.frame(f"{s}_sole")
+            foot_acc = max(foot_acc, float(np.max(np.abs(f.J @ res.qdd + f.drift))))
+    ys = np.array(ys)
+    overshoot = (ys.max() - STEP_Y) / STEP_Y
+    assert overshoot < 0.10
+    assert abs(ys[-1] - STEP_Y) < 1e-3
+    # Critically damped: after one time constant most of the step is done, and it is monotone.
+    assert np.all(np.diff(ys[5:]) > -1e-6)
+    assert foot_acc < 1e-7
+    # Zero acceleration (31) integrated by eq. 34 still lets the feet creep by the
+    # integration error (no position feedback in the paper's contact constraint).
+    for s in ("left", "right"):
+        T = talos.frame_pose(ctrl.q_cmd, f"{s}_sole")
+        assert np.linalg.norm(T.translation - feet0[s].translation) < 2e-4
+
+
+def test_hold_keeps_the_grasp_while_the_object_moves(talos: RobotModel) -> None:
+    ctrl = WholeBodyController(talos)
+    frames = ("left_grasp", "right_grasp")
+    problem = hold_lift_place(frames)
+    T_a_b0 = talos.frame_pose(talos.q_reference, frames[0]).actInv(
+        talos.frame_pose(talos.q_reference, frames[1])
+    )
+    res = ctrl.step(problem, WbcTargets())
+    T_obj0 = ctrl._object_task.kinematics(ctrl.kin).T_world_frame  # type: ignore[union-attr]
+    target = pin.SE3(T_obj0.rotation, T_obj0.translation + np.array([0.0, 0.0, 0.10]))
+    worst_p, worst_r = 0.0, 0.0
+    for _ in range(500):  # 2.5 s
+        res = ctrl.step(problem, WbcTargets(object=PoseReference(target)))
+        assert not res.fallback
+        T_a = talos.frame_pose(res.q_command, frames[0])
+        T_b = talos.frame_pose(res.q_command, frames[1])
+        d = T_a_b0.actInv(T_a.actInv(T_b))
+        worst_p = max(worst_p, float(np.linalg.norm(d.translation)))
+        worst_r = max(worst_r, float(np.linalg.norm(pin.log3(d.rotation))))
+    T_obj = ctrl._object_task.kinematics(ctrl.kin).T_world_frame  # type: ignore[union-attr]
+    assert worst_p < 1e-3
+    assert worst_r < 1e-3
+    assert np.linalg.norm(T_obj.translation - target.translation) < 5e-3
+
+
+def test_joint_commanded_past_its_limit_stops_at_the_limit(talos: RobotModel) -> None:
+    ctrl = WholeBodyController(talos)
+    joint = "arm_left_4_joint"
+    iq = talos.idx_q(joint)
+    q_max = talos.model.upperPositionLimit[iq]
+    posture = talos.q_reference.copy()
+    posture[iq] = q_max + 0.5
+    trace = []
+    for _ in range(600):
+        res = ctrl.step(double_support(), WbcTargets(posture=posture))
+        assert not res.fallback
+        trace.append(res.q_command[iq])
+    assert max(trace) <= q_max + 1e-9
+    assert trace[-1] == pytest.approx(q_max, abs=1e-3)
+
+
+def test_torque_bound_that_binds_is_respected(talos: RobotModel) -> None:
+    joint = "leg_left_4_joint"  # knee: carries about half the weight's moment when standing
+    free = WholeBodyController(talos).step(double_support())
+    iv = talos.idx_v(joint) - 6
+    tau_free = abs(free.tau[iv])
+    limit = 0.5 * tau_free
+    ctrl = WholeBodyController(talos, WbcParams(torque_limits=((joint, limit),)))
+    res = ctrl.step(double_support())
+    assert not res.fallback
+    assert abs(res.tau[iv]) <= limit + 1e-6
+    assert abs(res.tau[iv]) == pytest.approx(limit, rel=1e-6)  # it binds
+    assert np.max(np.abs(res.tau_floating_base)) < 1e-6
