@@ -243,12 +243,21 @@ class WalkingPatternGenerator:
         schedule = machine.schedule(sample_ticks)
         wrench = self.predictor.predict(np.append(sample_t, t_now + dt))
         objective = self._objective(sample_t, wrench[-2], schedule.box)
+        wrench_objective = self._saturate_follower_force(wrench[:-1])
         prev_next = (
             self._last.steps[0].pose if self._last is not None and self._last.steps else None
         )
         tick_box = machine.physical_support(machine.tick + 1, prev_next)
         solution = self.mpc.solve(
-            self._state, first_dt, dt, wrench[:-1], wrench[-1], schedule, objective, tick_box
+            self._state,
+            first_dt,
+            dt,
+            wrench[:-1],
+            wrench[-1],
+            schedule,
+            objective,
+            tick_box,
+            follower_force=wrench_objective,
         )
 
         fallback = not solution.ok
@@ -335,6 +344,19 @@ class WalkingPatternGenerator:
             log.warning("walking MPC: wrench beyond balance (lean %.3f m), scaled", lean)
         self._last_wrench = h.copy()
         return h
+
+    def _saturate_follower_force(self, wrench: FloatArray) -> FloatArray:
+        """(N, 2) horizontal force for the impedance objective, saturated so that
+        ``f / B`` stays within ``follower_speed_fraction`` of the fastest walk."""
+        p = self.params
+        fwd, back, side = p.robot.max_speeds_mps(p.timing.step_period_s)
+        scale = p.follower_speed_fraction * p.impedance.damping_ns_per_m
+        yaw = self.machine.yaw_rad
+        c, s = math.cos(yaw), math.sin(yaw)
+        f = wrench[:, :2]
+        local_x = np.clip(c * f[:, 0] + s * f[:, 1], -scale * back, scale * fwd)
+        local_y = np.clip(-s * f[:, 0] + c * f[:, 1], -scale * side, scale * side)
+        return np.column_stack((c * local_x - s * local_y, s * local_x + c * local_y))
 
     def _decide_walking(self, h: FloatArray, t_now: float) -> None:
         p, machine = self.params, self.machine

@@ -125,6 +125,7 @@ class WalkingMpc:
         schedule: SupportSchedule,
         objective: MpcObjective,
         tick_box: SupportBox | None = None,
+        follower_force: FloatArray | None = None,
     ) -> MpcSolution:
         """One MPC iteration.
 
@@ -140,6 +141,8 @@ class WalkingMpc:
             objective: Role weights and references.
             tick_box: The box of the feet on the ground at the next tick (the
                 ZMP there is constrained to it), or None to skip that constraint.
+            follower_force: (N, 2) force for the impedance objective (eq. 17)
+                [N]; default the predicted one.
         """
         started = time.perf_counter()
         p = self.params
@@ -262,7 +265,7 @@ class WalkingMpc:
                     imp.mass_kg * acc0
                     + imp.damping_ns_per_m * vel0
                     + imp.stiffness_n_per_m * (pos0 - objective.p_world_equilibrium)
-                    - wrench_samples[:, :2]
+                    - (wrench_samples[:, :2] if follower_force is None else follower_force)
                 )
                 scale = 2.0 * (1.0 - rho) * w.follower
                 Huu += scale * (G.T @ G)

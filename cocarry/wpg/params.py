@@ -118,6 +118,15 @@ class RobotParams:
                 "an interval that contains 0 (the robot must be able to stop)",
             )
 
+    def max_speeds_mps(self, step_period_s: float) -> tuple[float, float, float]:
+        """Fastest steady walk the step bounds allow: forward, backward, sideways [m/s]."""
+        lateral = 0.5 * (self.feet_distance_max_m - self.feet_distance_min_m)
+        return (
+            self.step_length_max_m / step_period_s,
+            -self.step_length_min_m / step_period_s,
+            lateral / step_period_s,
+        )
+
     @property
     def zmp_half_length_m(self) -> float:
         """Half-length of the ZMP box in the sole frame, margins removed [m]."""
@@ -279,7 +288,7 @@ class MpcWeights:
     zmp: float = 1.0
     follower: float = 1.0
     leader: float = 50.0
-    wrench: float = 1e-3
+    wrench: float = 10.0
     stand: float = 50.0
 
     def __post_init__(self) -> None:
@@ -307,6 +316,11 @@ class WalkingParams:
             of the wrench variables to the predicted (measured) wrench, so the
             model keeps the partner's real wrench while it is within bounds;
             ``"zero"``: the paper's literal ||f||^2.
+        follower_speed_fraction: The force fed to the follower impedance (eq. 17)
+            is saturated so that ``f / B`` stays under this fraction of the
+            fastest walk the step bounds allow (forward, backward, sideways); the
+            ZMP model (eq. 3) always gets the full wrench. Without it a large
+            pull asks for a speed no footstep can follow and the CoM diverges.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -318,10 +332,12 @@ class WalkingParams:
     start_force_n: float = 1.0
     stop_delay_s: float = 0.3
     leader_wrench_reference: str = "predicted"
+    follower_speed_fraction: float = 0.8
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
+        require_positive("follower_speed_fraction", self.follower_speed_fraction)
         if self.leader_wrench_reference not in ("predicted", "zero"):
             raise InvalidValueError(
                 "leader_wrench_reference",

@@ -161,17 +161,25 @@ def simulate(
     )
 
 
-def summarise(log: SimulationLog) -> dict:
+def summarise(log: SimulationLog, max_lean_m: float = math.inf) -> dict:
     """The figures of ``summary.json``.
 
     ``distance_m`` is the CoM's straight-line displacement, ``com_velocity_mean_mps``
     that displacement over the duration; ``zmp_violation_max_m`` is how far the model
-    ZMP (planned wrench for a leader) left its box (margins included) at any tick.
+    ZMP (planned wrench for a leader) left its box (margins included) at any tick;
+    ``balance_lost`` says the CoM got further than ``max_lean_m`` [m] from the ZMP
+    (or went non-finite): the model kept its ZMP in bounds by diverging.
     """
     duration = float(log.t_s[-1]) if len(log.t_s) else 0.0
     start = log.p_world_com[0] - log.v_world_com[0] * 0.0 if len(log.t_s) else np.zeros(2)
     distance = float(np.linalg.norm(log.p_world_com[-1] - start)) if len(log.t_s) else 0.0
     ms = log.solve_ms
+    gap = (
+        np.linalg.norm(log.p_world_com - log.p_world_zmp_measured, axis=1)
+        if len(ms)
+        else np.zeros(1)
+    )
+    offset = float(gap.max()) if np.all(np.isfinite(gap)) else math.inf
     return {
         "role": log.role,
         "duration_s": duration,
@@ -188,6 +196,8 @@ def summarise(log: SimulationLog) -> dict:
             "p99": float(np.percentile(ms, 99)) if len(ms) else math.nan,
         },
         "max_force_n": float(np.abs(log.wrench[:, :2]).max()) if len(ms) else 0.0,
+        "com_zmp_offset_max_m": offset,
+        "balance_lost": bool(not math.isfinite(offset) or offset > max_lean_m),
     }
 
 
