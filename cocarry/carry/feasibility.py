@@ -1,0 +1,199 @@
+"""Kinematic feasibility of a scenario's grasp postures, checked before any run.
+
+The paper (Sec. V-E) found one of its body grasps (the side grasp of its Fig. 1)
+kinematically infeasible on its robot; a run must refuse such a scenario with an
+explanation instead of attempting it. For each posture of the grasp --
+``pregrasp``, ``squeeze`` and ``lifted`` (the squeeze poses raised by the lift
+height) -- :func:`check_feasibility` solves a whole-body IK on the real Pinocchio
+model (:func:`cocarry.carry.posture_ik.solve_posture_ik`: feet fixed at their
+reference poses, CoM over the support box, joint limits hard, grasp frames soft)
+with the object placed where the scenario says, and reports per frame the
+residual position and orientation error and the joints at their limits. A
+posture is infeasible when a residual exceeds the tolerance.
+
+Not checked: self-collisions and collisions with the object, torque limits
+under the object's load. Each posture is solved from the previous posture's
+solution, and again from the reference posture if that fails; the better
+solution is kept.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cocarry.carry.posture_ik import FrameResidual, IkParameters, solve_posture_ik
+from cocarry.carry.scenario import Scenario
+from cocarry.errors import CocarryError
+from cocarry.robot import load_robot
+
+POSTURES: tuple[str, ...] = ("pregrasp", "squeeze", "lifted")
+"""Postures checked, in order."""
+
+
+@dataclass(frozen=True)
+class FeasibilityTolerances:
+    """When a posture counts as reached.
+
+    Attributes:
+        position_m: Largest residual position error of a grasp frame [m].
+        orientation_deg: Largest residual orientation error of a grasp frame [deg].
+    """
+
+    position_m: float = 0.01
+    orientation_deg: float = 5.0
+
+
+@dataclass(frozen=True)
+class PostureCheck:
+    """Result for one posture.
+
+    Attributes:
+        posture: ``"pregrasp"``, ``"squeeze"`` or ``"lifted"``.
+        feasible: All residuals within tolerance and the CoM inside the support box.
+        residuals: Per grasp frame residual errors.
+        joints_at_limits: Joints at a limit (the hand's gripper joints excluded).
+        com_margin_m: Distance of the CoM ground projection inside the support box [m].
+        q: The IK configuration (Pinocchio convention) [m, rad].
+    """
+
+    posture: str
+    feasible: bool
+    residuals: tuple[FrameResidual, ...]
+    joints_at_limits: tuple[str, ...]
+    com_margin_m: float
+    q: np.ndarray
+
+    def worst(self) -> FrameResidual:
+        """The residual with the largest position error."""
+        return max(self.residuals, key=lambda r: r.position_error_m)
+
+
+@dataclass(frozen=True)
+class FeasibilityReport:
+    """Feasibility of every grasp posture of a scenario on its robot.
+
+    Attributes:
+        scenario: Scenario name.
+        robot: Robot name.
+        feasible: All postures feasible.
+        postures: One check per posture, in :data:`POSTURES` order.
+        tolerances: Tolerances used.
+        explanation: Human-readable summary (why it is infeasible, if it is).
+    """
+
+    scenario: str
+    robot: str
+    feasible: bool
+    postures: tuple[PostureCheck, ...]
+    tolerances: FeasibilityTolerances
+    explanation: str
+
+
+class InfeasibleGraspError(CocarryError):
+    """A scenario whose grasp postures the robot cannot reach.
+
+    Attributes:
+        report: The feasibility report that explains why.
+    """
+
+    def __init__(self, report: FeasibilityReport) -> None:
+        self.report = report
+        super().__init__(report.explanation)
+
+
+def _is_feasible(
+    residuals: tuple[FrameResidual, ...], margin: float, tol: FeasibilityTolerances
+) -> bool:
+    return margin >= 0.0 and all(
+        r.position_error_m <= tol.position_m and r.orientation_error_deg <= tol.orientation_deg
+        for r in residuals
+    )
+
+
+def _score(residuals: tuple[FrameResidual, ...]) -> float:
+    return max(r.position_error_m + np.radians(r.orientation_error_deg) * 0.1 for r in residuals)
+
+
+def check_feasibility(
+    scenario: Scenario,
+    robot_name: str | None = None,
+    tolerances: FeasibilityTolerances | None = None,
+    ik: IkParameters | None = None,
+) -> FeasibilityReport:
+    """Check every grasp posture of ``scenario`` on a robot (the scenario's by default)."""
+    tol = tolerances or FeasibilityTolerances()
+    robot_name = robot_name or scenario.robot
+    robot = load_robot(robot_name)
+    grippers = set(robot.description.gripper_joints)
+    checks = []
+    q_prev = robot.q_reference
+    for posture in POSTURES:
+        which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
+        targets = scenario.grasp_targets(which, lift)
+        result = solve_posture_ik(robot, targets, q_prev, ik)
+        feasible = _is_feasible(result.residuals, result.com_margin_m, tol)
+        if not feasible and q_prev is not robot.q_reference:
+            retry = solve_posture_ik(robot, targets, robot.q_reference, ik)
+            if _score(retry.residuals) < _score(result.residuals):
+                result = retry
+                feasible = _is_feasible(result.residuals, result.com_margin_m, tol)
+        checks.append(
+            PostureCheck(
+                posture=posture,
+                feasible=feasible,
+                residuals=result.residuals,
+                joints_at_limits=tuple(
+                    j for j in result.joints_at_limits if j.split(" ")[0] not in grippers
+                ),
+                com_margin_m=result.com_margin_m,
+                q=result.q,
+            )
+        )
+        q_prev = result.q
+    feasible = all(c.feasible for c in checks)
+    return FeasibilityReport(
+        scenario=scenario.name,
+        robot=robot_name,
+        feasible=feasible,
+        postures=tuple(checks),
+        tolerances=tol,
+        explanation=_explain(scenario.name, robot_name, checks, tol),
+    )
+
+
+def _explain(name: str, robot: str, checks: list[PostureCheck], tol: FeasibilityTolerances) -> str:
+    bad = [c for c in checks if not c.feasible]
+    if not bad:
+        worst = max((r.position_error_m for c in checks for r in c.residuals), default=0.0)
+        return (
+            f"scenario {name!r} is kinematically feasible on {robot}: every grasp posture "
+            f"reached within {worst * 1000:.1f} mm (tolerance {tol.position_m * 1000:.0f} mm / "
+            f"{tol.orientation_deg:.0f} deg)"
+        )
+    lines = [
+        f"scenario {name!r} is kinematically infeasible on {robot} "
+        f"(tolerance {tol.position_m * 1000:.0f} mm / {tol.orientation_deg:.0f} deg, feet fixed, "
+        "CoM over the feet, joint limits):"
+    ]
+    for c in bad:
+        missed = [
+            f"{r.frame} misses its target by {r.position_error_m * 100:.1f} cm / "
+            f"{r.orientation_error_deg:.1f} deg"
+            for r in c.residuals
+            if r.position_error_m > tol.position_m or r.orientation_error_deg > tol.orientation_deg
+        ]
+        if c.com_margin_m < 0:
+            missed.append(f"the CoM leaves the support box by {-c.com_margin_m * 100:.1f} cm")
+        limits = ", ".join(c.joints_at_limits) or "none"
+        lines.append(f"  {c.posture}: {'; '.join(missed)}; joints at their limits: {limits}")
+    return "\n".join(lines)
+
+
+def require_feasible(scenario: Scenario, robot_name: str | None = None) -> FeasibilityReport:
+    """The feasibility report, or :class:`InfeasibleGraspError` if any posture is unreachable."""
+    report = check_feasibility(scenario, robot_name)
+    if not report.feasible:
+        raise InfeasibleGraspError(report)
+    return report

@@ -1,0 +1,872 @@
+"""Carrying scenarios as TOML data files, loaded into frozen dataclasses.
+
+A scenario says who carries what, how, and with which intention: the robot, the
+object and where it starts, the grasp (frames and their pregrasp / squeeze poses
+relative to the object), the robot's role, the simulated human partner (its pose,
+its path, its force profile, its compliance), the leader's reference path, and
+the durations, timeouts and gain overrides of the run. Shipped scenarios live in
+``cocarry/carry/scenarios/*.toml``; a user copies one, edits it and passes its
+path wherever a scenario name is accepted (:func:`load_scenario`).
+
+Conventions:
+
+* Every physical key carries its unit as a suffix: ``_m``, ``_s``, ``_kg``,
+  ``_n``, ``_mps``, ``_deg``; a key with another unit (``duration_ms``) is an
+  unknown key, and the error names the valid key.
+* The world frame of a scenario is the robot's start frame: origin on the
+  ground midway between the soles, x forward, z up. The object frame has its
+  origin at the object's centre; ``object.position_m`` and ``object.yaw_deg``
+  place it in the world. Grasp poses are given in the object frame.
+* A path segment's ``heading_deg`` is the direction of motion in the world frame;
+  the agent keeps facing its initial heading (heading 180 walks backwards for a
+  robot facing +x). A stop is a segment with ``speed_mps = 0``.
+* One clock for the carry: the human's path and force profile, the leader's
+  reference path and the role-switch times all count from the *start of the
+  carry*, when the object has been lifted (the FSM leaves ``hold_lift``); the
+  runner starts the partner's intention then. Scripted event times count from
+  the start of the run.
+
+Errors are :class:`ScenarioError`: they name the file, the dotted key and what
+would have been valid.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import enum
+import math
+import tomllib
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from importlib import resources
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.carry.posture_ik import BODY_FRAMES, GRASP_FRAMES, HAND_FRAMES
+from cocarry.carry.taxonomy import (
+    AgentPose,
+    GraspType,
+    Proximity,
+    TaxonomyClass,
+    View,
+    check_declared_class,
+)
+from cocarry.errors import CocarryError
+from cocarry.robot import get_description, robot_names
+
+GRAVITY_MPS2 = 9.81
+"""Gravity used to convert the paper's object weights [N] to masses [kg] [m/s^2]."""
+
+
+@dataclass(frozen=True)
+class ObjectKind:
+    """A kind of carried object known to the simulation world.
+
+    Attributes:
+        name: Object name in the simulation world.
+        default_mass_kg: Mass used when the scenario does not override it [kg].
+        description: One line for listings.
+    """
+
+    name: str
+    default_mass_kg: float
+    description: str
+
+
+OBJECT_KINDS: Mapping[str, ObjectKind] = MappingProxyType(
+    {
+        kind.name: kind
+        for kind in (
+            ObjectKind("box", 15.0 / GRAVITY_MPS2, "carton box, 15 N as in the paper"),
+            ObjectKind("stretcher", 13.0 / GRAVITY_MPS2, "stretcher, 13 N as in the paper"),
+            ObjectKind("bucket", 8.0 / GRAVITY_MPS2, "bucket, 8 N as in the paper"),
+            ObjectKind("table", 8.0, "light table carried by its short edges"),
+            ObjectKind("pipe", 2.0, "long pipe"),
+        )
+    }
+)
+"""Objects a scenario may carry (names shared with the simulation world)."""
+
+
+class Role(enum.StrEnum):
+    """The robot's role in the carrying walk (paper Sec. IV)."""
+
+    LEADER = "leader"
+    FOLLOWER = "follower"
+    BLEND = "blend"
+
+
+EVENTS: tuple[str, ...] = ("start", "place", "stop", "resume", "lead", "follow")
+"""Human-input events a scenario may script or a user may request (see :mod:`cocarry.carry.fsm`)."""
+
+
+class ScenarioError(CocarryError, ValueError):
+    """A scenario file that cannot be loaded.
+
+    Attributes:
+        source: The file (or shipped scenario name) being loaded.
+        key: Dotted path of the offending key (``"human.path[1].speed_mps"``).
+        problem: What is wrong.
+        valid: What would have been accepted (keys, names or a description).
+    """
+
+    def __init__(self, source: str, key: str, problem: str, valid: Iterable[str] = ()) -> None:
+        self.source = source
+        self.key = key
+        self.problem = problem
+        self.valid = tuple(valid)
+        shown = f"; valid: {', '.join(self.valid)}" if self.valid else ""
+        super().__init__(f"{source}: {key or '<top level>'}: {problem}{shown}")
+
+
+# --------------------------------------------------------------------- records
+@dataclass(frozen=True)
+class Pose:
+    """A pose in a parent frame.
+
+    Attributes:
+        position_m: Origin of the frame in the parent frame [m].
+        rpy_deg: Roll, pitch, yaw of the frame in the parent [deg]
+            (R = Rz(yaw) Ry(pitch) Rx(roll)).
+    """
+
+    position_m: tuple[float, float, float]
+    rpy_deg: tuple[float, float, float]
+
+    def se3(self) -> pin.SE3:
+        """The pose as a Pinocchio SE3 (parent <- frame)."""
+        return pin.SE3(
+            pin.rpy.rpyToMatrix(*np.radians(self.rpy_deg)), np.asarray(self.position_m, float)
+        )
+
+
+@dataclass(frozen=True)
+class ObjectSpec:
+    """The carried object.
+
+    Attributes:
+        kind: One of :data:`OBJECT_KINDS`.
+        mass_kg: Mass [kg].
+        position_m: Object frame origin in the world (robot start) frame [m].
+        yaw_deg: Object frame yaw in the world frame [deg].
+    """
+
+    kind: str
+    mass_kg: float
+    position_m: tuple[float, float, float]
+    yaw_deg: float
+
+    @property
+    def weight_n(self) -> float:
+        """Weight [N]."""
+        return self.mass_kg * GRAVITY_MPS2
+
+    def T_world_object(self) -> pin.SE3:
+        """Initial object pose in the world frame."""
+        R = pin.rpy.rpyToMatrix(0.0, 0.0, math.radians(self.yaw_deg))
+        return pin.SE3(R, np.asarray(self.position_m, float))
+
+
+@dataclass(frozen=True)
+class GraspSpec:
+    """How the robot grasps the object (paper Sec. V-D3).
+
+    Attributes:
+        type: Hand or body grasp.
+        frames: Robot operational frames in contact, in hold-constraint order (44).
+        pregrasp: Frame -> pregrasp pose in the object frame.
+        squeeze: Frame -> squeeze (contact) pose in the object frame.
+        squeeze_force_n: Normal contact force at every frame that ends the squeeze [N].
+        release_force_n: Normal contact force under which a frame counts as released [N].
+        reach_tolerance_m: Distance to a target under which it counts as reached [m].
+    """
+
+    type: GraspType
+    frames: tuple[str, ...]
+    pregrasp: Mapping[str, Pose]
+    squeeze: Mapping[str, Pose]
+    squeeze_force_n: float
+    release_force_n: float
+    reach_tolerance_m: float
+
+
+@dataclass(frozen=True)
+class RoleSwitch:
+    """A timed role change.
+
+    Attributes:
+        time_s: Time from the start of the carrying walk [s].
+        role: Role from then on.
+    """
+
+    time_s: float
+    role: Role
+
+
+@dataclass(frozen=True)
+class RoleSpec:
+    """The robot's role and the force thresholds of the follower.
+
+    Attributes:
+        default: Role at the start of the walk.
+        leader_weight: Weight of the leader objective in a blended role (47) [-],
+            1 = pure leader, 0 = pure follower; ignored otherwise.
+        switches: Timed role changes, in time order.
+        follower_trigger_force_n: Horizontal interaction force above which a
+            follower starts (or resumes) walking [N] (the paper: 1 N).
+        follower_stop_force_n: Force under which a walking follower counts the
+            partner as stopped [N].
+        follower_stop_delay_s: How long the force must stay under the stop
+            threshold before the follower stops stepping [s].
+        leader_max_force_n: Bound on the horizontal interaction force a leader
+            may apply to its partner (21) [N].
+    """
+
+    default: Role
+    leader_weight: float
+    switches: tuple[RoleSwitch, ...]
+    follower_trigger_force_n: float
+    follower_stop_force_n: float
+    follower_stop_delay_s: float
+    leader_max_force_n: float
+
+    def role_at(self, walk_time_s: float) -> Role:
+        """The role ``walk_time_s`` [s] after the start of the carrying walk."""
+        role = self.default
+        for switch in self.switches:
+            if walk_time_s >= switch.time_s:
+                role = switch.role
+        return role
+
+
+@dataclass(frozen=True)
+class PathSegment:
+    """One segment of a walking intention.
+
+    Attributes:
+        speed_mps: Walking speed [m/s]; 0 is a stop.
+        heading_deg: Direction of motion in the world frame [deg].
+        duration_s: Duration [s].
+    """
+
+    speed_mps: float
+    heading_deg: float
+    duration_s: float
+
+    @property
+    def displacement_m(self) -> tuple[float, float]:
+        """Planar displacement over the segment (x, y) [m]."""
+        d = self.speed_mps * self.duration_s
+        h = math.radians(self.heading_deg)
+        return (d * math.cos(h), d * math.sin(h))
+
+
+@dataclass(frozen=True)
+class ForceSegment:
+    """One segment of the partner's force profile.
+
+    Attributes:
+        force_n: Horizontal force the partner applies on the object at the end
+            of the segment, ramped linearly from the previous segment's value
+            (0 before the first) [N]; positive along ``heading_deg``.
+        heading_deg: Direction of the force in the world frame [deg].
+        duration_s: Duration of the ramp (or hold, if the value is unchanged) [s].
+    """
+
+    force_n: float
+    heading_deg: float
+    duration_s: float
+
+
+@dataclass(frozen=True)
+class HumanSpec:
+    """The simulated human partner.
+
+    Attributes:
+        position_m: Horizontal position of the human's base in the world (x, y) [m].
+        heading_deg: Direction the human faces [deg].
+        path: Walking intention, in order.
+        force_profile: Scripted force on the object, in order (may be empty).
+        admittance_mass_kg: Virtual mass of the hands' admittance [kg].
+        admittance_damping_n_s_per_m: Virtual damping of the hands' admittance [N s/m].
+        weight_share: Share of the object's weight the human carries [-], in [0, 1].
+    """
+
+    position_m: tuple[float, float]
+    heading_deg: float
+    path: tuple[PathSegment, ...]
+    force_profile: tuple[ForceSegment, ...]
+    admittance_mass_kg: float
+    admittance_damping_n_s_per_m: float
+    weight_share: float
+
+    def pose(self) -> AgentPose:
+        """Initial planar pose for the taxonomy."""
+        return AgentPose(self.position_m, self.heading_deg)
+
+
+@dataclass(frozen=True)
+class Durations:
+    """Durations of the run.
+
+    Attributes:
+        settle_s: Standing still before the grasp starts [s].
+        carry_s: Walking time after which a standing robot places the object
+            even without a ``place`` event or a completed reference path [s].
+        place_settle_s: Standing still before placing [s].
+    """
+
+    settle_s: float
+    carry_s: float
+    place_settle_s: float
+
+
+@dataclass(frozen=True)
+class Timeouts:
+    """Longest time in each grasp state before the FSM gives up and goes safe [s].
+
+    Attributes:
+        approach_s: Walking to the object [s].
+        pregrasp_s: Reaching the pregrasp poses [s].
+        squeeze_s: Building the squeeze contact forces [s].
+        lift_s: Lifting to the lift height [s].
+        place_s: Lowering the object back [s].
+        release_s: Opening the grasp [s].
+    """
+
+    approach_s: float
+    pregrasp_s: float
+    squeeze_s: float
+    lift_s: float
+    place_s: float
+    release_s: float
+
+
+@dataclass(frozen=True)
+class ScriptedEvent:
+    """A human-input event at a given time.
+
+    Attributes:
+        time_s: Time from the start of the run [s].
+        event: One of :data:`EVENTS`.
+    """
+
+    time_s: float
+    event: str
+
+
+@dataclass(frozen=True)
+class Scenario:
+    """A complete carrying scenario.
+
+    Attributes:
+        name: Scenario name.
+        description: One paragraph for humans.
+        source: File the scenario was loaded from.
+        robot: Robot name (``cocarry.robot.robot_names()``).
+        taxonomy: Declared taxonomy class (Sec. II-A).
+        object: The carried object.
+        grasp: The grasp.
+        role: The robot's role.
+        human: The simulated partner.
+        leader_path: The robot's reference path when leading (CoM reference of (19)).
+        approach_path: Walk before the grasp (walking states of Fig. 2); may be empty.
+        lift_height_m: Height the object is lifted above its start [m].
+        durations: Durations of the run.
+        timeouts: Timeouts of the grasp states.
+        events: Scripted human input, in time order.
+        gains: Controller name (``wpg``, ``wbc``) -> parameter -> value overrides;
+            names are validated by the controller that receives them.
+        short_time_scale: Factor applied to walking durations by :meth:`shortened`
+            to get the CI version [-].
+    """
+
+    name: str
+    description: str
+    source: str
+    robot: str
+    taxonomy: TaxonomyClass
+    object: ObjectSpec
+    grasp: GraspSpec
+    role: RoleSpec
+    human: HumanSpec
+    leader_path: tuple[PathSegment, ...]
+    approach_path: tuple[PathSegment, ...]
+    lift_height_m: float
+    durations: Durations
+    timeouts: Timeouts
+    events: tuple[ScriptedEvent, ...]
+    gains: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    short_time_scale: float = 0.3
+
+    def robot_pose(self) -> AgentPose:
+        """The robot's initial planar pose: the world origin, facing +x."""
+        return AgentPose((0.0, 0.0), 0.0)
+
+    def grasp_targets(self, which: str, lift_m: float = 0.0) -> dict[str, pin.SE3]:
+        """World poses of the grasp frames for ``which`` in ``("pregrasp", "squeeze")``.
+
+        Args:
+            which: ``"pregrasp"`` or ``"squeeze"``.
+            lift_m: Height the object is raised above its start pose [m].
+        """
+        poses = {"pregrasp": self.grasp.pregrasp, "squeeze": self.grasp.squeeze}[which]
+        T_world_object = self.object.T_world_object()
+        T_world_object.translation = T_world_object.translation + np.array([0.0, 0.0, lift_m])
+        return {frame: T_world_object * poses[frame].se3() for frame in self.grasp.frames}
+
+    def shortened(self, time_scale: float | None = None) -> Scenario:
+        """The CI version: walking durations, switch and event times scaled by ``time_scale``.
+
+        Speeds, the lift and the grasp timing are unchanged, so the walk is shorter
+        but keeps its structure (walk, stop, walk; follower then leader...).
+        ``time_scale`` defaults to the file's ``short.time_scale``.
+        """
+        k = self.short_time_scale if time_scale is None else time_scale
+        if not 0 < k <= 1:
+            raise ScenarioError(self.source, "short.time_scale", f"{k!r} is not in (0, 1]")
+
+        def paths(segments: tuple[PathSegment, ...]) -> tuple[PathSegment, ...]:
+            return tuple(dataclasses.replace(s, duration_s=s.duration_s * k) for s in segments)
+
+        return dataclasses.replace(
+            self,
+            name=f"{self.name}-short" if not self.name.endswith("-short") else self.name,
+            human=dataclasses.replace(
+                self.human,
+                path=paths(self.human.path),
+                force_profile=tuple(
+                    dataclasses.replace(s, duration_s=s.duration_s * k)
+                    for s in self.human.force_profile
+                ),
+            ),
+            leader_path=paths(self.leader_path),
+            approach_path=paths(self.approach_path),
+            role=dataclasses.replace(
+                self.role,
+                switches=tuple(
+                    dataclasses.replace(s, time_s=s.time_s * k) for s in self.role.switches
+                ),
+            ),
+            durations=dataclasses.replace(self.durations, carry_s=self.durations.carry_s * k),
+            events=tuple(dataclasses.replace(e, time_s=e.time_s * k) for e in self.events),
+        )
+
+
+# ------------------------------------------------------------------ validation
+_UNIT_SUFFIXES = ("_m", "_s", "_kg", "_n", "_mps", "_deg", "_ms", "_mm", "_cm", "_g", "_rad")
+
+
+def _stem(key: str) -> str:
+    for suffix in sorted(_UNIT_SUFFIXES, key=len, reverse=True):
+        if key.endswith(suffix):
+            return key[: -len(suffix)]
+    return key
+
+
+class _Table:
+    """A TOML table being read: remembers its dotted path and which keys were used."""
+
+    def __init__(self, source: str, path: str, data: Mapping[str, Any]) -> None:
+        self.source = source
+        self.path = path
+        self.data = data
+        self.known: list[str] = []
+
+    def key(self, name: str) -> str:
+        return f"{self.path}.{name}" if self.path else name
+
+    def error(self, name: str, problem: str, valid: Iterable[str] = ()) -> ScenarioError:
+        return ScenarioError(self.source, self.key(name), problem, valid)
+
+    def _get(self, name: str, required: bool) -> Any:
+        self.known.append(name)
+        if name not in self.data:
+            wrong_unit = [k for k in self.data if _stem(k) == _stem(name)]
+            if wrong_unit:
+                raise self.error(wrong_unit[0], f"unknown key (wrong unit? use {name!r})", [name])
+            if required:
+                raise self.error(name, "missing field")
+            return None
+        return self.data[name]
+
+    def number(
+        self,
+        name: str,
+        default: float | None = None,
+        *,
+        minimum: float | None = None,
+        maximum: float | None = None,
+        positive: bool = False,
+    ) -> float:
+        value = self._get(name, default is None)
+        if value is None:
+            return float(default if default is not None else 0.0)  # required: _get raised
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise self.error(
+                name, f"wrong type: {value!r} is a {type(value).__name__}, expected a number"
+            )
+        value = float(value)
+        if not math.isfinite(value):
+            raise self.error(name, f"{value!r} is not finite")
+        if positive and not value > 0:
+            raise self.error(name, f"{value!r} must be > 0")
+        if minimum is not None and value < minimum:
+            raise self.error(name, f"{value!r} must be >= {minimum}")
+        if maximum is not None and value > maximum:
+            raise self.error(name, f"{value!r} must be <= {maximum}")
+        return value
+
+    def string(self, name: str, default: str | None = None) -> str:
+        value = self._get(name, default is None)
+        if value is None:
+            return str(default)
+        if not isinstance(value, str):
+            raise self.error(
+                name, f"wrong type: {value!r} is a {type(value).__name__}, expected a string"
+            )
+        return value
+
+    def choice(self, name: str, valid: Iterable[str], default: str | None = None) -> str:
+        valid = list(valid)
+        value = self.string(name, default)
+        if value not in valid:
+            raise self.error(name, f"unknown name {value!r}", valid)
+        return value
+
+    def vector(
+        self, name: str, size: int, default: tuple[float, ...] | None = None
+    ) -> tuple[float, ...]:
+        value = self._get(name, default is None)
+        if value is None:
+            return tuple(default or ())  # required: _get raised
+        if (
+            not isinstance(value, list)
+            or len(value) != size
+            or any(isinstance(v, bool) or not isinstance(v, int | float) for v in value)
+        ):
+            raise self.error(name, f"wrong type: {value!r}, expected a list of {size} numbers")
+        return tuple(float(v) for v in value)
+
+    def vec2(self, name: str) -> tuple[float, float]:
+        v = self.vector(name, 2)
+        return (v[0], v[1])
+
+    def vec3(
+        self, name: str, default: tuple[float, float, float] | None = None
+    ) -> tuple[float, float, float]:
+        v = self.vector(name, 3, default)
+        return (v[0], v[1], v[2])
+
+    def table(self, name: str, required: bool = True) -> _Table:
+        value = self._get(name, required)
+        if value is None:
+            value = {}
+        if not isinstance(value, dict):
+            raise self.error(name, f"wrong type: {value!r}, expected a table")
+        return _Table(self.source, self.key(name), value)
+
+    def tables(self, name: str, required: bool = True) -> list[_Table]:
+        value = self._get(name, required)
+        if value is None:
+            return []
+        if not isinstance(value, list) or not all(isinstance(v, dict) for v in value):
+            raise self.error(
+                name, f"wrong type: expected an array of tables ([[{self.key(name)}]])"
+            )
+        return [_Table(self.source, f"{self.key(name)}[{i}]", v) for i, v in enumerate(value)]
+
+    def done(self) -> None:
+        """Raise on the first key that was not read (unknown key, maybe a wrong unit)."""
+        for name in self.data:
+            if name in self.known:
+                continue
+            same_stem = [k for k in self.known if _stem(k) == _stem(name) and k != name]
+            hint = f"unknown key (wrong unit? use {same_stem[0]!r})" if same_stem else "unknown key"
+            raise self.error(name, hint, sorted(set(self.known)))
+
+
+def _pose(t: _Table) -> Pose:
+    pose = Pose(position_m=t.vec3("position_m"), rpy_deg=t.vec3("rpy_deg", (0.0, 0.0, 0.0)))
+    t.done()
+    return pose
+
+
+def _path(tables: list[_Table]) -> tuple[PathSegment, ...]:
+    segments = []
+    for t in tables:
+        segments.append(
+            PathSegment(
+                speed_mps=t.number("speed_mps", minimum=0.0, maximum=1.0),
+                heading_deg=t.number("heading_deg", 0.0),
+                duration_s=t.number("duration_s", positive=True),
+            )
+        )
+        t.done()
+    return tuple(segments)
+
+
+def _taxonomy(t: _Table, grasp: GraspType) -> TaxonomyClass:
+    declared = GraspType(t.choice("grasp", [g.value for g in GraspType]))
+    if declared != grasp:
+        raise t.error(
+            "grasp", f"declares {declared!r} but grasp.type is {grasp.value!r}", [grasp.value]
+        )
+    cls = TaxonomyClass(
+        grasp=declared,
+        proximity=Proximity(t.choice("proximity", [p.value for p in Proximity])),
+        robot_view=View(t.choice("robot_view", [v.value for v in View])),
+        human_view=View(t.choice("human_view", [v.value for v in View])),
+    )
+    t.done()
+    return cls
+
+
+def _grasp(t: _Table, robot: str) -> GraspSpec:
+    gtype = GraspType(t.choice("type", [g.value for g in GraspType]))
+    available = [f for f in GRASP_FRAMES if f in get_description(robot).operational_frames()]
+    frames_raw = t._get("frames", True)
+    if (
+        not isinstance(frames_raw, list)
+        or not frames_raw
+        or not all(isinstance(f, str) for f in frames_raw)
+    ):
+        raise t.error(
+            "frames",
+            f"wrong type: {frames_raw!r}, expected a non-empty list of frame names",
+            available,
+        )
+    for frame in frames_raw:
+        if frame not in available:
+            raise t.error("frames", f"unknown grasp frame {frame!r} on robot {robot!r}", available)
+    if len(set(frames_raw)) != len(frames_raw):
+        raise t.error("frames", f"repeated frame in {frames_raw!r}")
+    frames = tuple(frames_raw)
+    if gtype == GraspType.HAND and any(f not in HAND_FRAMES for f in frames):
+        raise t.error(
+            "frames", f"a hand grasp uses hand frames only, got {list(frames)}", HAND_FRAMES
+        )
+    if gtype == GraspType.BODY and not any(f in BODY_FRAMES for f in frames):
+        raise t.error(
+            "frames", f"a body grasp needs a body-surface frame, got {list(frames)}", BODY_FRAMES
+        )
+    poses: dict[str, dict[str, Pose]] = {}
+    for which in ("pregrasp", "squeeze"):
+        sub = t.table(which)
+        poses[which] = {frame: _pose(sub.table(frame)) for frame in frames}
+        sub.done()
+    spec = GraspSpec(
+        type=gtype,
+        frames=frames,
+        pregrasp=MappingProxyType(poses["pregrasp"]),
+        squeeze=MappingProxyType(poses["squeeze"]),
+        squeeze_force_n=t.number("squeeze_force_n", 5.0, positive=True),
+        release_force_n=t.number("release_force_n", 1.0, positive=True),
+        reach_tolerance_m=t.number("reach_tolerance_m", 0.01, positive=True),
+    )
+    t.done()
+    return spec
+
+
+def _role(t: _Table) -> RoleSpec:
+    roles = [r.value for r in Role]
+    default = Role(t.choice("default", roles))
+    switches = []
+    for s in t.tables("switch", required=False):
+        switches.append(
+            RoleSwitch(time_s=s.number("time_s", minimum=0.0), role=Role(s.choice("role", roles)))
+        )
+        s.done()
+    times = [s.time_s for s in switches]
+    if times != sorted(times):
+        raise t.error("switch", f"switch times {times} are not in increasing order")
+    spec = RoleSpec(
+        default=default,
+        leader_weight=t.number("leader_weight", 0.5, minimum=0.0, maximum=1.0),
+        switches=tuple(switches),
+        follower_trigger_force_n=t.number("follower_trigger_force_n", 1.0, positive=True),
+        follower_stop_force_n=t.number("follower_stop_force_n", 0.5, positive=True),
+        follower_stop_delay_s=t.number("follower_stop_delay_s", 0.5, minimum=0.0),
+        leader_max_force_n=t.number("leader_max_force_n", 30.0, positive=True),
+    )
+    if spec.follower_stop_force_n > spec.follower_trigger_force_n:
+        raise t.error(
+            "follower_stop_force_n",
+            f"{spec.follower_stop_force_n} exceeds follower_trigger_force_n "
+            f"{spec.follower_trigger_force_n}",
+        )
+    t.done()
+    return spec
+
+
+def _human(t: _Table) -> HumanSpec:
+    force_profile = []
+    for s in t.tables("force", required=False):
+        force_profile.append(
+            ForceSegment(
+                force_n=s.number("force_n"),
+                heading_deg=s.number("heading_deg", 0.0),
+                duration_s=s.number("duration_s", positive=True),
+            )
+        )
+        s.done()
+    spec = HumanSpec(
+        position_m=t.vec2("position_m"),
+        heading_deg=t.number("heading_deg"),
+        path=_path(t.tables("path")),
+        force_profile=tuple(force_profile),
+        admittance_mass_kg=t.number("admittance_mass_kg", 5.0, positive=True),
+        admittance_damping_n_s_per_m=t.number("admittance_damping_n_s_per_m", 60.0, positive=True),
+        weight_share=t.number("weight_share", 0.5, minimum=0.0, maximum=1.0),
+    )
+    t.done()
+    return spec
+
+
+def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
+    top = _Table(source, "", data)
+    name = top.string("name")
+    description = top.string("description", "")
+    robot = top.choice("robot", robot_names())
+    obj_t = top.table("object")
+    kind = obj_t.choice("kind", OBJECT_KINDS)
+    obj = ObjectSpec(
+        kind=kind,
+        mass_kg=obj_t.number("mass_kg", OBJECT_KINDS[kind].default_mass_kg, positive=True),
+        position_m=obj_t.vec3("position_m"),
+        yaw_deg=obj_t.number("yaw_deg", 0.0),
+    )
+    obj_t.done()
+    grasp = _grasp(top.table("grasp"), robot)
+    taxonomy = _taxonomy(top.table("taxonomy"), grasp.type)
+    role = _role(top.table("role"))
+    human = _human(top.table("human"))
+    check = check_declared_class(taxonomy, AgentPose((0.0, 0.0), 0.0), human.pose())
+    if not check.ok:
+        raise ScenarioError(
+            source,
+            "taxonomy",
+            "declared class does not match the initial geometry of robot and human: "
+            + "; ".join(check.mismatches),
+            [
+                f"{f}={getattr(check.computed, f)}"
+                for f in ("proximity", "robot_view", "human_view")
+            ],
+        )
+    leader_t = top.table("leader", required=role.default != Role.FOLLOWER or bool(role.switches))
+    leader_path = _path(leader_t.tables("path", required=False))
+    leader_t.done()
+    needs_leader = role.default != Role.FOLLOWER or any(
+        s.role != Role.FOLLOWER for s in role.switches
+    )
+    if needs_leader and not leader_path:
+        raise leader_t.error(
+            "path", "missing field: a leading or blended role needs a reference path"
+        )
+    approach_t = top.table("approach", required=False)
+    approach = _path(approach_t.tables("path", required=False))
+    approach_t.done()
+    lift = top.number("lift_height_m", positive=True, maximum=0.5)
+    dur_t = top.table("durations", required=False)
+    durations = Durations(
+        settle_s=dur_t.number("settle_s", 0.5, minimum=0.0),
+        carry_s=dur_t.number("carry_s", positive=True),
+        place_settle_s=dur_t.number("place_settle_s", 0.5, minimum=0.0),
+    )
+    dur_t.done()
+    to_t = top.table("timeouts", required=False)
+    timeouts = Timeouts(
+        **{
+            f.name: to_t.number(f.name, 60.0 if f.name == "approach_s" else 5.0, positive=True)
+            for f in dataclasses.fields(Timeouts)
+        }
+    )
+    to_t.done()
+    events = []
+    for e in top.tables("events", required=False):
+        events.append(
+            ScriptedEvent(time_s=e.number("time_s", minimum=0.0), event=e.choice("event", EVENTS))
+        )
+        e.done()
+    events.sort(key=lambda e: e.time_s)
+    gains_t = top.table("gains", required=False)
+    gains: dict[str, Mapping[str, float]] = {}
+    for controller in ("wpg", "wbc"):
+        sub = gains_t.table(controller, required=False)
+        gains[controller] = MappingProxyType({k: sub.number(k) for k in list(sub.data)})
+        sub.done()
+    gains_t.done()
+    short_t = top.table("short", required=False)
+    short_scale = short_t.number("time_scale", 0.3, positive=True, maximum=1.0)
+    short_t.done()
+    top.done()
+    return Scenario(
+        name=name,
+        description=description,
+        source=source,
+        robot=robot,
+        taxonomy=taxonomy,
+        object=obj,
+        grasp=grasp,
+        role=role,
+        human=human,
+        leader_path=leader_path,
+        approach_path=approach,
+        lift_height_m=lift,
+        durations=durations,
+        timeouts=timeouts,
+        events=tuple(events),
+        gains=MappingProxyType(gains),
+        short_time_scale=short_scale,
+    )
+
+
+# --------------------------------------------------------------------- loading
+def _shipped_dir() -> Path:
+    return Path(str(resources.files("cocarry.carry") / "scenarios"))
+
+
+def scenario_names() -> list[str]:
+    """Names of the shipped scenarios."""
+    return sorted(p.stem for p in _shipped_dir().glob("*.toml"))
+
+
+def shipped_scenario_path(name: str) -> Path:
+    """Path of a shipped scenario file (to copy and edit)."""
+    path = _shipped_dir() / f"{name}.toml"
+    if not path.is_file():
+        raise ScenarioError(
+            name, "", "unknown scenario name (not a shipped name nor a file)", scenario_names()
+        )
+    return path
+
+
+def parse_scenario(text: str, source: str = "<string>") -> Scenario:
+    """Parse and validate a scenario from TOML text; ``source`` names it in errors."""
+    try:
+        data = tomllib.loads(text)
+    except tomllib.TOMLDecodeError as err:
+        raise ScenarioError(source, "", f"not valid TOML: {err}") from None
+    return _parse(source, data)
+
+
+def load_scenario(name_or_path: str | Path, *, short: bool = False) -> Scenario:
+    """Load a shipped scenario by name, or a user's scenario file by path.
+
+    Args:
+        name_or_path: A name from :func:`scenario_names` or a path to a ``.toml`` file.
+        short: Return the CI version (:meth:`Scenario.shortened`).
+    """
+    candidate = Path(name_or_path)
+    if candidate.suffix == ".toml" or candidate.is_file():
+        if not candidate.is_file():
+            raise ScenarioError(str(candidate), "", "no such file")
+        path = candidate
+    else:
+        path = shipped_scenario_path(str(name_or_path))
+    scenario = parse_scenario(path.read_text(encoding="utf-8"), str(path))
+    return scenario.shortened() if short else scenario

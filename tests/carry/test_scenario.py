@@ -1,0 +1,232 @@
+"""Scenario files: shipped scenarios carry the paper's numbers; bad files get precise errors."""
+
+import math
+from pathlib import Path
+
+import pytest
+
+from cocarry.carry.scenario import (
+    OBJECT_KINDS,
+    Role,
+    ScenarioError,
+    load_scenario,
+    parse_scenario,
+    scenario_names,
+    shipped_scenario_path,
+)
+from cocarry.carry.taxonomy import GraspType, classify
+from cocarry.robot import robot_names
+
+SHIPPED = (
+    "table",
+    "stretcher",
+    "bucket",
+    "shoulder-box",
+    "front-wrap-box",
+    "side-carry",
+    "role-switch",
+    "sustained-force",
+)
+STRETCHER_TEXT = shipped_scenario_path("stretcher").read_text()
+
+
+def test_every_scenario_of_the_issue_is_shipped() -> None:
+    assert set(SHIPPED) <= set(scenario_names())
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_scenarios_load_and_declare_their_geometric_class(name: str) -> None:
+    s = load_scenario(name)
+    assert s.name == name and s.robot in robot_names()
+    assert s.object.kind in OBJECT_KINDS
+    assert classify(s.grasp.type, s.robot_pose(), s.human.pose()) == s.taxonomy
+    assert set(s.grasp.pregrasp) == set(s.grasp.frames) == set(s.grasp.squeeze)
+    # every walking intention is finite and the carry time covers the human's path
+    assert sum(seg.duration_s for seg in s.human.path) > 0
+
+
+def test_paper_numbers() -> None:
+    weights = {n: load_scenario(n).object.weight_n for n in ("stretcher", "bucket", "shoulder-box")}
+    assert weights == pytest.approx(
+        {"stretcher": 13.0, "bucket": 8.0, "shoulder-box": 15.0}, abs=0.01
+    )
+    assert load_scenario("front-wrap-box").object.weight_n == pytest.approx(15.0, abs=0.01)
+    for name in ("shoulder-box", "front-wrap-box"):
+        s = load_scenario(name)
+        assert s.role.default == Role.LEADER and s.grasp.type == GraspType.BODY
+        moving = [seg for seg in s.leader_path if seg.speed_mps > 0]
+        assert moving and all(seg.speed_mps == pytest.approx(0.1) for seg in moving)
+    for name in ("table", "stretcher", "bucket"):
+        s = load_scenario(name)
+        assert s.role.default == Role.FOLLOWER
+        assert s.role.follower_trigger_force_n == pytest.approx(1.0)
+    assert load_scenario("bucket").grasp.frames == ("right_grasp",)
+    assert load_scenario("shoulder-box").grasp.frames[0] == "right_shoulder"
+    assert "chest" in load_scenario("front-wrap-box").grasp.frames
+
+
+def test_stretcher_partner_stops_mid_walk() -> None:
+    path = load_scenario("stretcher").human.path
+    speeds = [seg.speed_mps for seg in path]
+    assert speeds[0] > 0 and 0.0 in speeds[1:-1] and speeds[speeds.index(0.0) + 1] > 0
+
+
+def test_role_switch_leads_two_decimetres_backwards_in_ten_seconds() -> None:
+    s = load_scenario("role-switch")
+    (switch,) = s.role.switches
+    assert s.role.role_at(switch.time_s - 1e-6) == Role.FOLLOWER
+    assert s.role.role_at(switch.time_s) == Role.LEADER
+    # the leader path after the switch: 0.2 m along -x in 10 s
+    t, dx, moving_time = 0.0, 0.0, 0.0
+    for seg in s.leader_path:
+        if seg.speed_mps > 0:
+            assert t >= switch.time_s - 1e-9
+            dx += seg.displacement_m[0]
+            moving_time += seg.duration_s
+        t += seg.duration_s
+    assert dx == pytest.approx(-0.2) and moving_time == pytest.approx(10.0)
+
+
+def test_sustained_force_ramps_both_ways_to_150_newtons() -> None:
+    forces = [seg.force_n for seg in load_scenario("sustained-force").human.force_profile]
+    assert max(forces) == pytest.approx(150.0) and min(forces) == pytest.approx(-150.0)
+    assert forces[-1] == 0.0
+
+
+def test_short_version_scales_walking_times_only() -> None:
+    full = load_scenario("role-switch")
+    short = load_scenario("role-switch", short=True)
+    k = full.short_time_scale
+    assert short.name == "role-switch-short"
+    assert sum(s.duration_s for s in short.human.path) == pytest.approx(
+        k * sum(s.duration_s for s in full.human.path)
+    )
+    assert short.role.switches[0].time_s == pytest.approx(k * full.role.switches[0].time_s)
+    assert short.durations.carry_s == pytest.approx(k * full.durations.carry_s)
+    assert [s.speed_mps for s in short.leader_path] == [s.speed_mps for s in full.leader_path]
+    assert short.timeouts == full.timeouts and short.lift_height_m == full.lift_height_m
+    with pytest.raises(ScenarioError):
+        full.shortened(1.5)
+
+
+def test_grasp_targets_place_frames_relative_to_the_object() -> None:
+    s = load_scenario("bucket")  # object yawed by -90 deg
+    squeeze = s.grasp_targets("squeeze")["right_grasp"].translation
+    obj = s.object.position_m
+    # object-frame (-0.05, 0, 0.22) rotated by -90 deg about z -> world (0, +0.05, 0.22)
+    assert squeeze == pytest.approx([obj[0], obj[1] + 0.05, obj[2] + 0.22], abs=1e-12)
+    lifted = s.grasp_targets("squeeze", lift_m=0.05)["right_grasp"].translation
+    assert lifted[2] - squeeze[2] == pytest.approx(0.05)
+
+
+def test_a_user_file_loads_by_path(tmp_path: Path) -> None:
+    path = tmp_path / "my-stretcher.toml"
+    path.write_text(STRETCHER_TEXT.replace('name = "stretcher"', 'name = "mine"'))
+    assert load_scenario(path).name == "mine"
+    assert load_scenario(str(path)).source == str(path)
+
+
+# ------------------------------------------------------------------ bad input
+def _error(text: str) -> ScenarioError:
+    with pytest.raises(ScenarioError) as err:
+        parse_scenario(text, "user.toml")
+    return err.value
+
+
+def test_unknown_key_names_file_key_and_valid_keys() -> None:
+    err = _error(STRETCHER_TEXT.replace("[role]\n", "[role]\ncolour = 3\n", 1))
+    assert err.source == "user.toml" and err.key == "role.colour"
+    assert "default" in err.valid and "follower_trigger_force_n" in err.valid
+    assert "user.toml" in str(err) and "role.colour" in str(err)
+
+
+def test_wrong_unit_suffix_points_to_the_right_key() -> None:
+    text = STRETCHER_TEXT.replace("duration_s = 2.0", "duration_ms = 2000.0", 1)
+    err = _error(text)
+    assert err.key == "human.path[1].duration_ms"
+    assert "duration_s" in str(err) and "wrong unit" in str(err)
+
+
+def test_missing_field_is_named() -> None:
+    err = _error(STRETCHER_TEXT.replace("lift_height_m = 0.05\n", ""))
+    assert err.key == "lift_height_m" and "missing" in err.problem
+
+
+def test_missing_pose_of_a_grasp_frame() -> None:
+    start = STRETCHER_TEXT.index("[grasp.squeeze.right_grasp]")
+    text = STRETCHER_TEXT[:start] + STRETCHER_TEXT[start:].replace(
+        "[grasp.squeeze.right_grasp]\nposition_m = [-0.74, -0.25, 0.0]\n", "", 1
+    )
+    err = _error(text.replace("rpy_deg = [0.0, -90.0, 0.0]\n\n[role]", "\n[role]"))
+    assert err.key.startswith("grasp.squeeze.right_grasp")
+
+
+def test_wrong_type() -> None:
+    err = _error(STRETCHER_TEXT.replace("mass_kg = 1.325", 'mass_kg = "13 N"'))
+    assert err.key == "object.mass_kg" and "wrong type" in err.problem
+    err = _error(
+        STRETCHER_TEXT.replace("position_m = [1.19, 0.0, 0.80]", "position_m = [1.19, 0.0]")
+    )
+    assert err.key == "object.position_m" and "3 numbers" in err.problem
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key", "valid"),
+    [
+        ('robot = "talos"', 'robot = "hrp4"', "robot", "talos"),
+        ('kind = "stretcher"', 'kind = "sofa"', "object.kind", "stretcher"),
+        ('default = "follower"', 'default = "boss"', "role.default", "leader"),
+        (
+            'frames = ["left_grasp", "right_grasp"]',
+            'frames = ["left_grasp", "nose"]',
+            "grasp.frames",
+            "right_forearm",
+        ),
+    ],
+)
+def test_unknown_names_list_the_valid_choices(old, new, key, valid) -> None:
+    err = _error(STRETCHER_TEXT.replace(old, new, 1))
+    assert err.key == key and valid in err.valid
+    assert valid in str(err)
+
+
+def test_hand_grasp_with_a_body_frame_is_refused() -> None:
+    text = STRETCHER_TEXT.replace('frames = ["left_grasp", "right_grasp"]', 'frames = ["chest"]')
+    err = _error(text)
+    assert err.key == "grasp.frames" and "left_grasp" in err.valid
+
+
+def test_taxonomy_that_contradicts_the_geometry_is_refused() -> None:
+    err = _error(STRETCHER_TEXT.replace('proximity = "far"', 'proximity = "near"'))
+    assert err.key == "taxonomy" and "proximity=far" in err.valid
+
+
+def test_out_of_range_values() -> None:
+    err = _error(STRETCHER_TEXT.replace("weight_share = 0.5", "weight_share = 1.5"))
+    assert err.key == "human.weight_share" and "<= 1.0" in err.problem
+    err = _error(STRETCHER_TEXT.replace("duration_s = 8.0", "duration_s = -8.0", 1))
+    assert err.key == "human.path[0].duration_s"
+
+
+def test_unknown_scenario_name_and_missing_file() -> None:
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("hammock")
+    assert "stretcher" in err.value.valid
+    with pytest.raises(ScenarioError) as err:
+        load_scenario("/nonexistent/mine.toml")
+    assert "no such file" in str(err.value)
+
+
+def test_invalid_toml_names_the_file() -> None:
+    err = _error("name = \n")
+    assert "not valid TOML" in err.problem and "user.toml" in str(err)
+
+
+def test_leader_without_a_reference_path_is_refused() -> None:
+    text = load_scenario("shoulder-box").source
+    body = Path(text).read_text()
+    start = body.index("[leader]")
+    end = body.index("[durations]")
+    err = _error(body[:start] + body[end:])
+    assert err.key.startswith("leader")
+    assert math.isfinite(load_scenario("shoulder-box").lift_height_m)
