@@ -130,15 +130,30 @@ class ObjectSpec:
 
 
 def box() -> ObjectSpec:
-    """The paper's 15 N carton box: robot hands on its sides, the human at the far end."""
+    """The paper's 15 N carton box: handle bars on its sides for the robot's hands (they stand
+    out of the walls by a gripper's half-width), the human holding the far end."""
     length, width, height = 0.60, 0.34, 0.22
+    bar_y = width / 2 + 0.09
+    bars = tuple(
+        part
+        for sign in (1.0, -1.0)
+        for part in (
+            Part("cylinder", (0.015, 0.015, 0.14), (-0.15, sign * bar_y, 0.0), axis="x"),
+            Part(
+                "box", (0.02, bar_y - width / 2, 0.02), (-0.21, sign * (width / 2 + bar_y) / 2, 0.0)
+            ),
+            Part(
+                "box", (0.02, bar_y - width / 2, 0.02), (-0.09, sign * (width / 2 + bar_y) / 2, 0.0)
+            ),
+        )
+    )
     return ObjectSpec(
         name="box",
         mass_kg=15.0 / GRAVITY_M_S2,
-        parts=(Part("box", (length, width, height)),),
+        parts=(Part("box", (length, width, height)), *bars),
         handles={
-            "robot_left": (-0.15, width / 2, 0.0),
-            "robot_right": (-0.15, -width / 2, 0.0),
+            "robot_left": (-0.15, bar_y, 0.0),
+            "robot_right": (-0.15, -bar_y, 0.0),
             "robot_chest": (-length / 2, 0.0, 0.0),
             "robot_shoulder": (0.0, 0.0, -height / 2),
             "human": (length / 2, 0.0, 0.0),

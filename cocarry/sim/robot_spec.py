@@ -13,7 +13,8 @@ MuJoCo elements of a world spec:
   limited to the URDF effort), or, as an option, torque actuators.
 
 Collision bits (``contype`` / ``conaffinity``) used by the whole world:
-floor 1, robot feet 2, robot body 4, carried object 8.
+floor 1, robot feet 2, robot body 4, carried object 8, robot links holding the
+object 16 (see :meth:`cocarry.sim.world.World.grasp`).
 """
 
 from __future__ import annotations
@@ -35,6 +36,7 @@ FLOOR_BIT = 1
 FEET_BIT = 2
 BODY_BIT = 4
 OBJECT_BIT = 8
+HELD_BIT = 16  # robot geoms of a link that holds the object (the object ignores them)
 
 ActuatorMode = Literal["position", "torque"]
 ACTUATOR_MODES = ("position", "torque")

@@ -94,6 +94,19 @@ class HumanSetup:
 
 
 @dataclass(frozen=True)
+class Support:
+    """A fixed box in the world (a table or pedestal objects rest on).
+
+    Attributes:
+        size_m: Full lengths (x, y, z) [m].
+        p_world_m: Centre position [m].
+    """
+
+    size_m: tuple[float, float, float]
+    p_world_m: tuple[float, float, float]
+
+
+@dataclass(frozen=True)
 class GraspPoint:
     """A place where the robot may hold the object.
 
@@ -116,6 +129,7 @@ class World:
         T_world_object: pin.SE3 | None = None,
         human: HumanSetup | None = None,
         q_initial: np.ndarray | None = None,
+        supports: tuple[Support, ...] = (),
     ) -> None:
         """Build and compile the world, robot at ``q_initial`` (default: reference posture).
 
@@ -125,6 +139,7 @@ class World:
             T_world_object: Initial object pose (required with ``obj``).
             human: The human partner (requires ``obj``), or None.
             q_initial: Initial robot configuration (Pinocchio convention).
+            supports: Fixed boxes (tables, pedestals).
         """
         if human is not None and obj is None:
             raise InvalidValueError("World human", human, "a world with an object to hold")
@@ -135,11 +150,18 @@ class World:
         self.object_spec = obj
         spec, self.elements = rs.robot_spec(self.robot, config.actuators)
         self._add_environment(spec)
+        for i, support in enumerate(supports):
+            geom = spec.worldbody.add_geom(name=f"support{i}", type=mujoco.mjtGeom.mjGEOM_BOX)
+            geom.size = np.array(support.size_m) / 2
+            geom.pos = np.array(support.p_world_m)
+            geom.contype = rs.FLOOR_BIT
+            geom.conaffinity = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
+            geom.rgba = np.array([0.5, 0.5, 0.55, 1.0])
         self._weld_names: dict[str, str] = {}
         if obj is not None and T_world_object is not None:
             self._add_object(spec, obj, T_world_object)
-        if human is not None:
-            self._add_human_avatar(spec)
+        if human is not None and obj is not None and T_world_object is not None:
+            self._add_human_avatar(spec, float(T_world_object.act(obj.handle(human.handle))[2]))
         self.model: mujoco.MjModel = spec.compile()
         self.data = mujoco.MjData(self.model)
         self.state_map = StateMap.build(self.robot, self.model, self.elements.free_joint)
@@ -190,6 +212,8 @@ class World:
         floor.conaffinity = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
         floor.friction = np.array([self.config.floor_friction, 0.005, 0.0001])
         floor.rgba = np.array([0.82, 0.84, 0.86, 1.0])
+        spec.visual.headlight.ambient = np.array([0.35, 0.35, 0.35])
+        spec.visual.headlight.diffuse = np.array([0.6, 0.6, 0.6])
         light = spec.worldbody.add_light(name="sun", pos=[0, 0, 4], dir=[0, 0.2, -1])
         light.castshadow = False
 
@@ -204,7 +228,7 @@ class World:
             slide = body.add_joint(
                 name="object_anchor", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=[1, 0, 0]
             )
-            slide.damping = anchor
+            slide.damping = np.array([anchor, 0.0, 0.0])  # linear viscous term only
         body.explicitinertial = True
         body.mass = obj.mass_kg
         body.ipos = obj.com_m()
@@ -254,7 +278,8 @@ class World:
             weld.solref = np.array([0.005, 1.0])
             self._weld_names[grasp.name] = weld.name
 
-    def _add_human_avatar(self, spec: mujoco.MjSpec) -> None:
+    def _add_human_avatar(self, spec: mujoco.MjSpec, grip_height_m: float) -> None:
+        """Capsules for torso, head, legs and arms (visual only), hands at the grip height."""
         body = spec.worldbody.add_body(name="human", mocap=True)
         parts = [
             (
@@ -277,6 +302,15 @@ class World:
             geom = body.add_geom(name=f"human_{name}", type=kind, size=size, pos=pos, rgba=rgba)
             geom.contype = 0
             geom.conaffinity = 0
+        for y in (0.2, -0.2):
+            arm = body.add_geom(
+                name=f"human_arm{'l' if y > 0 else 'r'}", type=mujoco.mjtGeom.mjGEOM_CAPSULE
+            )
+            arm.fromto = np.array([0.0, y, 1.38, 0.33, 0.6 * y, grip_height_m])
+            arm.size = np.array([0.045, 0.0, 0.0])
+            arm.rgba = np.array([0.2, 0.4, 0.7, 1.0])
+            arm.contype = 0
+            arm.conaffinity = 0
         hand = spec.worldbody.add_body(name="human_hand", mocap=True)
         geom = hand.add_geom(
             name="human_hand",
@@ -303,7 +337,8 @@ class World:
         self._robot_bodies = set(range(1, m.nbody)) - {self._object_body}
         if self.object_spec is not None:
             self._robot_bodies -= {b for b in range(m.nbody) if m.body_mocapid[b] >= 0}
-        self._qvel_kp = self.state_map.qvel_joints
+        self._geom_holds: dict[int, int] = {}
+        self._geom_saved: dict[int, tuple[int, int]] = {}
 
     def _site_id(self, name: str) -> int:
         sid = mujoco.mj_name2id(self.model, mujoco.mjtObj.mjOBJ_SITE, name)
@@ -457,6 +492,8 @@ class World:
         whether the hold is active afterwards.
         """
         eq = self._weld(grasp)
+        if self.data.eq_active[eq]:
+            return True
         link = next(p.link for p in self.grasp_points() if p.name == grasp)
         if require_contact and self.contact_force_with_object(link) < CONTACT_FORCE_FOR_GRASP_N:
             return False
@@ -471,34 +508,53 @@ class World:
         m.eq_data[eq, 6:10] = quat_xyzw_to_wxyz(pin.Quaternion(T12.rotation).coeffs())
         m.eq_data[eq, 10] = 1.0
         d.eq_active[eq] = 1
-        self._update_object_collisions()
+        self._set_object_contacts(link, enabled=False)
         log.info("t=%.3f s: hold of %s established", d.time, grasp)
         return True
 
     def release(self, grasp: str) -> None:
         """Deactivate the hold of a grasp point."""
-        self.data.eq_active[self._weld(grasp)] = 0
-        self._update_object_collisions()
+        eq = self._weld(grasp)
+        if not self.data.eq_active[eq]:
+            return
+        self.data.eq_active[eq] = 0
+        link = next(p.link for p in self.grasp_points() if p.name == grasp)
+        self._set_object_contacts(link, enabled=True)
         log.info("t=%.3f s: hold of %s released", self.data.time, grasp)
 
-    def _update_object_collisions(self) -> None:
-        """Robot-object contacts are off while any hold is active (the welds hold the
-        object, and geoms that interpenetrate at the grasp would fight them), on otherwise."""
+    def _holding_geoms(self, link: str) -> list[int]:
+        """Geoms of a holding link's subtree and of its parent link (the wrist of a hand)."""
         m = self.model
-        held = bool(np.any(self.data.eq_active))
+        root = m.body(link).id
+        parent = m.body_parentid[root]
+        geoms = []
         for g in range(m.ngeom):
-            if m.geom_bodyid[g] == self._object_body:
-                mask = rs.BODY_BIT | rs.FEET_BIT
-            elif m.geom_bodyid[g] in self._robot_bodies:
-                mask = rs.OBJECT_BIT
-            else:
+            b = m.geom_bodyid[g]
+            if b == parent:
+                geoms.append(g)
                 continue
-            if m.geom_contype[g] == 0 and m.geom_conaffinity[g] == 0:
-                continue
-            if held:
-                m.geom_conaffinity[g] &= ~mask
-            else:
-                m.geom_conaffinity[g] |= mask
+            while b > root:
+                b = m.body_parentid[b]
+            if b == root:
+                geoms.append(g)
+        return [
+            g for g in geoms if m.geom_contype[g] or m.geom_conaffinity[g] or g in self._geom_saved
+        ]
+
+    def _set_object_contacts(self, link: str, enabled: bool) -> None:
+        """Switch contacts between the object and a holding link (off while it holds: the
+        weld holds, and geoms that interpenetrate at the grasp would fight it). A held
+        geom moves to its own collision bit, which the object ignores."""
+        m = self.model
+        for g in self._holding_geoms(link):
+            count = self._geom_holds.get(g, 0) + (-1 if enabled else 1)
+            self._geom_holds[g] = max(count, 0)
+            if count > 0 and g not in self._geom_saved:
+                self._geom_saved[g] = (int(m.geom_contype[g]), int(m.geom_conaffinity[g]))
+                m.geom_contype[g] = rs.HELD_BIT
+                m.geom_conaffinity[g] &= ~rs.OBJECT_BIT
+            elif count <= 0 and g in self._geom_saved:
+                m.geom_contype[g], m.geom_conaffinity[g] = self._geom_saved.pop(g)
 
     # --------------------------------------------------------------- human
     def _apply_human_force(self, human: HumanPartner, dt: float) -> None:

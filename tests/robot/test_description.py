@@ -38,3 +38,21 @@ def test_missing_frame_names_the_valid_ones() -> None:
     with pytest.raises(UnknownNameError) as err:
         robot.frame_id("left_elbow_pad")
     assert "left_elbow_pad" in str(err.value) and "left_grasp" in str(err.value)
+
+
+def test_description_with_a_missing_link_names_it() -> None:
+    import dataclasses
+
+    from cocarry.robot import FrameSpec, RobotModel
+
+    broken = dataclasses.replace(get_description("talos"), torso=FrameSpec("torso_3_link"))
+    with pytest.raises(UnknownNameError) as err:
+        RobotModel(broken)
+    assert "torso_3_link" in str(err.value) and "torso_2_link" in str(err.value)
+
+
+def test_gains_for_an_unmatched_joint_is_an_error() -> None:
+    from cocarry.errors import InvalidValueError
+
+    with pytest.raises(InvalidValueError, match="wheel_joint"):
+        get_description("talos").gains_for("wheel_joint")

@@ -1,0 +1,1 @@
+"""Demonstrations that wire the simulation world to simple controllers."""

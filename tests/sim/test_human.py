@@ -1,0 +1,89 @@
+"""The simulated human partner: intention, admittance, and the force it logs."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from cocarry.control.posture import PostureHoldController
+from cocarry.errors import InvalidValueError
+from cocarry.robot import load_robot
+from cocarry.sim.human import HumanParams, HumanPartner, PathSegment, path_velocity
+from cocarry.sim.objects import get_object
+from cocarry.sim.world import HumanSetup, World, WorldConfig
+
+WALK = (PathSegment(0.1, 0.0, 10.0), PathSegment(0.0, 0.0, 5.0))  # 1 m at 0.1 m/s, then stop
+
+
+def test_path_velocity_segments() -> None:
+    np.testing.assert_allclose(path_velocity(WALK, 5.0), [0.1, 0.0])
+    np.testing.assert_allclose(path_velocity(WALK, 12.0), [0.0, 0.0])
+    np.testing.assert_allclose(path_velocity(WALK, 99.0), [0.0, 0.0])
+    np.testing.assert_allclose(
+        path_velocity((PathSegment(0.2, np.pi / 2, 1.0),), 0.5), [0.0, 0.2], atol=1e-12
+    )
+
+
+def test_unresisted_human_walks_its_path() -> None:
+    params = HumanParams()
+    human = HumanPartner(
+        params, WALK, np.array([1.0, 0.0, 0.9]), heading_rad=np.pi, object_mass_kg=1.0
+    )
+    start = human.p_world_hand_m.copy()
+    dt = 0.001
+    for i in range(15000):
+        # a grip that goes wherever the hand goes: only the weight share is felt
+        force = human.step(i * dt, dt, human.p_world_hand_m, np.append(human.v_world_body_mps, 0.0))
+        np.testing.assert_allclose(force, [0.0, 0.0, params.weight_share * 9.81], atol=1e-9)
+    assert human.p_world_hand_m[0] - start[0] == pytest.approx(1.0, abs=0.01)
+    assert np.linalg.norm(human.v_world_body_mps) < 1e-3
+
+
+def test_human_drags_an_anchored_object_with_its_admittance() -> None:
+    """The object slides on a viscous anchor (damping b_a); the human walks 1 m at 0.1 m/s
+    and stops. Admittance theory: the object moves at v = B_h v_i / (B_h + b_a) and the
+    human's force is f = b_a v = B_h (v_i - v_body)."""
+    b_anchor = 100.0
+    params = HumanParams(admittance_damping_n_s_per_m=100.0)
+    robot = load_robot("talos")
+    world = World(
+        WorldConfig(object_anchor_damping_n_s_per_m=b_anchor),
+        get_object("box"),
+        pin.SE3(np.eye(3), np.array([1.6, 0.0, 0.9])),
+        HumanSetup(params, WALK),
+    )
+    controller = PostureHoldController(robot, robot.q_reference)
+    human = world.human
+    assert human is not None
+    x0 = world.object_pose().translation[0]
+    for _ in range(round(15.0 / world.config.control_period_s)):
+        world.send(controller.command())
+        world.step()
+    logged = human.log.arrays()
+    t, f = logged["time_s"], logged["force_on_object_n"]
+    v_body, v_int = logged["v_world_body_mps"], logged["v_intent_mps"]
+    walking = (t > 2.0) & (t < 10.0)
+    v_expected = (
+        params.admittance_damping_n_s_per_m * 0.1 / (params.admittance_damping_n_s_per_m + b_anchor)
+    )
+    f_expected = b_anchor * v_expected
+    assert np.mean(f[walking, 0]) == pytest.approx(f_expected, rel=0.05)
+    # the logged force is the admittance's: f = B_h (v_i - v_body) at steady state
+    admittance_force = params.admittance_damping_n_s_per_m * (
+        v_int[walking, 0] - v_body[walking, 0]
+    )
+    np.testing.assert_allclose(f[walking, 0], admittance_force, atol=0.3)
+    # the object's end moved with it, then everything stopped and the pull vanished
+    moved = world.object_pose().translation[0] - x0
+    assert moved == pytest.approx(v_expected * 10.0, rel=0.1)
+    stopped = t > 12.0
+    assert np.all(np.abs(f[stopped, 0]) < 0.5)
+    assert np.all(np.abs(v_body[stopped, 0]) < 0.01)
+    # the human supports its share of the weight throughout
+    assert np.mean(f[walking, 2]) == pytest.approx(params.weight_share * 15.0, abs=0.5)
+
+
+def test_bad_human_parameters() -> None:
+    with pytest.raises(InvalidValueError, match="weight_share"):
+        HumanParams(weight_share=1.5)
+    with pytest.raises(InvalidValueError, match="duration_s"):
+        PathSegment(0.1, 0.0, 0.0)

@@ -1,0 +1,31 @@
+"""Each robot stands 10 s on its reference posture under joint position control."""
+
+import numpy as np
+import pytest
+
+from cocarry.control.posture import PostureHoldController
+from cocarry.demos.hold import tilt_deg
+from cocarry.robot import SIDES, load_robot, robot_names
+from cocarry.sim.world import World, WorldConfig
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_stands_ten_seconds(name: str) -> None:
+    robot = load_robot(name)
+    world = World(WorldConfig(robot=name))
+    controller = PostureHoldController(robot, robot.q_reference)
+    p0 = world.read().q[:3].copy()
+    max_tilt, max_drift = 0.0, 0.0
+    for _ in range(round(10.0 / world.config.control_period_s)):
+        world.send(controller.command())
+        world.step()
+        q = world.read().q
+        max_tilt = max(max_tilt, tilt_deg(q))
+        max_drift = max(max_drift, float(np.linalg.norm(q[:2] - p0[:2])))
+    sensors = world.read()
+    assert max_tilt < 2.0
+    assert max_drift < 0.02
+    assert world.robot_floor_contacts() == []
+    # the feet carry the whole weight
+    total_fz = sum(sensors.feet[s].force_world_n[2] for s in SIDES)
+    assert total_fz == pytest.approx(robot.mass_kg * 9.81, rel=1e-3)

@@ -1,0 +1,103 @@
+"""Wrist F/T sensors: calibration, compensation, and the wrench at the CoM (eq. 3's h)."""
+
+import numpy as np
+import pytest
+
+from cocarry.demos.hold import HoldSummary, run_hold
+from cocarry.errors import InvalidValueError
+from cocarry.estimation.wrist_ft import (
+    HandLoad,
+    LowPassFilter,
+    calibrate_hand_load,
+    external_wrench_on_hand,
+    shift_wrench,
+)
+from cocarry.interface import WristReading
+from cocarry.robot import SIDES
+from cocarry.sim.world import World, WorldConfig
+
+
+@pytest.fixture(scope="module")
+def at_rest() -> HoldSummary:
+    return run_hold("talos", "box", duration_s=3.0)
+
+
+@pytest.fixture(scope="module")
+def pulled() -> HoldSummary:
+    return run_hold("talos", "box", duration_s=4.0, pull_n=20.0)
+
+
+def test_calibrated_hand_weight_is_the_simulated_subtree(at_rest: HoldSummary) -> None:
+    world = World(WorldConfig())
+    for side in SIDES:
+        body = world.model.body(world.elements.hand_bodies[side]).id
+        truth_n = world.model.body_subtreemass[body] * 9.81
+        assert at_rest.hand_weights_n[side] == pytest.approx(truth_n, rel=0.01)
+
+
+def test_wrists_carry_the_robot_share_of_the_weight(at_rest: HoldSummary) -> None:
+    # the human holds part of the 15 N box; the robot's hands carry the rest
+    assert at_rest.object_weight_n == pytest.approx(15.0)
+    assert 0.0 < at_rest.human_vertical_force_n < at_rest.object_weight_n
+    assert abs(at_rest.share_error_n) < 0.5
+    # the load pulls the robot down: f_z at the CoM is minus the robot's share
+    assert at_rest.wrench_at_com[2] == pytest.approx(-at_rest.robot_share_n, abs=0.5)
+    assert abs(at_rest.wrench_at_com[0]) < 1.0
+    assert at_rest.max_tilt_deg < 2.0
+
+
+def test_human_pull_appears_at_the_com_with_its_sign(pulled: HoldSummary) -> None:
+    # the human, ahead of the robot (+x), pulls 20 N forward: h_x = +20 N
+    assert pulled.human_pull_x_n == pytest.approx(20.0, abs=1.0)
+    assert pulled.wrench_at_com[0] == pytest.approx(pulled.human_pull_x_n, abs=1.0)
+    assert abs(pulled.share_error_n) < 0.5
+    # a forward pull at hand height pitches the robot forward: positive moment about y
+    assert pulled.wrench_at_com[4] > 0.0
+
+
+def test_calibration_recovers_a_known_hand() -> None:
+    rng = np.random.default_rng(1)
+    mass, com = 1.3, np.array([0.01, -0.02, -0.08])
+    readings, rotations = [], []
+    for _ in range(5):
+        R = np.linalg.qr(rng.normal(size=(3, 3)))[0]
+        R *= np.sign(np.linalg.det(R))
+        f_hand = -mass * (R.T @ np.array([0, 0, -9.81]))
+        readings.append(
+            WristReading(
+                force_n=f_hand + np.array([0.5, -0.2, 0.1]), torque_nm=np.cross(com, f_hand) + 0.03
+            )
+        )
+        rotations.append(R)
+    load = calibrate_hand_load(readings, rotations, with_offsets=True)
+    assert load.mass_kg == pytest.approx(mass, rel=1e-9)
+    np.testing.assert_allclose(load.com_sensor_m, com, atol=1e-9)
+    np.testing.assert_allclose(load.force_offset_n, [0.5, -0.2, 0.1], atol=1e-9)
+    # an empty hand reads no external wrench after compensation
+    wrench = external_wrench_on_hand(readings[0], rotations[0], load)
+    np.testing.assert_allclose(wrench, 0.0, atol=1e-9)
+
+
+def test_shift_wrench_moves_the_moment() -> None:
+    w = shift_wrench(np.array([0, 0, -10.0, 0, 0, 0]), np.array([1.0, 0, 0]), np.zeros(3))
+    np.testing.assert_allclose(w, [0, 0, -10, 0, 10, 0])
+
+
+def test_low_pass_filter_passes_dc_and_cuts_noise() -> None:
+    lp = LowPassFilter(cutoff_hz=5.0, sample_period_s=0.005, size=1)
+    lp.reset(np.zeros(1))
+    step = [lp(np.array([3.0]))[0] for _ in range(400)]
+    assert step[-1] == pytest.approx(3.0, abs=1e-9)  # unit DC gain
+    assert max(step) < 3.0 * 1.06  # second-order Butterworth: about 4 % overshoot
+    rng = np.random.default_rng(2)
+    noisy = [lp(np.array([3.0 + rng.normal()]))[0] for _ in range(10000)]
+    assert np.mean(noisy) == pytest.approx(3.0, abs=0.05)
+    assert np.std(noisy) < 0.3  # white noise of std 1 through a 5 Hz / 100 Hz-Nyquist filter
+    with pytest.raises(InvalidValueError, match="cutoff_hz"):
+        LowPassFilter(cutoff_hz=150.0, sample_period_s=0.005, size=1)
+
+
+def test_hand_load_weight() -> None:
+    assert HandLoad(0.7136, np.zeros(3), np.zeros(3), np.zeros(3)).weight_n == pytest.approx(
+        7.0, abs=1e-3
+    )
