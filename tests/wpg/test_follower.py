@@ -1,0 +1,70 @@
+"""Follower (eq. 16-18): impedance walking under a pull, stop and restart."""
+
+import numpy as np
+import pytest
+
+from cocarry.wpg import WalkingParams
+from cocarry.wpg.profiles import load_profile
+from cocarry.wpg.standalone import make_generator, simulate, summarise
+
+from wpg_helpers import assert_steps_in_bounds, max_jump
+
+PARAMS = WalkingParams()
+
+
+@pytest.fixture(scope="module")
+def pull() -> dict:
+    log = simulate(make_generator("follower", PARAMS), load_profile("constant_pull"), 12.0)
+    return {"log": log, "summary": summarise(log, PARAMS.robot.max_lean_m)}
+
+
+@pytest.fixture(scope="module")
+def pull_stop_pull():
+    return simulate(make_generator("follower", PARAMS), load_profile("pull_stop_pull"), 19.0)
+
+
+def test_constant_pull_settles_to_the_impedance_velocity(pull: dict) -> None:
+    log = pull["log"]
+    expected = PARAMS.impedance.steady_velocity_mps(10.0)  # K = 0: v = f / B
+    window = (log.t_s >= 6.0) & (log.t_s < 12.0)  # whole number of 0.8 s steps after settling
+    v = log.v_world_com[window].mean(axis=0)
+    assert v[0] == pytest.approx(expected, rel=0.10)
+    assert abs(v[1]) < 0.1 * expected
+    assert pull["summary"]["steps"] >= 12
+
+
+def test_constant_pull_keeps_the_zmp_and_the_footsteps_in_bounds(pull: dict) -> None:
+    log = pull["log"]
+    assert pull["summary"]["qp_failures"] == 0
+    assert log.zmp_violation_m.max() < 1e-9
+    assert log.zmp_violation_measured_m.max() < 1e-9  # the measured wrench is the predicted one
+    assert_steps_in_bounds(log, PARAMS.robot)
+
+
+def test_com_and_swing_references_are_smooth(pull: dict) -> None:
+    log = pull["log"]
+    dt = PARAMS.timing.control_period_s
+    # position and velocity change by no more than velocity / acceleration bounds times dt
+    assert max_jump(log.p_world_com) < 0.5 * dt
+    assert max_jump(log.v_world_com) < 2.0 * dt
+    z = log.swing_z_m
+    assert z.max() == pytest.approx(PARAMS.robot.step_height_m, abs=2e-3)
+    assert max_jump(z[:, None]) < 0.6 * dt  # swing height speed < 0.6 m/s, no jump
+
+
+def test_pull_stop_pull_walks_stops_feet_together_and_walks_again(pull_stop_pull) -> None:
+    log = pull_stop_pull
+    landed = np.array([t for t, _, _ in log.touchdowns])
+    assert np.sum(landed < 8.0) >= 6  # walks during the first pull
+    assert not np.any((landed > 10.5) & (landed < 13.5))  # stands while the force is off
+    assert np.sum(landed > 14.0) >= 4  # walks again
+    # standing between the pulls: feet side by side at the nominal distance
+    standing = (log.t_s > 11.0) & (log.t_s < 13.0)
+    assert all(s == "double" for s, keep in zip(log.support, standing, strict=True) if keep)
+    before = [pose for t, _, pose in log.touchdowns if t < 11.0][-2:]
+    assert abs(before[0].x_m - before[1].x_m) < 1e-9
+    assert abs(before[0].y_m - before[1].y_m) == pytest.approx(PARAMS.robot.feet_distance_m, abs=1e-9)
+    assert np.abs(log.v_world_com[standing]).max() < 0.01
+    assert log.qp_failures == 0
+    assert log.zmp_violation_m.max() < 1e-6
+    assert_steps_in_bounds(log, PARAMS.robot)

@@ -1,0 +1,97 @@
+"""Leader (eq. 19-22), blend (eq. 47) and role switching."""
+
+import numpy as np
+import pytest
+
+from cocarry.wpg import LeaderPath, VelocitySegment, WalkingParams
+from cocarry.wpg.profiles import constant_profile, load_profile
+from cocarry.wpg.standalone import make_generator, simulate
+
+from wpg_helpers import assert_steps_in_bounds, max_jump
+
+PARAMS = WalkingParams()
+
+
+@pytest.fixture(scope="module")
+def alone():
+    path = LeaderPath.straight(0.1, 30.0)
+    return simulate(make_generator("leader", PARAMS, path=path), load_profile("none"), 10.0)
+
+
+def test_leader_walks_at_the_reference_speed_without_a_partner(alone) -> None:
+    log = alone
+    window = (log.t_s >= 2.6) & (log.t_s < 10.0)  # after the start, whole steps
+    v = log.v_world_com[window].mean(axis=0)
+    assert v[0] == pytest.approx(0.1, rel=0.05)
+    assert abs(v[1]) < 0.005
+    assert log.qp_failures == 0
+    assert log.zmp_violation_m.max() < 1e-9
+    # alone, the leader barely relies on a wrench it would not get (eq. 21)
+    assert log.zmp_violation_measured_m.max() < 1e-3
+    assert_steps_in_bounds(log, PARAMS.robot)
+
+
+@pytest.mark.parametrize("resist_n", [-20.0, -80.0])
+def test_resisting_partner_keeps_the_wrench_variables_in_bounds(resist_n: float) -> None:
+    path = LeaderPath.straight(0.1, 30.0)
+    gen = make_generator("leader", PARAMS, path=path)
+    log = simulate(gen, constant_profile(np.array([resist_n, 0, -100.0, 0, 0, 0])), 4.0)
+    bounds = PARAMS.wrench_bounds
+    wrench = log.leader_wrench  # [n_y, f_x, n_x, f_y]
+    assert np.all(np.isfinite(wrench))
+    assert np.abs(wrench[:, [1, 3]]).max() <= bounds.force_n + 1e-6
+    assert np.abs(wrench[:, [0, 2]]).max() <= bounds.torque_nm + 1e-6
+    assert log.qp_failures == 0
+    assert log.zmp_violation_m.max() < 1e-9
+    fx = wrench[len(wrench) // 2 :, 1]
+    if resist_n > -bounds.force_n:  # within bounds: the model keeps the partner's force
+        assert np.median(fx) == pytest.approx(resist_n, abs=2.0)
+    else:  # beyond: saturated at the bound
+        assert np.median(fx) == pytest.approx(-bounds.force_n, abs=1e-3)
+
+
+@pytest.fixture(scope="module")
+def switch():
+    """Follower pulled at 10 N for 6 s, then leader going back 0.2 m in 10 s (paper Fig. 12)."""
+    gen = make_generator("follower", PARAMS)
+    profile = load_profile("constant_pull")
+    first = simulate(gen, profile, 6.0, keep_references=True)
+    p_switch = first.p_world_com[-1].copy()
+    gen.set_role("leader", path=LeaderPath((VelocitySegment(-0.02, 0.0, 10.0),)))
+    second = simulate(gen, profile, 12.0, keep_references=True)
+    return first, second, p_switch
+
+
+def test_role_switch_mid_walk_keeps_the_com_reference_continuous(switch) -> None:
+    first, second, p_switch = switch
+    dt = PARAMS.timing.control_period_s
+    p = np.vstack((first.p_world_com, second.p_world_com))
+    v = np.vstack((first.v_world_com, second.v_world_com))
+    a = np.vstack((first.a_world_com, second.a_world_com))
+    i = len(first.t_s)
+    # across the switch tick, the same bounds as anywhere else
+    assert np.abs(p[i] - p[i - 1]).max() < 0.5 * dt
+    assert np.abs(v[i] - v[i - 1]).max() < 2.0 * dt
+    assert max_jump(a[i - 5 : i + 5]) < 5.0 * max_jump(a[: i - 5])
+    assert first.qp_failures == 0 and second.qp_failures == 0
+    assert second.zmp_violation_m.max() < 1e-9
+    assert second.references[0].role == "leader"
+
+
+def test_leader_after_the_switch_follows_its_path_back(switch) -> None:
+    _, second, p_switch = switch
+    # the path ends 0.2 m behind the switch point; the robot stops near it
+    final = second.p_world_com[-1]
+    assert final[0] - p_switch[0] == pytest.approx(-0.2, abs=0.06)
+    assert second.references[-1].mode == "standing"
+
+
+def test_blend_lies_between_follower_and_leader() -> None:
+    path = LeaderPath.straight(0.04, 30.0)
+    profile = load_profile("constant_pull")  # the follower alone would walk at 0.1 m/s
+    log = simulate(make_generator("blend", PARAMS, leader_weight=0.5, path=path), profile, 8.0)
+    window = (log.t_s >= 4.0) & (log.t_s < 8.0)
+    v = log.v_world_com[window, 0].mean()
+    assert 0.045 < v < 0.095
+    assert log.qp_failures == 0
+    assert log.zmp_violation_m.max() < 1e-9
