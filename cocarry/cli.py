@@ -13,7 +13,7 @@ import sys
 # subcommand -> (module, one-line help)
 _COMMANDS: dict[str, tuple[str, str]] = {
     "robots": ("cocarry.robot.cli", "list the robot descriptions and their frames"),
-    "demo": ("cocarry.demos.cli", "simulation-world demos: the robot holding an object with a human"),
+    "demo": ("cocarry.demos.cli", "simulation demos: the robot holding an object with a human"),
     "scenarios": ("cocarry.carry.cli", "list the carrying scenarios with their taxonomy class"),
     "wpg": ("cocarry.wpg.cli", "run the walking MPC alone under a wrench profile"),
     "bench": ("cocarry.bench.cli", "benchmarks: wpg, wbc"),
