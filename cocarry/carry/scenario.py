@@ -458,14 +458,34 @@ class Scenario:
 
 
 # ------------------------------------------------------------------ validation
-_UNIT_SUFFIXES = ("_m", "_s", "_kg", "_n", "_mps", "_deg", "_ms", "_mm", "_cm", "_g", "_rad")
+_UNIT_SUFFIXES = (
+    "_n_s_per_m",
+    "_mps",
+    "_kmh",
+    "_deg",
+    "_rad",
+    "_kg",
+    "_lbf",
+    "_lb",
+    "_min",
+    "_ms",
+    "_mm",
+    "_cm",
+    "_kn",
+    "_m",
+    "_s",
+    "_n",
+    "_g",
+    "_h",
+)
 
 
 def _stem(key: str) -> str:
+    """A key without its unit suffix (``duration_ms`` -> ``duration``)."""
     for suffix in sorted(_UNIT_SUFFIXES, key=len, reverse=True):
-        if key.endswith(suffix):
+        if key.endswith(suffix) and len(key) > len(suffix):
             return key[: -len(suffix)]
-    return key
+    return key.rsplit("_", 1)[0] if "_" in key else key
 
 
 class _Table:

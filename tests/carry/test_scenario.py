@@ -141,7 +141,7 @@ def test_unknown_key_names_file_key_and_valid_keys() -> None:
 
 
 def test_wrong_unit_suffix_points_to_the_right_key() -> None:
-    text = STRETCHER_TEXT.replace("duration_s = 2.0", "duration_ms = 2000.0", 1)
+    text = STRETCHER_TEXT.replace("duration_s = 3.0", "duration_ms = 3000.0", 1)
     err = _error(text)
     assert err.key == "human.path[1].duration_ms"
     assert "duration_s" in str(err) and "wrong unit" in str(err)

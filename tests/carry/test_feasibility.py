@@ -1,0 +1,116 @@
+"""Kinematic feasibility of grasp postures on the real Pinocchio model (Talos)."""
+
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from cocarry.carry.feasibility import (
+    POSTURES,
+    FeasibilityReport,
+    InfeasibleGraspError,
+    check_feasibility,
+    require_feasible,
+)
+from cocarry.carry.posture_ik import (
+    IkParameters,
+    orientation_error_deg,
+    solve_posture_ik,
+    support_box,
+)
+from cocarry.carry.scenario import load_scenario, scenario_names
+from cocarry.robot import SIDES, load_robot
+
+FEASIBLE = [n for n in scenario_names() if n != "side-carry"]
+
+
+@pytest.fixture(scope="module")
+def talos():
+    return load_robot("talos")
+
+
+@pytest.fixture(scope="module")
+def reports() -> dict[str, FeasibilityReport]:
+    return {name: check_feasibility(load_scenario(name)) for name in scenario_names()}
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_shipped_postures_are_feasible_on_talos(name: str, reports, talos) -> None:
+    report = reports[name]
+    assert report.feasible, report.explanation
+    assert [c.posture for c in report.postures] == list(POSTURES)
+    box_lo, box_hi = support_box(talos, talos.q_reference)
+    for check in report.postures:
+        for r in check.residuals:
+            assert r.position_error_m <= 0.01 and r.orientation_error_deg <= 5.0
+        q = check.q
+        # the configuration is a real standing one: feet where they were, limits held,
+        # the CoM over the feet
+        for side in SIDES:
+            ref = talos.frame_pose(talos.q_reference, f"{side}_sole")
+            sole = talos.frame_pose(q, f"{side}_sole")
+            assert np.linalg.norm(sole.translation - ref.translation) < 1e-4
+            assert np.linalg.norm(pin.log3(sole.rotation @ ref.rotation.T)) < 1e-4
+        assert np.all(q[7:] >= talos.model.lowerPositionLimit[7:] - 1e-9)
+        assert np.all(q[7:] <= talos.model.upperPositionLimit[7:] + 1e-9)
+        com = talos.com(q)
+        assert np.all(com[:2] >= box_lo) and np.all(com[:2] <= box_hi)
+        assert check.com_margin_m >= 0.0
+
+
+def test_side_carry_is_infeasible_with_an_explanation(reports) -> None:
+    report = reports["side-carry"]
+    assert not report.feasible
+    squeeze = report.postures[1]
+    assert not squeeze.feasible
+    worst = squeeze.worst()
+    assert worst.position_error_m > 0.03  # several centimetres, not a tolerance matter
+    text = report.explanation
+    assert "infeasible" in text and "talos" in text
+    assert worst.frame in text and "joints at their limits" in text
+    assert any(j.startswith("arm_left") for j in squeeze.joints_at_limits)
+    with pytest.raises(InfeasibleGraspError) as err:
+        require_feasible(load_scenario("side-carry"))
+    assert err.value.report.scenario == "side-carry"
+    assert "misses its target" in str(err.value)
+
+
+def test_require_feasible_returns_the_report_when_feasible() -> None:
+    assert require_feasible(load_scenario("bucket")).feasible
+
+
+def test_ik_converges_and_strictly_improves(talos) -> None:
+    target = talos.frame_pose(talos.q_reference, "right_grasp")
+    target.translation = target.translation + np.array([0.25, 0.05, 0.15])
+    one = solve_posture_ik(talos, {"right_grasp": target}, params=IkParameters(max_iterations=1))
+    full = solve_posture_ik(talos, {"right_grasp": target})
+    assert full.residuals[0].position_error_m < 1e-3
+    assert full.residuals[0].position_error_m < 0.5 * one.residuals[0].position_error_m
+    assert full.qp_failures == 0
+
+
+def test_out_of_reach_target_leaves_the_residual_of_the_arm_length(talos) -> None:
+    target = pin.SE3(np.eye(3), np.array([2.0, -0.3, 1.0]))
+    start = np.linalg.norm(
+        talos.frame_pose(talos.q_reference, "right_grasp").translation - target.translation
+    )
+    result = solve_posture_ik(talos, {"right_grasp": target})
+    residual = result.residuals[0].position_error_m
+    # the hand gets closer (leaning and stretching) but stays far: feet fixed, CoM over them
+    assert 0.5 < residual < start - 0.3
+    assert result.com_margin_m >= 0.0  # balance was kept while stretching
+    assert result.joints_at_limits  # something stopped it
+
+
+def test_body_frames_ignore_rotation_about_their_normal() -> None:
+    R = pin.rpy.rpyToMatrix(0.3, -0.2, 0.1)
+    about_normal = R @ pin.rpy.rpyToMatrix(0.0, 0.0, np.pi / 2)
+    assert orientation_error_deg("chest", R, about_normal) == pytest.approx(0.0, abs=1e-9)
+    assert orientation_error_deg("left_grasp", R, about_normal) == pytest.approx(90.0)
+    tilted = R @ pin.rpy.rpyToMatrix(np.radians(10.0), 0.0, 0.0)
+    assert orientation_error_deg("chest", R, tilted) == pytest.approx(10.0)
+
+
+def test_check_on_another_robot(reports) -> None:
+    report = check_feasibility(load_scenario("bucket"), robot_name="g1")
+    assert report.robot == "g1" and len(report.postures) == 3
+    assert all(len(c.residuals) == 1 for c in report.postures)
