@@ -5,7 +5,7 @@ from __future__ import annotations
 import importlib
 import sys
 
-BENCHMARKS = {"wpg": "cocarry.bench.wpg", "wbc": "cocarry.bench.wbc"}
+BENCHMARKS = {"wpg": "cocarry.bench.wpg", "wbc": "cocarry.bench.wbc", "sim": "cocarry.bench.sim"}
 
 
 def main(argv: list[str]) -> int:

@@ -146,13 +146,19 @@ class HumanPartner:
         self.hand_height_m = float(p_world_grip_m[2])
         self.force_on_object_n = np.zeros(3)
         self.log = HumanLog()
+        self._stiffness = np.asarray(params.hand_stiffness_n_per_m, dtype=float)
+        self._damping = np.asarray(params.hand_damping_n_s_per_m, dtype=float)
+        self._support_n = params.weight_share * object_mass_kg * GRAVITY_M_S2
         self._log_every = log_every
         self._steps = 0
 
     @property
     def p_world_hand_m(self) -> np.ndarray:
         """Hand position, world frame [m]."""
-        return np.append(self.p_world_body_m, self.hand_height_m) + self.hand_offset_m
+        p = self.hand_offset_m.copy()
+        p[:2] += self.p_world_body_m
+        p[2] += self.hand_height_m
+        return p
 
     def intent(self, t_s: float) -> np.ndarray:
         """Intended horizontal velocity [m/s]."""
@@ -163,11 +169,12 @@ class HumanPartner:
     ) -> np.ndarray:
         """Advance the human by ``dt_s`` and return its force on the object, world frame [N]."""
         p = self.params
-        v_hand = np.append(self.v_world_body_mps, 0.0)
-        force = np.asarray(p.hand_stiffness_n_per_m) * (self.p_world_hand_m - p_world_grip_m)
-        force += np.asarray(p.hand_damping_n_s_per_m) * (v_hand - v_world_grip_mps)
-        force[2] += p.weight_share * self.object_mass_kg * GRAVITY_M_S2
-        norm = np.linalg.norm(force)
+        v_hand = np.zeros(3)
+        v_hand[:2] = self.v_world_body_mps
+        force = self._stiffness * (self.p_world_hand_m - p_world_grip_m)
+        force += self._damping * (v_hand - v_world_grip_mps)
+        force[2] += self._support_n
+        norm = float(np.sqrt(force @ force))
         if norm > p.max_force_n:
             force *= p.max_force_n / norm
         self.force_on_object_n = force

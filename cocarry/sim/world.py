@@ -562,9 +562,12 @@ class World:
         p_grip = self.data.site_xpos[sid]
         force = human.step(float(self.data.time), dt, p_grip, self._site_velocity(sid))
         b = self._object_body
-        torque = np.cross(p_grip - self.data.xipos[b], force)
+        r = p_grip - self.data.xipos[b]
         self.data.xfrc_applied[b, :3] = force
-        self.data.xfrc_applied[b, 3:] = torque
+        # torque about the object's CoM, r x f (np.cross costs 40 us here; this is hot)
+        self.data.xfrc_applied[b, 3] = r[1] * force[2] - r[2] * force[1]
+        self.data.xfrc_applied[b, 4] = r[2] * force[0] - r[0] * force[2]
+        self.data.xfrc_applied[b, 5] = r[0] * force[1] - r[1] * force[0]
 
     def _update_avatar(self) -> None:
         if self.human is None:
