@@ -31,6 +31,7 @@ and cause. The machine never raises at run time: it only reads numbers.
 
 from __future__ import annotations
 
+import dataclasses
 import enum
 import logging
 import math
@@ -609,6 +610,10 @@ class CarryFsm:
     def timeout_s(self, state: CarryState) -> float | None:
         """Timeout of a state [s], or None if it has none."""
         return self.params.timeouts_s.get(state)
+
+    def log_records(self) -> list[dict[str, object]]:
+        """The log as plain dicts (time_s, kind, source, target, cause), for JSON or pandas."""
+        return [dataclasses.asdict(entry) for entry in self.log]
 
     @property
     def done(self) -> bool:

@@ -357,3 +357,11 @@ def test_human_lead_request_overrides_the_role() -> None:
     out = fsm.step(SensedState(time_s=0.005))
     assert out.wpg.role == Role.LEADER
     assert fsm.log[-1].kind == "role" and fsm.log[-1].cause == "human input: lead"
+
+
+def test_log_records_are_plain_dicts(follower_run) -> None:
+    fsm, _, _ = follower_run
+    records = fsm.log_records()
+    assert len(records) == len(fsm.log)
+    assert set(records[0]) == {"time_s", "kind", "source", "target", "cause"}
+    assert records[-1]["target"] == "done"

@@ -230,3 +230,10 @@ def test_leader_without_a_reference_path_is_refused() -> None:
     err = _error(body[:start] + body[end:])
     assert err.key.startswith("leader")
     assert math.isfinite(load_scenario("shoulder-box").lift_height_m)
+
+
+def test_object_kinds_match_the_simulation_catalogue() -> None:
+    objects = pytest.importorskip("cocarry.sim.objects")
+    assert sorted(OBJECT_KINDS) == objects.object_names()
+    for name, kind in OBJECT_KINDS.items():
+        assert kind.default_mass_kg == pytest.approx(objects.get_object(name).mass_kg, rel=1e-3)
