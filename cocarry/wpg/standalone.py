@@ -215,3 +215,40 @@ def make_generator(
     return WalkingPatternGenerator(
         params, role=role, leader_weight=leader_weight, path=path, predictor=predictor
     )
+
+
+def prediction_error_rms(
+    profile: ForceProfile,
+    predictor: str,
+    duration_s: float,
+    params: WalkingParams | None = None,
+    noise_n: float = 0.0,
+    seed: int = 0,
+) -> float:
+    """RMS error [N] of a wrench predictor's horizontal force over the MPC horizon.
+
+    The predictor is fed the profile (plus white noise of ``noise_n`` [N]) at every
+    control tick; every sample period its predictions at the N sample ends are
+    compared with the profile's true values.
+    """
+    from cocarry.wpg.predictors import make_predictor
+
+    p = params if params is not None else WalkingParams()
+    timing = p.timing
+    pred = make_predictor(predictor)
+    rng = np.random.default_rng(seed)
+    ahead = timing.sample_period_s * np.arange(1, timing.horizon_samples + 1, dtype=np.float64)
+    errors = []
+    for k in range(round(duration_s / timing.control_period_s)):
+        t = k * timing.control_period_s
+        h = profile.at(t)
+        if noise_n > 0:
+            h[:3] += rng.normal(0.0, noise_n, 3)
+        pred.update(t, h)
+        if k % timing.ticks_per_sample == 0:
+            truth = np.array([profile.at(t + a) for a in ahead])
+            errors.append(
+                (pred.predict(np.asarray(t + ahead, dtype=np.float64)) - truth)[:, :2].ravel()
+            )
+    e = np.concatenate(errors)
+    return float(np.sqrt(np.mean(e * e)))

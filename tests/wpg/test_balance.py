@@ -4,14 +4,13 @@ import logging
 
 import numpy as np
 import pytest
+from wpg_helpers import assert_steps_in_bounds
 
 import cocarry.wpg.mpc as mpc_module
 from cocarry.errors import InvalidValueError
 from cocarry.wpg import LeaderPath, VelocitySegment, WalkingParams
 from cocarry.wpg.profiles import ForceProfile, constant_profile, load_profile
 from cocarry.wpg.standalone import make_generator, simulate, summarise
-
-from wpg_helpers import assert_steps_in_bounds
 
 PARAMS = WalkingParams()
 

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from wpg_helpers import assert_steps_in_bounds, max_jump
 
 from cocarry.wpg import WalkingParams
 from cocarry.wpg.profiles import load_profile
 from cocarry.wpg.standalone import make_generator, simulate, summarise
-
-from wpg_helpers import assert_steps_in_bounds, max_jump
 
 PARAMS = WalkingParams()
 
@@ -63,7 +62,9 @@ def test_pull_stop_pull_walks_stops_feet_together_and_walks_again(pull_stop_pull
     assert all(s == "double" for s, keep in zip(log.support, standing, strict=True) if keep)
     before = [pose for t, _, pose in log.touchdowns if t < 11.0][-2:]
     assert abs(before[0].x_m - before[1].x_m) < 1e-9
-    assert abs(before[0].y_m - before[1].y_m) == pytest.approx(PARAMS.robot.feet_distance_m, abs=1e-9)
+    assert abs(before[0].y_m - before[1].y_m) == pytest.approx(
+        PARAMS.robot.feet_distance_m, abs=1e-9
+    )
     assert np.abs(log.v_world_com[standing]).max() < 0.01
     assert log.qp_failures == 0
     assert log.zmp_violation_m.max() < 1e-6

@@ -2,12 +2,11 @@
 
 import numpy as np
 import pytest
+from wpg_helpers import assert_steps_in_bounds, max_jump
 
 from cocarry.wpg import LeaderPath, VelocitySegment, WalkingParams
 from cocarry.wpg.profiles import constant_profile, load_profile
 from cocarry.wpg.standalone import make_generator, simulate
-
-from wpg_helpers import assert_steps_in_bounds, max_jump
 
 PARAMS = WalkingParams()
 
@@ -63,7 +62,7 @@ def switch():
 
 
 def test_role_switch_mid_walk_keeps_the_com_reference_continuous(switch) -> None:
-    first, second, p_switch = switch
+    first, second, _ = switch
     dt = PARAMS.timing.control_period_s
     p = np.vstack((first.p_world_com, second.p_world_com))
     v = np.vstack((first.v_world_com, second.v_world_com))

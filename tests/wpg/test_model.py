@@ -40,7 +40,9 @@ def test_eq3_matches_newton_euler_at_random_states_and_wrenches() -> None:
     for _ in range(200):
         c = rng.uniform(-1, 1, 2)
         a = rng.uniform(-3, 3, 2)
-        h = np.concatenate((rng.uniform(-150, 150, 2), rng.uniform(-400, 300, 1), rng.uniform(-30, 30, 3)))
+        h = np.concatenate(
+            (rng.uniform(-150, 150, 2), rng.uniform(-400, 300, 1), rng.uniform(-30, 30, 3))
+        )
         np.testing.assert_allclose(
             zmp_from_wrench(c, a, h, MASS, HEIGHT), newton_euler_zmp(c, a, h), atol=1e-10
         )
@@ -49,9 +51,12 @@ def test_eq3_matches_newton_euler_at_random_states_and_wrenches() -> None:
 def test_eq4_without_wrench() -> None:
     c, a = np.array([0.3, -0.2]), np.array([1.5, -0.7])
     expected = c - HEIGHT / GRAVITY_MPS2 * a
-    np.testing.assert_allclose(zmp_from_wrench(c, a, np.zeros(6), MASS, HEIGHT), expected, atol=1e-14)
+    np.testing.assert_allclose(
+        zmp_from_wrench(c, a, np.zeros(6), MASS, HEIGHT), expected, atol=1e-14
+    )
     alpha, psi_n, psi_f = zmp_coefficients(MASS, HEIGHT, 0.0)
     assert alpha == pytest.approx(HEIGHT / GRAVITY_MPS2)
+    assert psi_f == pytest.approx(HEIGHT * psi_n)
 
 
 def test_carried_weight_reduces_the_zmp_shift_of_a_horizontal_force() -> None:
@@ -67,7 +72,9 @@ def test_carried_weight_reduces_the_zmp_shift_of_a_horizontal_force() -> None:
 
 def test_a_force_that_lifts_the_robot_is_rejected() -> None:
     with pytest.raises(InvalidValueError, match="f_z"):
-        zmp_from_wrench(np.zeros(2), np.zeros(2), np.array([0, 0, MASS * 9.81 + 1, 0, 0, 0]), MASS, HEIGHT)
+        zmp_from_wrench(
+            np.zeros(2), np.zeros(2), np.array([0, 0, MASS * 9.81 + 1, 0, 0, 0]), MASS, HEIGHT
+        )
     with pytest.raises(InvalidValueError, match="com_height_m"):
         zmp_coefficients(MASS, 0.0, 0.0)
     with pytest.raises(InvalidValueError, match="com_height_m"):

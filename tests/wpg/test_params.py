@@ -3,7 +3,7 @@
 import pytest
 
 from cocarry.errors import InvalidValueError, UnknownNameError
-from cocarry.wpg import RobotParams, TimingParams, WalkingPatternGenerator, WalkingParams
+from cocarry.wpg import RobotParams, TimingParams, WalkingParams, WalkingPatternGenerator
 from cocarry.wpg.roles import Role
 
 

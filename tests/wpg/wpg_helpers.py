@@ -30,7 +30,10 @@ def assert_steps_in_bounds(log: SimulationLog, robot: RobotParams, tol: float = 
     for side, dx, dy in step_displacements(log):
         assert robot.step_length_min_m - tol <= dx <= robot.step_length_max_m + tol, (side, dx)
         lateral = dy if side == "left" else -dy
-        assert robot.feet_distance_min_m - tol <= lateral <= robot.feet_distance_max_m + tol, (side, dy)
+        assert robot.feet_distance_min_m - tol <= lateral <= robot.feet_distance_max_m + tol, (
+            side,
+            dy,
+        )
 
 
 def max_jump(values: np.ndarray) -> float:

@@ -1,0 +1,71 @@
+"""The online API: what a whole-body controller reads at each tick."""
+
+import numpy as np
+import pytest
+
+from cocarry.wpg import FootPose, WalkingParams, WalkingPatternGenerator
+
+PARAMS = WalkingParams()
+PULL = np.array([10.0, 0, 0, 0, 0, 0])
+
+
+@pytest.fixture(scope="module")
+def references():
+    gen = WalkingPatternGenerator(PARAMS, role="follower")
+    return [gen.update(PULL) for _ in range(800)]  # 4 s
+
+
+def test_reference_fields_and_phases(references) -> None:
+    r = references[-1]
+    assert r.t_s == pytest.approx(4.0)
+    assert r.p_world_com.shape == (3,) and r.p_world_com[2] == PARAMS.robot.com_height_m
+    assert r.role == "follower" and r.walking and r.mode == "walking"
+    supports = {ref.support for ref in references}
+    assert supports == {"double", "left", "right"}
+    for ref in references:
+        if ref.support == "double":
+            assert ref.swing is None
+        else:
+            assert ref.swing is not None and ref.swing.side != ref.support
+            assert 0.0 < ref.swing.phase <= 1.0
+    # the first 0.3 s are the initial double support, then single supports of 0.7 s
+    first_single = next(ref.t_s for ref in references if ref.support != "double")
+    assert first_single == pytest.approx(0.3 + 0.005, abs=1e-9)
+    assert all(ref.qp.ok and not ref.qp.fallback for ref in references)
+    N = PARAMS.timing.horizon_samples
+    assert {ref.qp.n_variables for ref in references} <= {2 * N + 2, 2 * N + 4, 2 * N + 6}
+    standing = WalkingPatternGenerator(PARAMS).update(np.zeros(6))
+    assert standing.qp.n_variables == 2 * N and standing.mode == "standing"  # jerks only
+
+
+def test_touchdowns_land_where_planned_and_targets_freeze_before(references) -> None:
+    downs = [i for i, ref in enumerate(references) if ref.touchdown is not None]
+    assert len(downs) >= 3
+    for i in downs:
+        side = references[i].touchdown
+        before = references[i - 1]
+        assert before.swing is not None and before.swing.side == side
+        assert before.swing.target_frozen
+        landed = references[i].feet[side]
+        np.testing.assert_allclose(before.swing.target.p_world_foot, landed.p_world_foot)
+        # frozen 0.15 s before: the target 25 ticks before touchdown is already the landing
+        early = references[i - 25].swing
+        assert early is not None and early.target_frozen
+        np.testing.assert_allclose(early.target.p_world_foot, landed.p_world_foot)
+        late = references[i - 40].swing
+        assert late is not None and not late.target_frozen
+    planned = references[downs[-1] - 100].footsteps
+    assert planned and all(s.t_land_s > references[downs[-1] - 100].t_s for s in planned)
+
+
+def test_anchoring_a_measured_foot_moves_the_plan() -> None:
+    gen = WalkingPatternGenerator(PARAMS, role="follower")
+    refs = [gen.update(PULL) for _ in range(200)]  # the left foot lands at 0.3 + 0.7 s
+    assert refs[-1].touchdown == "left"
+    measured = FootPose(refs[-1].feet["left"].x_m + 0.01, refs[-1].feet["left"].y_m, 0.0)
+    gen.anchor_foot("left", measured)
+    ref = gen.update(PULL)
+    assert ref.feet["left"] == measured
+    assert ref.zmp_bounds.p_world_centre[0] == pytest.approx(
+        0.5 * (measured.x_m + ref.feet["right"].x_m)
+    )
