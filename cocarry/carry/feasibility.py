@@ -12,9 +12,11 @@ residual position and orientation error and the joints at their limits. A
 posture is infeasible when a residual exceeds the tolerance.
 
 Not checked: self-collisions and collisions with the object, torque limits
-under the object's load. Each posture is solved from the previous posture's
-solution, and again from the reference posture if that fails; the better
-solution is kept.
+under the object's load. The IK is local: each posture is solved from the
+previous posture's solution; if that misses, again from the reference posture
+and from a few seeded random upper-body configurations
+(:attr:`FeasibilityTolerances.restarts`), and the best solution is kept, so an
+"infeasible" verdict means no start reached the targets.
 """
 
 from __future__ import annotations
@@ -26,7 +28,7 @@ import numpy as np
 from cocarry.carry.posture_ik import FrameResidual, IkParameters, solve_posture_ik
 from cocarry.carry.scenario import Scenario
 from cocarry.errors import CocarryError
-from cocarry.robot import load_robot
+from cocarry.robot import SIDES, RobotModel, load_robot
 
 POSTURES: tuple[str, ...] = ("pregrasp", "squeeze", "lifted")
 """Postures checked, in order."""
@@ -39,10 +41,17 @@ class FeasibilityTolerances:
     Attributes:
         position_m: Largest residual position error of a grasp frame [m].
         orientation_deg: Largest residual orientation error of a grasp frame [deg].
+        restarts: Random restarts tried when the warm and reference starts miss [-].
+        restart_spread_rad: Standard deviation of the random joint offsets of a
+            restart, applied to the joints outside the legs [rad].
+        seed: Seed of the restarts' random generator (the check is deterministic).
     """
 
     position_m: float = 0.01
     orientation_deg: float = 5.0
+    restarts: int = 6
+    restart_spread_rad: float = 0.6
+    seed: int = 0
 
 
 @dataclass(frozen=True)
@@ -129,13 +138,19 @@ def check_feasibility(
     grippers = set(robot.description.gripper_joints)
     checks = []
     q_prev = robot.q_reference
+    rng = np.random.default_rng(tol.seed)
+    free = _upper_body_q_indices(robot)
     for posture in POSTURES:
         which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
         targets = scenario.grasp_targets(which, lift)
         result = solve_posture_ik(robot, targets, q_prev, ik)
         feasible = _is_feasible(result.residuals, result.com_margin_m, tol)
-        if not feasible and q_prev is not robot.q_reference:
-            retry = solve_posture_ik(robot, targets, robot.q_reference, ik)
+        starts = [robot.q_reference] if q_prev is not robot.q_reference else []
+        starts += [_random_start(robot, free, tol, rng) for _ in range(tol.restarts)]
+        for q_start in starts:
+            if feasible:
+                break
+            retry = solve_posture_ik(robot, targets, q_start, ik)
             if _score(retry.residuals) < _score(result.residuals):
                 result = retry
                 feasible = _is_feasible(result.residuals, result.com_margin_m, tol)
@@ -161,6 +176,30 @@ def check_feasibility(
         tolerances=tol,
         explanation=_explain(scenario.name, robot_name, checks, tol),
     )
+
+
+def _upper_body_q_indices(robot: RobotModel) -> np.ndarray:
+    """Indices in ``q`` of the one-dof joints that do not carry a sole (arms, torso, head)."""
+    model = robot.model
+    legs: set[int] = set()
+    for side in SIDES:
+        joint = model.frames[robot.frame_id(f"{side}_sole")].parentJoint
+        while joint > 1:
+            legs.add(joint)
+            joint = model.parents[joint]
+    return np.array(
+        [model.joints[j].idx_q for j in range(2, model.njoints) if j not in legs], dtype=int
+    )
+
+
+def _random_start(
+    robot: RobotModel, free: np.ndarray, tol: FeasibilityTolerances, rng: np.random.Generator
+) -> np.ndarray:
+    q = robot.q_reference.copy()
+    lo = robot.model.lowerPositionLimit[free]
+    hi = robot.model.upperPositionLimit[free]
+    q[free] = np.clip(q[free] + rng.normal(0.0, tol.restart_spread_rad, free.size), lo, hi)
+    return q
 
 
 def _explain(name: str, robot: str, checks: list[PostureCheck], tol: FeasibilityTolerances) -> str:

@@ -199,7 +199,7 @@ class RoleSwitch:
     """A timed role change.
 
     Attributes:
-        time_s: Time from the start of the carrying walk [s].
+        time_s: Time from the start of the carry [s] (see the module docstring).
         role: Role from then on.
     """
 
@@ -234,11 +234,11 @@ class RoleSpec:
     follower_stop_delay_s: float
     leader_max_force_n: float
 
-    def role_at(self, walk_time_s: float) -> Role:
-        """The role ``walk_time_s`` [s] after the start of the carrying walk."""
+    def role_at(self, carry_time_s: float) -> Role:
+        """The role ``carry_time_s`` [s] after the start of the carry."""
         role = self.default
         for switch in self.switches:
-            if walk_time_s >= switch.time_s:
+            if carry_time_s >= switch.time_s:
                 role = switch.role
         return role
 
@@ -289,8 +289,9 @@ class HumanSpec:
     Attributes:
         position_m: Horizontal position of the human's base in the world (x, y) [m].
         heading_deg: Direction the human faces [deg].
-        path: Walking intention, in order.
-        force_profile: Scripted force on the object, in order (may be empty).
+        path: Walking intention, in order, from the start of the carry.
+        force_profile: Scripted force on the object, in order, from the start of
+            the carry (may be empty).
         admittance_mass_kg: Virtual mass of the hands' admittance [kg].
         admittance_damping_n_s_per_m: Virtual damping of the hands' admittance [N s/m].
         weight_share: Share of the object's weight the human carries [-], in [0, 1].
@@ -315,8 +316,9 @@ class Durations:
 
     Attributes:
         settle_s: Standing still before the grasp starts [s].
-        carry_s: Walking time after which a standing robot places the object
-            even without a ``place`` event or a completed reference path [s].
+        carry_s: Time from the start of the carry after which a standing robot
+            places the object even without a ``place`` event or a completed
+            reference path [s] (a follower also waits for a quiet partner).
         place_settle_s: Standing still before placing [s].
     """
 
@@ -373,7 +375,8 @@ class Scenario:
         grasp: The grasp.
         role: The robot's role.
         human: The simulated partner.
-        leader_path: The robot's reference path when leading (CoM reference of (19)).
+        leader_path: The robot's reference path when leading, from the start of
+            the carry (the leader's reference CoM trajectory (19)).
         approach_path: Walk before the grasp (walking states of Fig. 2); may be empty.
         lift_height_m: Height the object is lifted above its start [m].
         durations: Durations of the run.

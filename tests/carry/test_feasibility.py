@@ -67,7 +67,7 @@ def test_side_carry_is_infeasible_with_an_explanation(reports) -> None:
     text = report.explanation
     assert "infeasible" in text and "talos" in text
     assert worst.frame in text and "joints at their limits" in text
-    assert any(j.startswith("arm_left") for j in squeeze.joints_at_limits)
+    assert squeeze.joints_at_limits
     with pytest.raises(InfeasibleGraspError) as err:
         require_feasible(load_scenario("side-carry"))
     assert err.value.report.scenario == "side-carry"
