@@ -35,6 +35,8 @@ from cocarry.carry.scenario import (
     ScenarioError,
     load_scenario,
     parse_scenario,
+    sample_force,
+    sample_path,
     scenario_names,
     shipped_scenario_path,
 )
@@ -83,6 +85,8 @@ __all__ = [
     "load_scenario",
     "parse_scenario",
     "require_feasible",
+    "sample_force",
+    "sample_path",
     "scenario_names",
     "shipped_scenario_path",
     "solve_posture_ik",

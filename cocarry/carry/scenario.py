@@ -460,6 +460,65 @@ class Scenario:
         )
 
 
+@dataclass(frozen=True)
+class PathSample:
+    """A path evaluated at one time.
+
+    Attributes:
+        displacement_m: Planar displacement from the path's start (x, y) [m].
+        velocity_mps: Planar velocity (x, y) [m/s].
+        finished: Whether the time is past the path's end.
+    """
+
+    displacement_m: tuple[float, float]
+    velocity_mps: tuple[float, float]
+    finished: bool
+
+
+def sample_path(path: tuple[PathSegment, ...], time_s: float) -> PathSample:
+    """Displacement and velocity along a path of segments at ``time_s`` [s] from its start.
+
+    Before the start the path is at rest at its origin; after its end, at rest at its
+    final point. Used for the leader's reference CoM trajectory (19) and the approach.
+    """
+    x = y = 0.0
+    start = 0.0
+    t = max(time_s, 0.0)
+    for seg in path:
+        h = math.radians(seg.heading_deg)
+        c, s_ = math.cos(h), math.sin(h)
+        if t < start + seg.duration_s:
+            d = seg.speed_mps * (t - start)
+            v = seg.speed_mps
+            return PathSample((x + d * c, y + d * s_), (v * c, v * s_), False)
+        x += seg.speed_mps * seg.duration_s * c
+        y += seg.speed_mps * seg.duration_s * s_
+        start += seg.duration_s
+    return PathSample((x, y), (0.0, 0.0), True)
+
+
+def sample_force(profile: tuple[ForceSegment, ...], time_s: float) -> tuple[float, float]:
+    """The partner's scripted horizontal force (x, y) at ``time_s`` [s] from the carry start [N].
+
+    Each segment ramps linearly from the previous segment's end value (0 N before
+    the first) to its ``force_n`` along its heading; after the profile, 0 N.
+    """
+    previous = (0.0, 0.0)
+    start = 0.0
+    for seg in profile:
+        h = math.radians(seg.heading_deg)
+        target = (seg.force_n * math.cos(h), seg.force_n * math.sin(h))
+        if time_s < start + seg.duration_s:
+            a = max(time_s - start, 0.0) / seg.duration_s
+            return (
+                previous[0] + a * (target[0] - previous[0]),
+                previous[1] + a * (target[1] - previous[1]),
+            )
+        previous = target
+        start += seg.duration_s
+    return (0.0, 0.0)
+
+
 # ------------------------------------------------------------------ validation
 _UNIT_SUFFIXES = (
     "_n_s_per_m",

@@ -237,3 +237,30 @@ def test_object_kinds_match_the_simulation_catalogue() -> None:
     assert sorted(OBJECT_KINDS) == objects.object_names()
     for name, kind in OBJECT_KINDS.items():
         assert kind.default_mass_kg == pytest.approx(objects.get_object(name).mass_kg, rel=1e-3)
+
+
+def test_sample_path_integrates_the_segments() -> None:
+    from cocarry.carry.scenario import sample_path
+
+    s = load_scenario("role-switch")
+    before = sample_path(s.leader_path, 19.0)
+    assert before.displacement_m == pytest.approx((0.0, 0.0)) and not before.finished
+    mid = sample_path(s.leader_path, 25.0)
+    assert mid.displacement_m == pytest.approx((-0.1, 0.0), abs=1e-12)
+    assert mid.velocity_mps == pytest.approx((-0.02, 0.0), abs=1e-12)
+    end = sample_path(s.leader_path, 100.0)
+    assert end.finished and end.displacement_m == pytest.approx((-0.2, 0.0), abs=1e-12)
+    assert end.velocity_mps == (0.0, 0.0)
+
+
+def test_sample_force_ramps_between_segments() -> None:
+    from cocarry.carry.scenario import sample_force
+
+    profile = load_scenario("sustained-force").human.force_profile
+    assert sample_force(profile, 0.5)[0] == pytest.approx(12.5)  # half of the 0 -> 25 N ramp
+    assert sample_force(profile, 2.0)[0] == pytest.approx(25.0)  # held
+    assert sample_force(profile, 3.5)[0] == pytest.approx(37.5)  # half of 25 -> 50 N
+    total = sum(seg.duration_s for seg in profile)
+    assert sample_force(profile, total + 1.0) == (0.0, 0.0)
+    peak = max(abs(sample_force(profile, 0.01 * k)[0]) for k in range(int(total * 100)))
+    assert peak == pytest.approx(150.0, abs=1.0)
