@@ -24,7 +24,8 @@ import placo
 
 
 def _robot(urdf: str) -> "placo.RobotWrapper":
-    text = open(urdf).read()
+    with open(urdf) as f:
+        text = f.read()
     text = re.sub(r"<visual>.*?</visual>", "", text, flags=re.S)
     text = re.sub(r"<collision>.*?</collision>", "", text, flags=re.S)
     return placo.RobotWrapper(os.path.dirname(urdf), placo.Flags.ignore_collisions, text)

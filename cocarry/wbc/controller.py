@@ -57,6 +57,7 @@ from cocarry.wbc.qp import (
     QpProblem,
     assemble_costs,
 )
+from cocarry.wbc.reduced import ReducedSolver
 from cocarry.wbc.solver import BlockResidual, QpSolution, SolveStatus, solve_qp
 from cocarry.wbc.states import StateProblem
 from cocarry.wbc.tasks import (
@@ -259,6 +260,7 @@ class WholeBodyController:
         self.q_cmd = robot.q_reference.copy()
         self.v_cmd = np.zeros(model.nv)
         self._last_feasible: WbcResult | None = None
+        self._fast = ReducedSolver() if params.fast else None
 
     # ------------------------------------------------------------ set-up
     def add_contact(self, contact: SurfaceContact) -> None:
@@ -366,7 +368,7 @@ class WholeBodyController:
                 q, v = self.q_cmd, self.v_cmd
             self.kin.update(q, v)
             qp = self.build(problem, targets)
-            solution = solve_qp(qp, fast=self.params.fast)
+            solution = solve_qp(qp, self._fast)
         except Exception as exc:  # a control loop must survive any failure
             log.exception("whole-body tick failed in state %s", problem.name)
             return self._fallback(problem, None, f"tick failed: {exc!r}")

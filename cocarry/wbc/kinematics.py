@@ -124,11 +124,10 @@ class KinematicState:
         model, data = self.model, self.data
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
-        pin.computeJointJacobians(model, data, self.q)
-        pin.crba(model, data, self.q)
-        M = data.M
-        self.H = np.triu(M) + np.triu(M, 1).T
-        self.nle = np.array(pin.nonLinearEffects(model, data, self.q, self.v))
+        # One pass for H (full symmetric in Pinocchio 4), C qd + tau_g, joint and CoM Jacobians.
+        pin.computeAllTerms(model, data, self.q, self.v)
+        self.H = data.M
+        self.nle = data.nle
         # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28.
         pin.forwardKinematics(model, data, self.q, self.v, self._zero)
         pin.updateFramePlacements(model, data)
@@ -154,11 +153,9 @@ class KinematicState:
     def com(self) -> ComKinematics:
         """CoM position, velocity, Jacobian and drift at the current tick."""
         if self._com is None:
-            model, data = self.model, self.data
-            J = np.array(pin.jacobianCenterOfMass(model, data, self.q, False))
-            pin.centerOfMass(model, data, self.q, self.v, self._zero, False)
+            data = self.data
+            pin.centerOfMass(self.model, data, pin.KinematicLevel.ACCELERATION, False)
             self._com = ComKinematics(
-                np.array(data.com[0]), np.array(data.vcom[0]), J, np.array(data.acom[0])
+                data.com[0].copy(), data.vcom[0].copy(), data.Jcom.copy(), data.acom[0].copy()
             )
-            # centerOfMass re-ran forward kinematics with qdd = 0: frame data stay valid.
         return self._com

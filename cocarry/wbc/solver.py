@@ -20,6 +20,7 @@ from __future__ import annotations
 import enum
 import logging
 from dataclasses import dataclass, field
+from typing import Protocol
 
 import daqp
 import numpy as np
@@ -210,29 +211,37 @@ def nonfinite_blocks(problem: QpProblem) -> tuple[BlockResidual, ...]:
     return tuple(BlockResidual(name, float("inf")) for name in bad)
 
 
-def solve_qp(problem: QpProblem, fast: bool = True, kkt_tol: float = 1e-6) -> QpSolution:
+class FastPath(Protocol):
+    """A fast solver for the same problem (:class:`cocarry.wbc.reduced.ReducedSolver`)."""
+
+    def solve(self, problem: QpProblem) -> QpSolution | None:
+        """An optimality-checked solution, or None to let the plain path answer."""
+
+
+def solve_qp(problem: QpProblem, fast: FastPath | None = None) -> QpSolution:
     """Solve the whole-body QP; never raises.
 
-    With ``fast`` the reduced path runs first and its answer is kept only when
-    its KKT residual on the full problem is below ``kkt_tol``; otherwise, and
-    when ``fast`` is False, the plain path solves it. An infeasible problem
-    comes back with its per-block conflicts.
+    With ``fast`` (the reduced path) its optimality-checked answer is used when
+    it has one; otherwise the plain path solves the full problem. Non-finite
+    data and infeasibility come back with the blocks responsible.
     """
-    if fast:
-        from cocarry.wbc.reduced import solve_reduced
-
-        sol = solve_reduced(problem)
-        if sol is not None and sol.ok and sol.kkt_residual <= kkt_tol:
-            return sol
     bad = nonfinite_blocks(problem)
     if bad:
         log.warning("whole-body QP has non-finite data in: %s", [b.name for b in bad])
         n = problem.layout.n_x
         return QpSolution(SolveStatus.FAILED, np.full(n, np.nan), "plain", 0, 0, conflicts=bad)
+    if fast is not None:
+        try:
+            sol = fast.solve(problem)
+        except Exception:
+            log.exception("fast whole-body QP path raised; plain path")
+            sol = None
+        if sol is not None and sol.ok:
+            return sol
     sol = solve_plain(problem)
     if not sol.ok:
         conflicts = diagnose_infeasibility(problem)
-        log.warning("whole-body QP infeasible; conflicting blocks: %s", conflicts)
+        log.warning("whole-body QP %s; conflicting blocks: %s", sol.status.value, conflicts)
         sol = QpSolution(
             sol.status, sol.x, sol.path, sol.exitflag, sol.iterations, conflicts=conflicts
         )

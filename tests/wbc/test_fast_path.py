@@ -8,7 +8,7 @@ import pytest
 
 from cocarry.robot import RobotModel
 from cocarry.wbc import PointReference, PoseReference, WbcTargets, WholeBodyController
-from cocarry.wbc.reduced import solve_reduced
+from cocarry.wbc.reduced import ReducedSolver
 from cocarry.wbc.solver import kkt_residual, solve_plain
 from cocarry.wbc.states import (
     StateProblem,
@@ -53,9 +53,13 @@ def test_reduced_equals_plain(talos: RobotModel, problem: StateProblem) -> None:
     )
     qp = ctrl.build(problem, targets)
     plain = solve_plain(qp)
-    fast = solve_reduced(qp)
+    solver = ReducedSolver()
+    fast = solver.solve(qp)
+    warm = solver.solve(qp)  # second solve: on the first one's active set
     assert plain.ok and fast is not None and fast.ok
     assert fast.kkt_residual < 1e-8
+    assert warm is not None and warm.ok and np.allclose(warm.x, fast.x, atol=1e-9)
+    assert sum(st.warm_hits for st in solver.structures.values()) == 1
     nv = talos.model.nv
     assert np.allclose(fast.x[:nv], plain.x[:nv], atol=1e-7)
     assert np.allclose(fast.x[nv:], plain.x[nv:], atol=1e-5)
