@@ -11,8 +11,9 @@ with the object placed where the scenario says, and reports per frame the
 residual position and orientation error and the joints at their limits. A
 posture is infeasible when a residual exceeds the tolerance.
 
-Not checked: self-collisions and collisions with the object, torque limits
-under the object's load. The IK is local: each posture is solved from the
+A posture whose links intersect (:mod:`cocarry.carry.self_collision`) is
+infeasible too. Not checked: collisions with the object, torque limits under the
+object's load. The IK is local: each posture is solved from the
 previous posture's solution; if that misses, again from the reference posture
 and from a few seeded random upper-body configurations
 (:attr:`FeasibilityTolerances.restarts`), and the best solution is kept, so an
@@ -25,8 +26,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cocarry.carry.posture_ik import FrameResidual, IkParameters, solve_posture_ik
+from cocarry.carry.posture_ik import FrameResidual, IkParameters, IkResult, solve_posture_ik
 from cocarry.carry.scenario import Scenario
+from cocarry.carry.self_collision import CollisionPair, self_collision_checker
 from cocarry.errors import CocarryError
 from cocarry.robot import SIDES, RobotModel, load_robot
 
@@ -60,10 +62,12 @@ class PostureCheck:
 
     Attributes:
         posture: ``"pregrasp"``, ``"squeeze"`` or ``"lifted"``.
-        feasible: All residuals within tolerance and the CoM inside the support box.
+        feasible: All residuals within tolerance, the CoM inside the support box
+            and no self-collision.
         residuals: Per grasp frame residual errors.
         joints_at_limits: Joints at a limit (the hand's gripper joints excluded).
         com_margin_m: Distance of the CoM ground projection inside the support box [m].
+        self_collisions: Link pairs in collision at ``q``.
         q: The IK configuration (Pinocchio convention) [m, rad].
     """
 
@@ -72,6 +76,7 @@ class PostureCheck:
     residuals: tuple[FrameResidual, ...]
     joints_at_limits: tuple[str, ...]
     com_margin_m: float
+    self_collisions: tuple[CollisionPair, ...]
     q: np.ndarray
 
     def worst(self) -> FrameResidual:
@@ -112,17 +117,20 @@ class InfeasibleGraspError(CocarryError):
         super().__init__(report.explanation)
 
 
-def _is_feasible(
-    residuals: tuple[FrameResidual, ...], margin: float, tol: FeasibilityTolerances
-) -> bool:
-    return margin >= 0.0 and all(
+def _reached(result: IkResult, tol: FeasibilityTolerances) -> bool:
+    """Residuals within tolerance and the CoM over the feet."""
+    return result.com_margin_m >= 0.0 and all(
         r.position_error_m <= tol.position_m and r.orientation_error_deg <= tol.orientation_deg
-        for r in residuals
+        for r in result.residuals
     )
 
 
-def _score(residuals: tuple[FrameResidual, ...]) -> float:
-    return max(r.position_error_m + np.radians(r.orientation_error_deg) * 0.1 for r in residuals)
+def _rank(result: IkResult, collisions: tuple[CollisionPair, ...]) -> tuple[bool, float]:
+    """Order of preference between IK solutions: collision-free first, then smallest miss."""
+    worst = max(
+        r.position_error_m + np.radians(r.orientation_error_deg) * 0.1 for r in result.residuals
+    )
+    return (bool(collisions), worst)
 
 
 def check_feasibility(
@@ -140,20 +148,22 @@ def check_feasibility(
     q_prev = robot.q_reference
     rng = np.random.default_rng(tol.seed)
     free = _upper_body_q_indices(robot)
+    collider = self_collision_checker(robot_name)
     for posture in POSTURES:
         which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
         targets = scenario.grasp_targets(which, lift)
-        result = solve_posture_ik(robot, targets, q_prev, ik)
-        feasible = _is_feasible(result.residuals, result.com_margin_m, tol)
         starts = [robot.q_reference] if q_prev is not robot.q_reference else []
         starts += [_random_start(robot, free, tol, rng) for _ in range(tol.restarts)]
+        result = solve_posture_ik(robot, targets, q_prev, ik)
+        collisions = collider.colliding_pairs(result.q)
         for q_start in starts:
-            if feasible:
+            if _reached(result, tol) and not collisions:
                 break
             retry = solve_posture_ik(robot, targets, q_start, ik)
-            if _score(retry.residuals) < _score(result.residuals):
-                result = retry
-                feasible = _is_feasible(result.residuals, result.com_margin_m, tol)
+            retry_collisions = collider.colliding_pairs(retry.q)
+            if _rank(retry, retry_collisions) < _rank(result, collisions):
+                result, collisions = retry, retry_collisions
+        feasible = _reached(result, tol) and not collisions
         checks.append(
             PostureCheck(
                 posture=posture,
@@ -163,6 +173,7 @@ def check_feasibility(
                     j for j in result.joints_at_limits if j.split(" ")[0] not in grippers
                 ),
                 com_margin_m=result.com_margin_m,
+                self_collisions=collisions,
                 q=result.q,
             )
         )
@@ -225,6 +236,10 @@ def _explain(name: str, robot: str, checks: list[PostureCheck], tol: Feasibility
         ]
         if c.com_margin_m < 0:
             missed.append(f"the CoM leaves the support box by {-c.com_margin_m * 100:.1f} cm")
+        if c.self_collisions:
+            shown = ", ".join(str(p) for p in c.self_collisions[:6])
+            more = f" and {len(c.self_collisions) - 6} more" if len(c.self_collisions) > 6 else ""
+            missed.append(f"links collide: {shown}{more}")
         limits = ", ".join(c.joints_at_limits) or "none"
         lines.append(f"  {c.posture}: {'; '.join(missed)}; joints at their limits: {limits}")
     return "\n".join(lines)

@@ -10,7 +10,8 @@ Method: sequential QP (one QP per iteration, solved with daqp) on the real
 Pinocchio model. Each iteration linearises the frame errors around the current
 configuration ``q`` and solves for a tangent step ``dq`` [rad, m]::
 
-    min_dq   sum_i w_i |J_i dq - e_i|^2 + w_post |S (dq - (q_post - q))|^2 + mu |dq|^2
+    min_dq   sum_i w_i |J_i dq - e_i|^2 + w_post |S (dq - (q_post - q))|^2
+             + w_com |J_com_xy dq - (c_centre - c_xy)|^2 + mu |dq|^2
     s.t.     J_foot dq = e_foot                      (each foot stays at its reference)
              c_lo - c_xy <= J_com_xy dq <= c_hi - c_xy   (CoM over the support box)
              q_lo - q <= dq_joints <= q_hi - q          (joint limits)
@@ -70,6 +71,8 @@ class IkParameters:
         weight_position: Weight of a grasp frame's position error [1/m^2].
         weight_orientation: Weight of a grasp frame's orientation error [1/rad^2].
         weight_posture: Weight pulling the joints toward the reference posture [1/rad^2].
+        weight_com: Weight pulling the CoM's ground projection toward the centre
+            of the support box, as the CoM set-point of (43) [1/m^2].
         damping: Levenberg-Marquardt damping on ``|dq|^2`` [1/rad^2].
         com_margin_m: Margin kept between the CoM's ground projection and the
             edges of the box around both soles [m].
@@ -83,6 +86,7 @@ class IkParameters:
     weight_position: float = 1.0
     weight_orientation: float = 0.1
     weight_posture: float = 1e-5
+    weight_com: float = 1e-3
     damping: float = 1e-6
     com_margin_m: float = 0.02
     converged_step: float = 1e-6
@@ -249,6 +253,9 @@ def solve_posture_ik(
             sense += [5] * 6
         p_world_com = pin.centerOfMass(model, data, q)
         J_com = pin.jacobianCenterOfMass(model, data, q)
+        e_com = 0.5 * (box_lo + box_hi) - p_world_com[:2]
+        H += params.weight_com * J_com[:2].T @ J_com[:2]
+        f -= params.weight_com * J_com[:2].T @ e_com
         rows.append(J_com[:2])
         upper.append(box_hi - p_world_com[:2])
         lower.append(box_lo - p_world_com[:2])

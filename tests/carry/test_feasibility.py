@@ -55,6 +55,7 @@ def test_shipped_postures_are_feasible_on_talos(name: str, reports, talos) -> No
         com = talos.com(q)
         assert np.all(com[:2] >= box_lo) and np.all(com[:2] <= box_hi)
         assert check.com_margin_m >= 0.0
+        assert check.self_collisions == ()
 
 
 def test_side_carry_is_infeasible_with_an_explanation(reports) -> None:
@@ -68,6 +69,7 @@ def test_side_carry_is_infeasible_with_an_explanation(reports) -> None:
     assert "infeasible" in text and "talos" in text
     assert worst.frame in text and "joints at their limits" in text
     assert squeeze.joints_at_limits
+    assert squeeze.self_collisions and "links collide" in text
     with pytest.raises(InfeasibleGraspError) as err:
         require_feasible(load_scenario("side-carry"))
     assert err.value.report.scenario == "side-carry"
@@ -114,3 +116,20 @@ def test_check_on_another_robot(reports) -> None:
     report = check_feasibility(load_scenario("bucket"), robot_name="g1")
     assert report.robot == "g1" and len(report.postures) == 3
     assert all(len(c.residuals) == 1 for c in report.postures)
+
+
+def test_reference_posture_is_collision_free_and_a_folded_arm_is_not(talos) -> None:
+    from cocarry.carry.self_collision import self_collision_checker
+
+    checker = self_collision_checker("talos")
+    assert checker.pair_count > 100
+    assert checker.colliding_pairs(talos.q_reference) == ()
+    q = talos.q_reference.copy()
+    # swing the right arm across the torso: shoulder pitched forward, rolled inwards,
+    # elbow folded
+    q[talos.idx_q("arm_right_1_joint")] = 1.5
+    q[talos.idx_q("arm_right_2_joint")] = 0.0
+    q[talos.idx_q("arm_right_3_joint")] = 1.5
+    q[talos.idx_q("arm_right_4_joint")] = -2.3
+    pairs = checker.colliding_pairs(q)
+    assert pairs and all("right" in p.first or "right" in p.second for p in pairs)

@@ -1,0 +1,97 @@
+"""Self-collision test of a configuration, on the robot's collision meshes (Pinocchio + coal).
+
+Used by the grasp feasibility check: a posture whose arms pass through the
+torso is not a posture. Pairs are all pairs of collision geometries minus the
+SRDF's ``disable_collisions`` pairs (adjacent or never-colliding links) and
+minus the pairs already in contact at the reference posture (their hulls overlap
+by construction). Collisions with the carried object are not tested.
+"""
+
+from __future__ import annotations
+
+import functools
+import re
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.robot import RobotModel, assets, load_robot
+
+
+@dataclass(frozen=True)
+class CollisionPair:
+    """Two robot links whose collision geometries intersect.
+
+    Attributes:
+        first: Link name (URDF) of the first geometry.
+        second: Link name (URDF) of the second geometry.
+    """
+
+    first: str
+    second: str
+
+    def __str__(self) -> str:
+        return f"{self.first} / {self.second}"
+
+
+def _link(name: str) -> str:
+    return re.sub(r"_\d+$", "", name)
+
+
+class SelfCollisionChecker:
+    """Collision geometry of one robot, built once.
+
+    Attributes:
+        robot: The robot model whose kinematics place the geometries.
+        pair_count: Number of geometry pairs tested [-].
+    """
+
+    def __init__(self, robot: RobotModel) -> None:
+        self.robot = robot
+        desc = robot.description
+        self._geom = pin.buildGeomFromUrdf(
+            robot.model,
+            str(assets.robot_file(desc.urdf)),
+            pin.GeometryType.COLLISION,
+            package_dirs=[str(assets.share_dir())],
+        )
+        self._geom.addAllCollisionPairs()
+        if desc.srdf is not None:
+            pin.removeCollisionPairs(robot.model, self._geom, str(assets.robot_file(desc.srdf)))
+        self._data = robot.model.createData()
+        self._geom_data = pin.GeometryData(self._geom)
+        in_contact = [
+            self._geom.collisionPairs[k] for k in self._colliding_indices(robot.q_reference)
+        ]
+        for pair in in_contact:
+            self._geom.removeCollisionPair(pair)
+        self._geom_data = pin.GeometryData(self._geom)
+        self.pair_count = len(self._geom.collisionPairs)
+
+    def _colliding_indices(self, q: np.ndarray) -> list[int]:
+        pin.computeCollisions(self.robot.model, self._data, self._geom, self._geom_data, q, False)
+        return [
+            k
+            for k in range(len(self._geom.collisionPairs))
+            if self._geom_data.collisionResults[k].isCollision()
+        ]
+
+    def colliding_pairs(self, q: np.ndarray) -> tuple[CollisionPair, ...]:
+        """Distinct link pairs in collision at configuration ``q`` (empty when none)."""
+        pairs: list[CollisionPair] = []
+        for k in self._colliding_indices(q):
+            cp = self._geom.collisionPairs[k]
+            pair = CollisionPair(
+                _link(self._geom.geometryObjects[cp.first].name),
+                _link(self._geom.geometryObjects[cp.second].name),
+            )
+            if pair not in pairs:
+                pairs.append(pair)
+        return tuple(pairs)
+
+
+@functools.cache
+def self_collision_checker(robot_name: str) -> SelfCollisionChecker:
+    """The checker of a registered robot (built once per process, about 0.15 s for Talos)."""
+    return SelfCollisionChecker(load_robot(robot_name))
