@@ -27,9 +27,10 @@ from dataclasses import dataclass
 import daqp
 import numpy as np
 
+from cocarry.errors import InvalidValueError
 from cocarry.robot.description import Side
-from cocarry.wpg.model import Condensed, FloatArray, Propagator, integrator, zmp_coefficients
-from cocarry.wpg.params import WalkingParams
+from cocarry.wpg.model import Condensed, FloatArray, Propagator, integrator
+from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
 from cocarry.wpg.roles import CoMReferenceSamples
 from cocarry.wpg.timing import FootPose, SupportBox, SupportSchedule
 
@@ -106,6 +107,27 @@ class MpcSolution:
     solve_ms: float
 
 
+@dataclass(frozen=True)
+class _Blocks:
+    """State-independent pieces of the QP for one first-interval length.
+
+    Attributes:
+        cond: Jerk-to-state maps.
+        S: (3N, 3) initial state -> positions, velocities, accelerations.
+        Gf, GfGf: Impedance residual map ``M acc_u + B vel_u + K pos_u`` (eq. 17)
+            and its Gram matrix.
+        Gt, GtGt: Tracking residual map ``acc_u + B vel_u + K pos_u`` (eq. 20)
+            and its Gram matrix.
+    """
+
+    cond: Condensed
+    S: FloatArray
+    Gf: FloatArray
+    GfGf: FloatArray
+    Gt: FloatArray
+    GtGt: FloatArray
+
+
 class WalkingMpc:
     """Builds and solves the condensed QP for a given state, schedule and objective."""
 
@@ -114,6 +136,35 @@ class WalkingMpc:
         t = params.timing
         self.N = t.horizon_samples
         self.propagator = Propagator(t.sample_period_s, self.N)
+        # per first-interval length (a few values: one per control tick of a sample)
+        self._cache: dict[int, _Blocks] = {}
+        r, wb = params.robot, params.wrench_bounds
+        self._weight = r.mass_kg * GRAVITY_MPS2
+        self._lateral = (r.feet_distance_min_m, r.feet_distance_max_m)
+        self._rows = np.arange(self.N)
+        self._jerk_diag = 2.0 * params.weights.jerk * np.eye(self.N)
+        self._wrench_upper = np.repeat([wb.torque_nm, wb.force_n, wb.torque_nm, wb.force_n], self.N)
+        self._tick_integrator = integrator(params.timing.control_period_s)
+
+    def _cached(self, first_dt_s: float) -> _Blocks:
+        """Condensed maps and the state-independent objective blocks for a first interval."""
+        key = round(first_dt_s * 1e9)
+        entry = self._cache.get(key)
+        if entry is None:
+            cond = self.propagator.condense(first_dt_s)
+            imp, g = self.params.impedance, self.params.tracking
+            Gf = (
+                imp.mass_kg * cond.acc_u
+                + imp.damping_ns_per_m * cond.vel_u
+                + imp.stiffness_n_per_m * cond.pos_u
+            )
+            Gt = cond.acc_u + g.damping_per_s * cond.vel_u + g.stiffness_per_s2 * cond.pos_u
+            S = np.vstack((cond.pos_s, cond.vel_s, cond.acc_s))
+            entry = _Blocks(cond, S, Gf, Gf.T @ Gf, Gt, Gt.T @ Gt)
+            if len(self._cache) > 4 * self.params.timing.ticks_per_sample:
+                self._cache.clear()
+            self._cache[key] = entry
+        return entry
 
     def solve(
         self,
@@ -147,162 +198,159 @@ class WalkingMpc:
         started = time.perf_counter()
         p = self.params
         robot, w, N = p.robot, p.weights, self.N
-        cond = self.propagator.condense(first_dt_s)
+        cached = self._cached(first_dt_s)
+        cond = cached.cond
         s0 = np.asarray(state, dtype=float)
-        pos0, vel0, acc0 = cond.pos_s @ s0, cond.vel_s @ s0, cond.acc_s @ s0
-        alpha, psi_n, psi_f = zmp_coefficients(
-            robot.mass_kg, robot.com_height_m, wrench_samples[:, 2]
-        )
+        x0 = cached.S @ s0  # (3N, 2): positions, velocities, accelerations
+        pos0, vel0, acc0 = x0[:N], x0[N : 2 * N], x0[2 * N :]
+        # eq. 3 coefficients per sample (f_z predicted, never a variable)
+        reaction = self._weight - wrench_samples[:, 2]
+        if reaction.min() <= 0.0:
+            raise InvalidValueError(
+                "predicted f_z", float(wrench_samples[:, 2].max()), f"< m g = {self._weight:.1f} N"
+            )
+        psi_n = 1.0 / reaction
+        psi_f = robot.com_height_m * psi_n
+        alpha = robot.mass_kg * psi_f
         with_wrench = objective.leader_weight > 0.0
         Zu = cond.pos_u - alpha[:, None] * cond.acc_u
         z0 = pos0 - alpha[:, None] * acc0
         if not with_wrench:
-            z0 += psi_n[:, None] * np.column_stack((wrench_samples[:, 4], -wrench_samples[:, 3]))
-            z0 += psi_f[:, None] * wrench_samples[:, :2]
+            torque = np.empty((N, 2))
+            torque[:, 0] = wrench_samples[:, 4]
+            torque[:, 1] = -wrench_samples[:, 3]
+            z0 += psi_n[:, None] * (torque + robot.com_height_m * wrench_samples[:, :2])
 
-        # footsteps: world position of each slot = const + mat @ d
-        free = [s for s in schedule.steps if s.pose is None]
-        nf = len(free)
+        # footsteps: world position of each slot = const + mat @ d (eq. 7)
+        steps_in = schedule.steps
+        nf = sum(1 for slot in steps_in if slot.pose is None)
         nd, nw = 2 * nf, (4 * N if with_wrench else 0)
-        od, ow, ou = 0, nd, nd + nw
+        ow, ou = nd, nd + nw
         nv = nd + nw + 2 * N
-        n_slots = len(schedule.steps)
+        n_slots = len(steps_in)
         slot_const = np.zeros((n_slots + 1, 2))
-        slot_mat = np.zeros((n_slots + 1, 2, max(nd, 1)))
+        slot_mat = np.zeros((n_slots + 1, 2, nd))
         slot_yaw = np.zeros(n_slots + 1)
         slot_hx = np.full(n_slots + 1, robot.zmp_half_length_m)
         slot_hy = np.full(n_slots + 1, robot.zmp_half_width_m)
-        d_lower, d_upper = np.zeros(nd), np.zeros(nd)
+        d_lower, d_upper = np.empty(nd), np.empty(nd)
         j = 0
         prev_yaw = 0.0
-        for i, slot in enumerate(schedule.steps):
+        for i, slot in enumerate(steps_in):
             if slot.pose is not None:
-                slot_const[i] = slot.pose.p_world_foot
-                slot_yaw[i] = slot.pose.yaw_rad
+                slot_const[i] = (slot.pose.x_m, slot.pose.y_m)
+                prev_yaw = slot_yaw[i] = slot.pose.yaw_rad
+                continue
+            c, sn = math.cos(prev_yaw), math.sin(prev_yaw)
+            slot_const[i] = slot_const[i - 1]
+            slot_mat[i] = slot_mat[i - 1]
+            slot_mat[i, 0, j] += c
+            slot_mat[i, 1, j] += sn
+            slot_mat[i, 0, nf + j] -= sn
+            slot_mat[i, 1, nf + j] += c
+            prev_yaw = slot_yaw[i] = slot.yaw_rad
+            d_lower[j], d_upper[j] = robot.step_length_min_m, robot.step_length_max_m
+            if slot.side == "left":
+                d_lower[nf + j], d_upper[nf + j] = self._lateral
             else:
-                c, s = math.cos(prev_yaw), math.sin(prev_yaw)
-                slot_const[i] = slot_const[i - 1]
-                slot_mat[i] = slot_mat[i - 1]
-                slot_mat[i, :, j] += (c, s)
-                slot_mat[i, :, nf + j] += (-s, c)
-                slot_yaw[i] = slot.yaw_rad
-                d_lower[j], d_upper[j] = robot.step_length_min_m, robot.step_length_max_m
-                if slot.side == "left":
-                    d_lower[nf + j], d_upper[nf + j] = (
-                        robot.feet_distance_min_m,
-                        robot.feet_distance_max_m,
-                    )
-                else:
-                    d_lower[nf + j], d_upper[nf + j] = (
-                        -robot.feet_distance_max_m,
-                        -robot.feet_distance_min_m,
-                    )
-                j += 1
-            prev_yaw = slot_yaw[i]
+                d_lower[nf + j], d_upper[nf + j] = -self._lateral[1], -self._lateral[0]
+            j += 1
         if schedule.box is not None:
             box = schedule.box
             slot_const[-1], slot_yaw[-1] = box.p_world_centre, box.yaw_rad
             slot_hx[-1], slot_hy[-1] = box.half_x_m, box.half_y_m
         k = schedule.sample_step
-        P_const, P_mat = slot_const[k], slot_mat[k][:, :, :nd]
-        cth, sth = np.cos(slot_yaw[k]), np.sin(slot_yaw[k])
+        P_const, P_mat = slot_const[k], slot_mat[k]
         hx, hy = slot_hx[k], slot_hy[k]
+        yaw = slot_yaw[k]
+        rotated = bool(np.any(yaw != 0.0)) or (tick_box is not None and tick_box.yaw_rad != 0.0)
 
-        # global ZMP minus support centre: D x + e0  (2N rows, x rows then y rows)
+        # global ZMP minus support centre: D x + e0 (x rows, then y rows)
         D = np.zeros((2 * N, nv))
         D[:N, ou : ou + N] = Zu
         D[N:, ou + N :] = Zu
-        D[:N, od : od + nd] = -P_mat[:, 0, :]
-        D[N:, od : od + nd] = -P_mat[:, 1, :]
-        rows = np.arange(N)
+        D[:N, :nd] = -P_mat[:, 0, :]
+        D[N:, :nd] = -P_mat[:, 1, :]
         if with_wrench:
+            rows = self._rows
             D[rows, ow + rows] = psi_n  # n_y -> z_x
             D[rows, ow + N + rows] = psi_f  # f_x -> z_x
             D[N + rows, ow + 2 * N + rows] = -psi_n  # n_x -> z_y
             D[N + rows, ow + 3 * N + rows] = psi_f  # f_y -> z_y
-        e0 = np.concatenate((z0[:, 0] - P_const[:, 0], z0[:, 1] - P_const[:, 1]))
+        e0 = (z0 - P_const).T.ravel()
 
-        # constraints: local ZMP in the box (eq. 13), and at the next tick
-        Dx, Dy = D[:N], D[N:]
-        ex, ey = e0[:N], e0[N:]
-        A_rows = [cth[:, None] * Dx + sth[:, None] * Dy, -sth[:, None] * Dx + cth[:, None] * Dy]
-        a0 = [cth * ex + sth * ey, -sth * ex + cth * ey]
-        lim = [hx, hy]
-        if tick_box is not None and tick_dt_s < first_dt_s - 1e-9:
+        # constraints: the ZMP in the support box, local frame (eq. 12-13)
+        n_rows = 2 * N + (2 if tick_box is not None and tick_dt_s < first_dt_s - 1e-9 else 0)
+        A = np.empty((n_rows, nv))
+        a_const = np.empty(n_rows)
+        a_lim = np.empty(n_rows)
+        if rotated:
+            cth, sth = np.cos(yaw)[:, None], np.sin(yaw)[:, None]
+            Dx, Dy = D[:N], D[N:]
+            A[:N] = cth * Dx + sth * Dy
+            A[N : 2 * N] = cth * Dy - sth * Dx
+            ex, ey = e0[:N], e0[N:]
+            a_const[:N] = cth[:, 0] * ex + sth[:, 0] * ey
+            a_const[N : 2 * N] = cth[:, 0] * ey - sth[:, 0] * ex
+        else:
+            A[: 2 * N] = D
+            a_const[: 2 * N] = e0
+        a_lim[:N], a_lim[N : 2 * N] = hx, hy
+        if n_rows > 2 * N and tick_box is not None:
             row, const = self._tick_rows(s0, tick_dt_s, wrench_tick, with_wrench, nv, ou, ow, N)
             const = const - tick_box.p_world_centre
             c0, s0_ = math.cos(tick_box.yaw_rad), math.sin(tick_box.yaw_rad)
-            A_rows += [c0 * row[0:1] + s0_ * row[1:2], -s0_ * row[0:1] + c0 * row[1:2]]
-            a0 += [
-                np.array([c0 * const[0] + s0_ * const[1]]),
-                np.array([-s0_ * const[0] + c0 * const[1]]),
-            ]
-            lim += [np.array([tick_box.half_x_m]), np.array([tick_box.half_y_m])]
-        A = np.vstack(A_rows)
-        a_const = np.concatenate(a0)
-        a_lim = np.concatenate(lim)
+            A[2 * N] = c0 * row[0] + s0_ * row[1]
+            A[2 * N + 1] = c0 * row[1] - s0_ * row[0]
+            a_const[2 * N] = c0 * const[0] + s0_ * const[1]
+            a_const[2 * N + 1] = c0 * const[1] - s0_ * const[0]
+            a_lim[2 * N], a_lim[2 * N + 1] = tick_box.half_x_m, tick_box.half_y_m
 
-        # cost
-        H = (2.0 * w.zmp) * (D.T @ D)
-        f = (2.0 * w.zmp) * (D.T @ e0)
-        ux, uy = slice(ou, ou + N), slice(ou + N, ou + 2 * N)
+        # cost: w_zmp ||D x + e0||^2 (eq. 11) + jerk (10) + roles (17, 20, 47) + wrench (21)
+        H = D.T @ D
+        H *= 2.0 * w.zmp
+        f = D.T @ e0
+        f *= 2.0 * w.zmp
         Huu = np.zeros((N, N))
         fu = np.zeros((N, 2))
         rho = objective.leader_weight
         if objective.standing:
-            weight, Gt, gt = self._tracking(cond, pos0, vel0, acc0, None, objective.p_world_stand)
-            Huu += weight * w.stand * Gt
-            fu += weight * w.stand * gt
+            target = p.tracking.stiffness_per_s2 * np.asarray(objective.p_world_stand)[None, :]
+            self._add_tracking(Huu, fu, cached, pos0, vel0, acc0, target, 2.0 * w.stand)
         else:
             if rho < 1.0 and w.follower > 0.0:
                 imp = p.impedance
-                G = (
-                    imp.mass_kg * cond.acc_u
-                    + imp.damping_ns_per_m * cond.vel_u
-                    + imp.stiffness_n_per_m * cond.pos_u
-                )
-                g0 = (
-                    imp.mass_kg * acc0
-                    + imp.damping_ns_per_m * vel0
-                    + imp.stiffness_n_per_m * (pos0 - objective.p_world_equilibrium)
-                    - (wrench_samples[:, :2] if follower_force is None else follower_force)
-                )
+                g0 = imp.mass_kg * acc0 + imp.damping_ns_per_m * vel0
+                if imp.stiffness_n_per_m > 0.0:
+                    g0 += imp.stiffness_n_per_m * (pos0 - objective.p_world_equilibrium)
+                g0 -= wrench_samples[:, :2] if follower_force is None else follower_force
                 scale = 2.0 * (1.0 - rho) * w.follower
-                Huu += scale * (G.T @ G)
-                fu += scale * (G.T @ g0)
+                Huu += scale * cached.GfGf
+                fu += scale * (cached.Gf.T @ g0)
             if rho > 0.0 and objective.reference is not None:
-                weight, Gt, gt = self._tracking(cond, pos0, vel0, acc0, objective.reference, None)
-                Huu += rho * w.leader * Gt
-                fu += rho * w.leader * gt
-        Huu[np.diag_indices(N)] += 2.0 * w.jerk
-        H[ux, ux] += Huu
-        H[uy, uy] += Huu
-        f[ux] += fu[:, 0]
-        f[uy] += fu[:, 1]
+                cref = objective.reference
+                g = p.tracking
+                target = (
+                    cref.a_world_com
+                    + g.damping_per_s * cref.v_world_com
+                    + g.stiffness_per_s2 * cref.p_world_com
+                )
+                self._add_tracking(Huu, fu, cached, pos0, vel0, acc0, target, 2.0 * rho * w.leader)
+        Huu += self._jerk_diag
+        H[ou : ou + N, ou : ou + N] += Huu
+        H[ou + N :, ou + N :] += Huu
+        f[ou : ou + N] += fu[:, 0]
+        f[ou + N :] += fu[:, 1]
         if nd:
-            H[np.arange(nd), np.arange(nd)] += 1e-8
+            idx = np.arange(nd)
+            H[idx, idx] += 1e-8
         if with_wrench:
             idx = np.arange(ow, ow + nw)
             H[idx, idx] += 2.0 * w.wrench
             if p.leader_wrench_reference == "predicted":
-                ref = np.concatenate(
-                    (
-                        wrench_samples[:, 4],
-                        wrench_samples[:, 0],
-                        wrench_samples[:, 3],
-                        wrench_samples[:, 1],
-                    )
-                )
+                ref = wrench_samples[:, [4, 0, 3, 1]].T.ravel()  # [n_y, f_x, n_x, f_y]
                 f[ow : ow + nw] -= 2.0 * w.wrench * ref
-            b = p.wrench_bounds
-            w_upper = np.concatenate(
-                (
-                    np.full(N, b.torque_nm),
-                    np.full(N, b.force_n),
-                    np.full(N, b.torque_nm),
-                    np.full(N, b.force_n),
-                )
-            )
+            w_upper = self._wrench_upper
         else:
             w_upper = np.zeros(0)
         upper = np.concatenate((d_upper, w_upper, a_lim - a_const))
@@ -312,35 +360,21 @@ class WalkingMpc:
         status = "optimal" if ok else _daqp_status(exitflag)
         if not ok:
             x = np.zeros(nv)
-        d = x[od : od + nd]
-        jerk = np.column_stack((x[ux], x[uy]))
+        d = x[:nd]
+        jerk = np.column_stack((x[ou : ou + N], x[ou + N :]))
         steps = []
-        j = 0
-        for i, slot in enumerate(schedule.steps):
+        for i, slot in enumerate(steps_in):
             if i == 0:
                 continue
             if slot.pose is None:
-                xy = slot_const[i] + slot_mat[i, :, :nd] @ d
-                steps.append(
-                    PlannedStep(
-                        slot.side, FootPose(xy[0], xy[1], slot.yaw_rad), slot.t_land_s, True
-                    )
-                )
-                j += 1
+                xy = slot_const[i] + slot_mat[i] @ d
+                pose = FootPose(float(xy[0]), float(xy[1]), slot.yaw_rad)
+                steps.append(PlannedStep(slot.side, pose, slot.t_land_s, True))
             else:
                 steps.append(PlannedStep(slot.side, slot.pose, slot.t_land_s, False))
-        wrench = (
-            np.column_stack([x[ow + i * N : ow + (i + 1) * N] for i in range(4)])
-            if with_wrench
-            else None
-        )
+        wrench = x[ow : ow + nw].reshape(4, N).T.copy() if with_wrench else None
         zg = D @ x + e0
-        p_zmp = np.column_stack(
-            (
-                zg[:N] + P_const[:, 0] + P_mat[:, 0, :] @ d,
-                zg[N:] + P_const[:, 1] + P_mat[:, 1, :] @ d,
-            )
-        )
+        p_zmp = np.column_stack((zg[:N], zg[N:])) + P_const + P_mat @ d
         p_com = pos0 + cond.pos_u @ jerk
         return MpcSolution(
             ok=ok,
@@ -355,25 +389,23 @@ class WalkingMpc:
             solve_ms=1e3 * (time.perf_counter() - started),
         )
 
-    def _tracking(
+    def _add_tracking(
         self,
-        cond: Condensed,
+        Huu: FloatArray,
+        fu: FloatArray,
+        cached: _Blocks,
         pos0: FloatArray,
         vel0: FloatArray,
         acc0: FloatArray,
-        reference: CoMReferenceSamples | None,
-        p_stand: FloatArray | None,
-    ) -> tuple[float, FloatArray, FloatArray]:
-        """Hessian and gradient blocks of the tracking residual (eq. 19-20)."""
+        target: FloatArray,
+        scale: float,
+    ) -> None:
+        """Add ``scale/2 ||(cdd_ref - cdd) + B (cd_ref - cd) + K (c_ref - c)||^2`` (eq. 19-20)
+        to the jerk blocks; ``target = cdd_ref + B cd_ref + K c_ref`` (N, 2)."""
         g = self.params.tracking
-        B, K = g.damping_per_s, g.stiffness_per_s2
-        G = cond.acc_u + B * cond.vel_u + K * cond.pos_u
-        if reference is None:
-            target = K * np.asarray(p_stand)[None, :]
-        else:
-            target = reference.a_world_com + B * reference.v_world_com + K * reference.p_world_com
-        g0 = acc0 + B * vel0 + K * pos0 - target
-        return 2.0, G.T @ G, G.T @ g0
+        g0 = acc0 + g.damping_per_s * vel0 + g.stiffness_per_s2 * pos0 - target
+        Huu += scale * cached.GtGt
+        fu += scale * (cached.Gt.T @ g0)
 
     def _tick_rows(
         self,
@@ -386,13 +418,23 @@ class WalkingMpc:
         ow: int,
         N: int,
     ) -> tuple[FloatArray, FloatArray]:
-        """ZMP at the next control tick: rows (2, nv) and constant (2,)."""
+        """Global ZMP at the next control tick: rows (2, nv) and constant (2,)."""
         robot = self.params.robot
-        A1, b1 = integrator(tick_dt)
+        if abs(tick_dt - self.params.timing.control_period_s) < 1e-12:
+            A1, b1 = self._tick_integrator
+        else:
+            A1, b1 = integrator(tick_dt)
         s_t = A1 @ s0
-        alpha, psi_n, psi_f = zmp_coefficients(robot.mass_kg, robot.com_height_m, wrench_tick[2])
+        reaction = self._weight - float(wrench_tick[2])
+        if reaction <= 0.0:
+            raise InvalidValueError(
+                "predicted f_z", float(wrench_tick[2]), f"< m g = {self._weight:.1f} N"
+            )
+        psi_n = 1.0 / reaction
+        psi_f = robot.com_height_m * psi_n
+        alpha = robot.mass_kg * psi_f
         row = np.zeros((2, nv))
-        coef = b1[0] - float(alpha) * b1[2]
+        coef = b1[0] - alpha * b1[2]
         row[0, ou] = coef
         row[1, ou + N] = coef
         const = s_t[0] - alpha * s_t[2]
@@ -402,12 +444,9 @@ class WalkingMpc:
             row[1, ow + 2 * N] = -psi_n
             row[1, ow + 3 * N] = psi_f
         else:
-            const = (
-                const
-                + psi_n * np.array([wrench_tick[4], -wrench_tick[3]])
-                + psi_f * wrench_tick[:2]
-            )
-        return row, np.asarray(const, dtype=float)
+            const[0] += psi_n * wrench_tick[4] + psi_f * wrench_tick[0]
+            const[1] += -psi_n * wrench_tick[3] + psi_f * wrench_tick[1]
+        return row, const
 
 
 _DAQP_FLAGS = {
