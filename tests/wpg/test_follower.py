@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 from wpg_helpers import assert_steps_in_bounds, max_jump
 
-from cocarry.wpg import WalkingParams
-from cocarry.wpg.profiles import load_profile
+from cocarry.wpg import Impedance, WalkingParams, WalkingPatternGenerator, feet_side_by_side
+from cocarry.wpg.profiles import constant_profile, load_profile
 from cocarry.wpg.standalone import make_generator, simulate, summarise
 
 PARAMS = WalkingParams()
@@ -69,3 +69,32 @@ def test_pull_stop_pull_walks_stops_feet_together_and_walks_again(pull_stop_pull
     assert log.qp_failures == 0
     assert log.zmp_violation_m.max() < 1e-6
     assert_steps_in_bounds(log, PARAMS.robot)
+
+
+def test_stiffness_pulls_to_the_equilibrium_point_not_to_the_world_origin() -> None:
+    params = WalkingParams(impedance=Impedance(0.0, 100.0, 50.0))
+    feet = feet_side_by_side(np.array([5.0, 0.0]), params.robot.feet_distance_m)
+    gen = WalkingPatternGenerator(params, feet=feet)
+    log = simulate(gen, constant_profile(np.array([10.0, 0, 0, 0, 0, 0])), 14.0)
+    # eq. 16 at rest: f = K (c - c_eq), c_eq = the start, 5 m from the origin
+    assert log.p_world_com[-1, 0] == pytest.approx(5.0 + 10.0 / 50.0, abs=0.01)
+    assert abs(log.v_world_com[-1, 0]) < 0.01
+    assert log.qp_failures == 0
+
+
+def test_rotated_feet_walk_along_their_heading_inside_rotated_bounds() -> None:
+    yaw = 0.5
+    feet = feet_side_by_side(np.array([1.0, 2.0]), PARAMS.robot.feet_distance_m, yaw)
+    gen = WalkingPatternGenerator(PARAMS, feet=feet)
+    pull = 10.0 * np.array([np.cos(yaw), np.sin(yaw), 0, 0, 0, 0])
+    log = simulate(gen, constant_profile(pull), 8.2)
+    assert log.qp_failures == 0
+    assert log.zmp_violation_m.max() < 1e-9  # against the rotated boxes
+    assert_steps_in_bounds(log, PARAMS.robot)  # in each preceding foot's rotated frame
+    assert all(pose.yaw_rad == yaw for _, _, pose in log.touchdowns)
+    window = (log.t_s >= 1.8) & (log.t_s < 8.2)  # four whole step pairs
+    v = log.v_world_com[window].mean(axis=0)
+    along = v @ np.array([np.cos(yaw), np.sin(yaw)])
+    across = v @ np.array([-np.sin(yaw), np.cos(yaw)])
+    assert along == pytest.approx(0.1, rel=0.10)
+    assert abs(across) < 0.2 * along
