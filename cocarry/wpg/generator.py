@@ -381,10 +381,8 @@ class WalkingPatternGenerator:
         else:
             wants = follower_wants or leader_wants
         if machine.mode == "standing" and wants and (rho > 0.0 or pulled):
-            if rho == 0.0 or (not leader_wants):
-                direction = h[:2]
-            else:
-                assert self._path is not None
+            direction = h[:2]
+            if rho > 0.0 and leader_wants and self._path is not None:
                 direction = self._path.direction_at(t_now - self._path_t0 + horizon_s / 2)
             lateral = direction[1]
             first: Side = "left" if lateral >= -0.5 * abs(direction[0]) else "right"

@@ -42,7 +42,8 @@ class SimulationLog:
         solve_ms: (K,) MPC build + solve time [ms].
         qp_failures: Number of ticks whose QP failed.
         swing_z_m: (K,) swing foot height (0 in double support) [m].
-        planned_steps: per-tick optimised footsteps, as (t_land, side, x, y).
+        initial_feet: Foot poses before the first tick.
+        p_world_com_start: (2,) CoM before the first tick [m].
         references: The raw references if kept.
     """
 
@@ -66,6 +67,7 @@ class SimulationLog:
     qp_failures: int
     swing_z_m: FloatArray
     initial_feet: dict[Side, FootPose]
+    p_world_com_start: FloatArray
     references: list[WalkingReference] = field(default_factory=list)
 
 
@@ -94,6 +96,7 @@ def simulate(
     references = []
     failures = 0
     initial = dict(generator.machine.feet)
+    start = generator.state[0].copy()
     for _ in range(ticks):
         h = profile.at(generator.t_s)
         measured = h.copy()
@@ -157,6 +160,7 @@ def simulate(
         qp_failures=failures,
         swing_z_m=arr["sz"],
         initial_feet=initial,
+        p_world_com_start=start,
         references=references,
     )
 
@@ -171,7 +175,7 @@ def summarise(log: SimulationLog, max_lean_m: float = math.inf) -> dict:
     (or went non-finite): the model kept its ZMP in bounds by diverging.
     """
     duration = float(log.t_s[-1]) if len(log.t_s) else 0.0
-    start = log.p_world_com[0] - log.v_world_com[0] * 0.0 if len(log.t_s) else np.zeros(2)
+    start = log.p_world_com_start
     distance = float(np.linalg.norm(log.p_world_com[-1] - start)) if len(log.t_s) else 0.0
     ms = log.solve_ms
     gap = (

@@ -311,31 +311,28 @@ class WalkingStateMachine:
         last = int(index.max())
         steps: list[StepSlot] = []
         side = self.support_side
-        pose: FootPose | None = self.feet[side]
+        fixed: FootPose = self.feet[side]  # the latest fixed foot (a stop step follows one)
+        stop_feet: dict[Side, FootPose] = {}
         box = double_support_box(self.feet, robot) if index.min() < 0 else None
         for i in range(0, max(last, 0) + 1):
             t_land = self.t_s(a0 + i * P)
             is_stop = self.stop_index is not None and i == self.stop_index
+            pose: FootPose | None = None
             if i == 0:
                 pose = self.feet[side]
             elif is_stop:
-                assert pose is not None  # the stop step always follows a fixed foot
-                pose = self.stop_pose(pose, side)
+                pose = self.stop_pose(fixed, side)
+                stop_feet = {other_side(side): fixed, side: pose}
             elif i == 1 and self.frozen_target is not None:
                 pose = self.frozen_target
-            else:
-                pose = None
+            if pose is not None:
+                fixed = pose
             steps.append(StepSlot(i, side, t_land, pose, self.yaw_rad, is_stop))
             if is_stop:
                 break
             side = other_side(side)
-        if self.stop_index is not None:
-            stop = self.stop_index
-            after = index >= stop
-            if np.any(after):
-                before, final = steps[stop - 1].pose, steps[stop].pose
-                assert before is not None and final is not None
-                feet = {steps[stop - 1].side: before, steps[stop].side: final}
-                box = double_support_box(feet, robot)
-                index = np.where(after, -1, index)
+        if self.stop_index is not None and stop_feet:
+            after = index >= self.stop_index
+            box = double_support_box(stop_feet, robot)
+            index = np.where(after, -1, index)
         return SupportSchedule(tuple(steps), index.astype(int), box)
