@@ -72,8 +72,11 @@ def _check(name_or_path: str, robot: str | None) -> int:
         )
         verdict = "ok" if check.feasible else "INFEASIBLE"
         print(f"    {check.posture:<9} {verdict:<10} {frames}")
+        print(f"              CoM {check.com_margin_m * 100:.1f} cm inside the support box")
         if check.joints_at_limits:
             print(f"              at limits: {', '.join(check.joints_at_limits)}")
+        if check.self_collisions:
+            print(f"              collisions: {', '.join(map(str, check.self_collisions))}")
     print(report.explanation)
     return 0 if report.feasible else 1
 

@@ -2,7 +2,8 @@
 
 Used by the grasp feasibility check: a posture whose arms pass through the
 torso is not a posture. Pairs are all pairs of collision geometries minus the
-SRDF's ``disable_collisions`` pairs (adjacent or never-colliding links) and
+SRDF's ``disable_collisions`` pairs (adjacent or never-colliding links), minus
+the pairs on the same or on adjacent joints (for robots without an SRDF), and
 minus the pairs already in contact at the reference posture (their hulls overlap
 by construction). Collisions with the carried object are not tested.
 """
@@ -59,15 +60,29 @@ class SelfCollisionChecker:
         self._geom.addAllCollisionPairs()
         if desc.srdf is not None:
             pin.removeCollisionPairs(robot.model, self._geom, str(assets.robot_file(desc.srdf)))
+        # pairs are copied out as index tuples first: the bound collisionPairs elements
+        # are references into a vector that removal shifts
+        parents = robot.model.parents
+        objects = self._geom.geometryObjects
+        adjacent = []
+        for pair in self._geom.collisionPairs:
+            j1, j2 = objects[pair.first].parentJoint, objects[pair.second].parentJoint
+            if j1 == j2 or parents[j1] == j2 or parents[j2] == j1:
+                adjacent.append((pair.first, pair.second))
+        self._remove(adjacent)
         self._data = robot.model.createData()
         self._geom_data = pin.GeometryData(self._geom)
         in_contact = [
-            self._geom.collisionPairs[k] for k in self._colliding_indices(robot.q_reference)
+            (self._geom.collisionPairs[k].first, self._geom.collisionPairs[k].second)
+            for k in self._colliding_indices(robot.q_reference)
         ]
-        for pair in in_contact:
-            self._geom.removeCollisionPair(pair)
+        self._remove(in_contact)
         self._geom_data = pin.GeometryData(self._geom)
         self.pair_count = len(self._geom.collisionPairs)
+
+    def _remove(self, pairs: list[tuple[int, int]]) -> None:
+        for first, second in pairs:
+            self._geom.removeCollisionPair(pin.CollisionPair(first, second))
 
     def _colliding_indices(self, q: np.ndarray) -> list[int]:
         pin.computeCollisions(self.robot.model, self._data, self._geom, self._geom_data, q, False)

@@ -116,6 +116,8 @@ def test_check_on_another_robot(reports) -> None:
     report = check_feasibility(load_scenario("bucket"), robot_name="g1")
     assert report.robot == "g1" and len(report.postures) == 3
     assert all(len(c.residuals) == 1 for c in report.postures)
+    # G1 has no SRDF: adjacent links are excluded from the collision pairs by the tree
+    assert report.feasible, report.explanation
 
 
 def test_reference_posture_is_collision_free_and_a_folded_arm_is_not(talos) -> None:
