@@ -26,6 +26,29 @@ Conventions:
   runner starts the partner's intention then. Scripted event times count from
   the start of the run.
 
+Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
+
+    name, description?, robot, lift_height_m
+    [taxonomy]  grasp (hand|body), proximity (near|far), robot_view, human_view (front|side|back)
+    [object]    kind (box|stretcher|bucket|table|pipe), mass_kg?, position_m [x,y,z], yaw_deg? 0
+    [grasp]     type (hand|body), frames [...], squeeze_force_n? 5, release_force_n? 1,
+                reach_tolerance_m? 0.01
+    [grasp.pregrasp.FRAME], [grasp.squeeze.FRAME]   position_m [x,y,z], rpy_deg? [0,0,0]
+    [role]      default (leader|follower|blend), leader_weight? 0.5, follower_trigger_force_n? 1,
+                follower_stop_force_n? 0.5, follower_stop_delay_s? 0.5, leader_max_force_n? 30
+    [[role.switch]]    time_s, role
+    [human]     position_m [x,y], heading_deg, weight_share? 0.5, admittance_mass_kg? 5,
+                admittance_damping_n_s_per_m? 60
+    [[human.path]]     speed_mps, heading_deg? 0, duration_s
+    [[human.force]]    force_n, heading_deg? 0, duration_s
+    [leader]  [[leader.path]]      (required when the robot ever leads)
+    [approach] [[approach.path]]   (optional walk to the object before the grasp)
+    [durations] settle_s? 0.5, carry_s, place_settle_s? 0.5
+    [timeouts]  approach_s? 60, pregrasp_s? 5, squeeze_s? 5, lift_s? 5, place_s? 5, release_s? 5
+    [[events]]  time_s, event (start|place|stop|resume|lead|follow)
+    [gains.wpg], [gains.wbc]   NAME = number (checked by the controller that receives them)
+    [short]     time_scale? 0.3   (the CI version, :meth:`Scenario.shortened`)
+
 Errors are :class:`ScenarioError`: they name the file, the dotted key and what
 would have been valid.
 """

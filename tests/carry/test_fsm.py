@@ -365,3 +365,44 @@ def test_log_records_are_plain_dicts(follower_run) -> None:
     assert len(records) == len(fsm.log)
     assert set(records[0]) == {"time_s", "kind", "source", "target", "cause"}
     assert records[-1]["target"] == "done"
+
+
+def _pull_from_path(scenario: Scenario) -> Callable[[float | None], float]:
+    """3 N while the partner's intention moves, 0.2 N otherwise (a crude partner)."""
+
+    def pull(carry: float | None) -> float:
+        if carry is None:
+            return 0.0
+        t = carry
+        for seg in scenario.human.path:
+            if t < seg.duration_s:
+                return 3.0 if seg.speed_mps > 0 else 0.2
+            t -= seg.duration_s
+        return 0.2
+
+    return pull
+
+
+@pytest.mark.parametrize(
+    "name",
+    [
+        "table",
+        "stretcher",
+        "bucket",
+        "shoulder-box",
+        "front-wrap-box",
+        "role-switch",
+        "sustained-force",
+    ],
+)
+@pytest.mark.parametrize("short", [True, False])
+def test_every_shipped_scenario_completes_in_the_synthetic_world(name: str, short: bool) -> None:
+    scenario = load_scenario(name, short=short)
+    fsm = CarryFsm(scenario)
+    world = FakeWorld(scenario, pull=_pull_from_path(scenario))
+    run(fsm, world, t_max=120.0)
+    assert fsm.done, transitions(fsm)[-3:]
+    assert S.SAFE not in fsm.visited
+    assert fsm.visited[:5] == [S.START, S.PREGRASP, S.SQUEEZE, S.HOLD_LIFT, S.HOLD_STAND]
+    walks = name != "sustained-force"
+    assert (world.steps > 0) == walks
