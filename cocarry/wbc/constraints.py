@@ -10,6 +10,7 @@ blocks for the tick. The name is what the infeasibility diagnostic reports:
 from __future__ import annotations
 
 import abc
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -32,6 +33,8 @@ class TickData:
             and partner) on the robot, ``sum_e J_e^T w_e`` (nv,) [N, N m].
         JtG: Contact name -> ``J_frame^T G`` (nv x 4m): generalised force per unit
             generator weight (eq. 38's ``J_con^T K_fc``).
+        G: Contact name -> wrench at the contact frame per unit generator weight
+            (6 x 4m, world axes).
     """
 
     kin: KinematicState
@@ -39,6 +42,7 @@ class TickData:
     dt_s: float
     tau_ext: np.ndarray
     JtG: dict[str, np.ndarray]
+    G: dict[str, np.ndarray]
 
     @classmethod
     def build(
@@ -49,15 +53,17 @@ class TickData:
         wrenches: dict[str, np.ndarray],
     ) -> TickData:
         """Compute the contact terms and the external generalised force."""
-        JtG = {}
+        G, JtG = {}, {}
         for contact in layout.contacts:
             frame = kin.frame(contact.frame)
-            JtG[contact.name] = frame.J.T @ contact.wrench_matrix(frame.T_world_frame.rotation)
+            G[contact.name] = contact.wrench_matrix(frame.T_world_frame.rotation)
+            JtG[contact.name] = frame.J.T @ G[contact.name]
         tau_ext = np.zeros(layout.nv)
         for name, wrench in wrenches.items():
             tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
-        return cls(kin, layout, dt_s, tau_ext, JtG)
+        return cls(kin, layout, dt_s, tau_ext, JtG, G)
 
+    @functools.cached_property
     def contact_torque_matrix(self) -> np.ndarray:
         """``J_con^T K_fc`` of eq. 38 over all contacts (nv x n_lambda)."""
         if not self.JtG:
@@ -75,12 +81,6 @@ class Constraint(abc.ABC):
         """The constraint's blocks at the current tick."""
 
 
-def _pad(A_qdd: np.ndarray, layout: QpLayout) -> np.ndarray:
-    A = np.zeros((A_qdd.shape[0], layout.n_x))
-    A[:, : layout.nv] = A_qdd
-    return A
-
-
 class ContactConstraint(Constraint):
     """Contact (31, 32): zero acceleration of the contact frame, ``J qdd = -Jd qd``.
 
@@ -96,7 +96,7 @@ class ContactConstraint(Constraint):
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         frame = tick.kin.frame(self.contact.frame)
         rhs = -frame.drift - self.velocity_gain * frame.velocity
-        return [ConstraintBlock(self.name, _pad(frame.J, tick.layout), rhs, rhs, equality=True)]
+        return [ConstraintBlock(self.name, frame.J, rhs, rhs, equality=True)]
 
 
 class HoldConstraint(Constraint):
@@ -144,7 +144,7 @@ class HoldConstraint(Constraint):
         drift = b.drift - a.drift
         drift[:3] += cross(r, a.drift[3:]) - cross(omega_a, b.velocity[:3] - a.velocity[:3])
         rhs = -self.K * self.relative_error(kin) - self.B * v_rel - drift
-        return [ConstraintBlock(self.name, _pad(J, tick.layout), rhs, rhs, equality=True)]
+        return [ConstraintBlock(self.name, J, rhs, rhs, equality=True)]
 
 
 class DynamicsConstraint(Constraint):
@@ -161,8 +161,8 @@ class DynamicsConstraint(Constraint):
         self.tau_max = np.asarray(tau_max, dtype=float)
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
-        kin, layout = tick.kin, tick.layout
-        A = np.hstack([kin.H, -tick.contact_torque_matrix()])
+        kin = tick.kin
+        A = np.hstack([kin.H, -tick.contact_torque_matrix])
         offset = kin.nle - tick.tau_ext
         base = ConstraintBlock(
             "dynamics:floating_base", A[:6], -offset[:6], -offset[:6], equality=True
@@ -170,7 +170,6 @@ class DynamicsConstraint(Constraint):
         torque = ConstraintBlock(
             "torque_limits", A[6:], -self.tau_max - offset[6:], self.tau_max - offset[6:]
         )
-        del layout
         return [base, torque]
 
 

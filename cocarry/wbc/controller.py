@@ -182,6 +182,8 @@ class WbcResult:
             solver's tolerance [N, N m].
         contact_wrenches: Contact name -> wrench on the robot at the contact
             frame origin, world axes ``[f; n]`` [N, N m].
+        contact_forces: Contact name -> corner forces ``K_fc lambda`` (eq. 24),
+            one row per corner (4 x 3), world axes [N].
         q_command: Integrated configuration (34) [m, -, rad].
         v_command: Integrated velocity (34) [m/s, rad/s].
         joint_setpoints: Position set-points of the actuated joints [rad]
@@ -198,6 +200,7 @@ class WbcResult:
     tau: np.ndarray
     tau_floating_base: np.ndarray
     contact_wrenches: dict[str, np.ndarray]
+    contact_forces: dict[str, np.ndarray]
     q_command: np.ndarray
     v_command: np.ndarray
     joint_setpoints: np.ndarray
@@ -213,6 +216,8 @@ class WholeBodyController:
         robot: The robot model (frames by cocarry names).
         params: Controller parameters.
     """
+
+    _tick: TickData  # the last build()'s tick data, read by the output stage
 
     # The per-state problem factories, re-exported for the FSM's convenience.
     double_support = staticmethod(states.double_support)
@@ -384,13 +389,13 @@ class WholeBodyController:
         x = solution.x
         qdd, lam = x[: layout.nv], x[layout.nv :]
         tick = self._tick
-        tau_full = kin.H @ qdd + kin.nle - tick.contact_torque_matrix() @ lam - tick.tau_ext
-        wrenches = {}
+        tau_full = kin.H @ qdd + kin.nle - tick.contact_torque_matrix @ lam - tick.tau_ext
+        wrenches, forces = {}, {}
         for contact in layout.contacts:
+            lam_c = x[layout.lambda_slices[contact.name]]
+            wrenches[contact.name] = tick.G[contact.name] @ lam_c
             R = kin.frame(contact.frame).T_world_frame.rotation
-            wrenches[contact.name] = (
-                contact.wrench_matrix(R) @ x[layout.lambda_slices[contact.name]]
-            )
+            forces[contact.name] = (contact.point_force_matrix(R) @ lam_c).reshape(4, 3)
         v_next = kin.v + qdd * dt
         q_next = pin.integrate(kin.model, kin.q, kin.v * dt + 0.5 * qdd * dt**2)
         self.q_cmd, self.v_cmd = q_next, v_next
@@ -402,6 +407,7 @@ class WholeBodyController:
             tau=tau_full[6:],
             tau_floating_base=tau_full[:6],
             contact_wrenches=wrenches,
+            contact_forces=forces,
             q_command=q_next,
             v_command=v_next,
             joint_setpoints=self.joint_setpoints(q_next, v_next, tau_full[6:]),
@@ -442,6 +448,7 @@ class WholeBodyController:
             tau=tau,
             tau_floating_base=np.zeros(6),
             contact_wrenches={},
+            contact_forces={},
             q_command=q_next,
             v_command=v_next,
             joint_setpoints=self.joint_setpoints(q_next, v_next, tau),

@@ -9,11 +9,15 @@ Each block has a name: it is what the infeasibility diagnostic reports.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from cocarry.wbc.contacts import SurfaceContact
+
+INF = 1e30
+"""Bounds beyond this are "no bound" (the solvers' convention for infinity)."""
 
 
 @dataclass(frozen=True)
@@ -58,6 +62,8 @@ class CostTerm:
         b: Right-hand side, one per row.
         weight: Non-negative weight per row.
         columns_start: Index in ``x`` of ``A``'s first column.
+        diagonal: True when ``A`` is the identity (posture, ``||lambda||^2``): the
+            assembly then adds ``weight`` to the Hessian's diagonal directly.
     """
 
     name: str
@@ -65,6 +71,7 @@ class CostTerm:
     b: np.ndarray
     weight: np.ndarray
     columns_start: int = 0
+    diagonal: bool = False
 
 
 @dataclass(frozen=True)
@@ -73,7 +80,8 @@ class ConstraintBlock:
 
     Attributes:
         name: Block name, reported by the infeasibility diagnostic.
-        A: Constraint matrix (k x n_x).
+        A: Constraint matrix over the first ``A.shape[1]`` entries of ``x`` (rows
+            on ``qdd`` only give nv columns; the stacking pads with zeros).
         lb: Lower bounds (k,).
         ub: Upper bounds (k,).
         equality: True when ``lb == ub`` row by row.
@@ -123,24 +131,50 @@ class QpProblem:
     blocks: list[ConstraintBlock]
     bounds: list[BoundBlock]
 
-    def box(self) -> tuple[np.ndarray, np.ndarray]:
-        """Intersection of all bound blocks on ``x`` (``-inf``/``inf`` where unbounded)."""
-        lb = np.full(self.layout.n_x, -np.inf)
-        ub = np.full(self.layout.n_x, np.inf)
+    @functools.cached_property
+    def _box(self) -> tuple[np.ndarray, np.ndarray]:
+        lb = np.full(self.layout.n_x, -INF)
+        ub = np.full(self.layout.n_x, INF)
         for block in self.bounds:
             lb[block.indices] = np.maximum(lb[block.indices], block.lb)
             ub[block.indices] = np.minimum(ub[block.indices], block.ub)
+        np.clip(lb, -INF, INF, out=lb)
+        np.clip(ub, -INF, INF, out=ub)
         return lb, ub
 
+    def box(self) -> tuple[np.ndarray, np.ndarray]:
+        """Intersection of all bound blocks on ``x`` (``-INF``/``INF`` where unbounded)."""
+        return self._box
+
     def stacked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        """All constraint blocks stacked: ``(A, lb, ub, is_equality)``."""
+        """All blocks stacked: ``(A, lb, ub, is_equality)``, bounds clipped to ``INF``."""
+        return self._stacked
+
+    def all_finite(self) -> bool:
+        """True when the cost and constraint data hold no NaN (and no infinite matrix entry)."""
+        A, lb, ub, _ = self._stacked
+        box_lb, box_ub = self._box
+        # One reduction per array: a NaN or an infinite entry makes the sum non-finite.
+        total = self.P.sum() + self.g.sum() + A.sum() + lb.sum() + ub.sum()
+        return bool(np.isfinite(total + box_lb.sum() + box_ub.sum()))
+
+    @functools.cached_property
+    def _stacked(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         n = self.layout.n_x
-        if not self.blocks:
-            return np.zeros((0, n)), np.zeros(0), np.zeros(0), np.zeros(0, dtype=bool)
-        A = np.vstack([b.A for b in self.blocks])
-        lb = np.concatenate([b.lb for b in self.blocks])
-        ub = np.concatenate([b.ub for b in self.blocks])
-        eq = np.concatenate([np.full(b.A.shape[0], b.equality) for b in self.blocks])
+        m = sum(b.A.shape[0] for b in self.blocks)
+        A = np.zeros((m, n))
+        lb, ub = np.empty(m), np.empty(m)
+        eq = np.zeros(m, dtype=bool)
+        r = 0
+        for b in self.blocks:
+            k, w = b.A.shape
+            A[r : r + k, :w] = b.A
+            lb[r : r + k] = b.lb
+            ub[r : r + k] = b.ub
+            eq[r : r + k] = b.equality
+            r += k
+        np.clip(lb, -INF, INF, out=lb)
+        np.clip(ub, -INF, INF, out=ub)
         return A, lb, ub, eq
 
 
@@ -151,10 +185,16 @@ def assemble_costs(
     n = layout.n_x
     P = np.zeros((n, n))
     g = np.zeros(n)
+    diag = np.full(n, regularisation)
     for term in costs:
+        if term.diagonal:
+            idx = slice(term.columns_start, term.columns_start + term.b.size)
+            diag[idx] += term.weight
+            g[idx] -= term.weight * term.b
+            continue
         cols = slice(term.columns_start, term.columns_start + term.A.shape[1])
         WA = term.A * term.weight[:, None]
         P[cols, cols] += term.A.T @ WA
         g[cols] -= WA.T @ term.b
-    P[np.diag_indices(n)] += regularisation
+    P.flat[:: n + 1] += diag
     return P, g

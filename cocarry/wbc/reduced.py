@@ -30,12 +30,11 @@ import numba
 import numpy as np
 import scipy.linalg
 
+from cocarry.wbc.qp import INF as _INF
 from cocarry.wbc.qp import QpProblem
 from cocarry.wbc.solver import QpSolution, SolveStatus
 
 log = logging.getLogger(__name__)
-
-_INF = 1e30
 
 
 @numba.njit(cache=True)
@@ -190,12 +189,12 @@ class ReducedSolver:
                 problem.P,
                 problem.g,
                 A,
-                np.clip(lb, -_INF, _INF),
-                np.clip(ub, -_INF, _INF),
+                lb,
+                ub,
                 eq_rows,
                 np.flatnonzero(~eq),
-                np.clip(box_lb, -_INF, _INF),
-                np.clip(box_ub, -_INF, _INF),
+                box_lb,
+                box_ub,
                 st.B,
                 st.N,
             )

@@ -148,11 +148,10 @@ def diagnose_infeasibility(problem: QpProblem, penalty: float = 1e6) -> tuple[Bl
     """
     layout = problem.layout
     n = layout.n_x
-    rows_A, rows_lb, rows_ub, names = [], [], [], []
+    A_all, lb_all, ub_all, _ = problem.stacked()
+    rows_A, rows_lb, rows_ub = [A_all], [lb_all], [ub_all]
+    names: list[str] = []
     for block in problem.blocks:
-        rows_A.append(block.A)
-        rows_lb.append(block.lb)
-        rows_ub.append(block.ub)
         names += [block.name] * block.A.shape[0]
     hard_lb = np.full(n, -np.inf)
     hard_ub = np.full(n, np.inf)
@@ -225,7 +224,7 @@ def solve_qp(problem: QpProblem, fast: FastPath | None = None) -> QpSolution:
     it has one; otherwise the plain path solves the full problem. Non-finite
     data and infeasibility come back with the blocks responsible.
     """
-    bad = nonfinite_blocks(problem)
+    bad = () if problem.all_finite() else nonfinite_blocks(problem)
     if bad:
         log.warning("whole-body QP has non-finite data in: %s", [b.name for b in bad])
         n = problem.layout.n_x

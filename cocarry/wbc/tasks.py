@@ -197,7 +197,7 @@ class PostureTask(Task):
         n_joints = nv - 6
         self.K, self.B, self.w = gains.resolve(n_joints)
         self.q_des = np.array(q_des, dtype=float)
-        self._A = np.hstack([np.zeros((n_joints, 6)), np.eye(n_joints)])
+        self._A = np.eye(n_joints)
 
     def set_reference(self, q_des: np.ndarray) -> None:
         """Set the desired configuration (full ``q``, base part ignored) [m, -, rad]."""
@@ -206,7 +206,7 @@ class PostureTask(Task):
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         err = pin.difference(kin.model, kin.q, self.q_des)[6:]
         b = self.K * err - self.B * kin.v[6:]
-        return CostTerm(self.name, self._A, b, self.w)
+        return CostTerm(self.name, self._A, b, self.w, columns_start=6, diagonal=True)
 
 
 class ForceRegularisationTask(Task):
@@ -219,4 +219,5 @@ class ForceRegularisationTask(Task):
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         n = layout.n_lambda
         # eq. 35 has no 1/2: weight 2 w in the 0.5-scaled form.
-        return CostTerm(self.name, np.eye(n), np.zeros(n), np.full(n, 2.0 * self.weight), layout.nv)
+        w = np.full(n, 2.0 * self.weight)
+        return CostTerm(self.name, np.eye(n), np.zeros(n), w, layout.nv, diagonal=True)

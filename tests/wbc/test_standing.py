@@ -40,23 +40,19 @@ def test_corner_forces_inside_friction_cones(talos: RobotModel) -> None:
     res = ctrl.step(double_support(), WbcTargets(com=PointReference(p_com)))
     assert not res.fallback
     mu = ctrl.params.friction.mu
-    layout_x = np.concatenate([res.qdd, np.zeros(0)])
-    del layout_x
     for name, contact in ctrl.contacts.items():
         R = ctrl.kin.frame(contact.frame).T_world_frame.rotation
-        lam = res.solution.x[ctrl.robot.model.nv :] if res.solution else None
-        assert lam is not None
-        start = 0 if name == "left_foot" else contact.n_lambda
-        forces = contact.point_force_matrix(R) @ lam[start : start + contact.n_lambda]
-        for f_world in forces.reshape(4, 3):
+        forces = res.contact_forces[name]
+        assert forces.shape == (4, 3)
+        for f_world in forces:
             f = R.T @ f_world
             assert f[2] >= -1e-9
             # The linearised cone is inscribed in the circular one.
             assert np.hypot(f[0], f[1]) <= mu * f[2] + 1e-9
-        assert np.allclose(
-            contact.wrench_matrix(R) @ lam[start : start + contact.n_lambda],
-            res.contact_wrenches[name],
-        )
+        # The corner forces add up to the contact wrench at the sole centre.
+        corners = contact.corners_local() @ R.T
+        wrench = np.concatenate([forces.sum(axis=0), np.cross(corners, forces).sum(axis=0)])
+        assert np.allclose(wrench, res.contact_wrenches[name], atol=1e-9)
 
 
 def test_carried_load_enters_the_balance(talos: RobotModel) -> None:
