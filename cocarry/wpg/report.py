@@ -62,8 +62,9 @@ def write_plots(log: SimulationLog, robot: RobotParams, out_dir: Path) -> list[P
                 w,
                 h,
                 angle=math.degrees(pose.yaw_rad),
-                fill=False,
+                facecolor=colour,
                 edgecolor=colour,
+                alpha=0.25,
             )
         )
     ax.plot(log.p_world_com[:, 0], log.p_world_com[:, 1], label="CoM")
