@@ -5,7 +5,8 @@ object, grasp and default role. ``cocarry scenarios --check NAME_OR_FILE``
 validates a scenario (a shipped name or a user's TOML file) and runs the
 kinematic feasibility check of its grasp postures; it exits with 1 when the
 scenario is invalid or infeasible. ``--path NAME`` prints a shipped file's path,
-to copy it and edit it.
+to copy it and edit it. ``--fsm`` prints the carrying FSM: each state's WPG mode
+and WBC problem, and the transition table in priority order.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ import argparse
 import sys
 
 from cocarry.carry.feasibility import check_feasibility
+from cocarry.carry.fsm import STATE_SPECS, TRANSITIONS
 from cocarry.carry.scenario import (
     Role,
     Scenario,
@@ -55,6 +57,19 @@ def _list() -> int:
     return 0
 
 
+def _fsm() -> int:
+    print("states (WPG mode, WBC problem):")
+    for state, spec in STATE_SPECS.items():
+        extra = " holding" if spec.holding else ""
+        print(f"  {state:<17} {spec.wpg_mode:<9} {spec.wbc_problem}{extra}")
+    print("transitions (first firing row wins):")
+    for row in TRANSITIONS:
+        sources = "any active" if len(row.sources) > 3 else ", ".join(sorted(row.sources))
+        target = row.target or "state before safe"
+        print(f"  {sources:<34} -> {target:<17} on {row.name}")
+    return 0
+
+
 def _check(name_or_path: str, robot: str | None) -> int:
     try:
         scenario = load_scenario(name_or_path)
@@ -89,11 +104,14 @@ def main(argv: list[str]) -> int:
         "--check", metavar="NAME_OR_FILE", help="validate a scenario and check its grasp postures"
     )
     group.add_argument("--path", metavar="NAME", help="print the file of a shipped scenario")
+    group.add_argument("--fsm", action="store_true", help="print the carrying FSM's table")
     parser.add_argument("--robot", help="check on another robot than the scenario's")
     args = parser.parse_args(argv)
     try:
         if args.check:
             return _check(args.check, args.robot)
+        if args.fsm:
+            return _fsm()
         if args.path:
             print(shipped_scenario_path(args.path))
             return 0

@@ -209,8 +209,11 @@ def solve_posture_ik(
     box_lo, box_hi = support_box(robot, q_ref)
     box_lo = box_lo + params.com_margin_m
     box_hi = box_hi - params.com_margin_m
-    q_lo = model.lowerPositionLimit[7:]
-    q_hi = model.upperPositionLimit[7:]
+    # one-dof joints (every joint of the shipped robots): their q and v indices
+    iq = np.array([robot.idx_q(j) for j in robot.joint_names], dtype=int)
+    iv = np.array([robot.idx_v(j) for j in robot.joint_names], dtype=int)
+    q_lo = model.lowerPositionLimit[iq]
+    q_hi = model.upperPositionLimit[iq]
     posture_sel = np.zeros(nv)
     posture_sel[6:] = 1.0
     frame_local = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -263,8 +266,8 @@ def solve_posture_ik(
         # simple bounds on dq first (daqp convention), then general rows
         b_hi = np.full(nv, params.step_max)
         b_lo = -b_hi
-        b_hi[6:] = np.minimum(b_hi[6:], q_hi - q[7:])
-        b_lo[6:] = np.maximum(b_lo[6:], q_lo - q[7:])
+        b_hi[iv] = np.minimum(b_hi[iv], q_hi - q[iq])
+        b_lo[iv] = np.maximum(b_lo[iv], q_lo - q[iq])
         b_lo = np.minimum(b_lo, b_hi)  # a joint outside its range is pulled back in
         A = np.vstack(rows)
         bu = np.concatenate([b_hi, *upper])
@@ -295,7 +298,7 @@ def solve_posture_ik(
     )
     at_limits = []
     for i, joint in enumerate(robot.joint_names):
-        value = q[7 + i]
+        value = q[iq[i]]
         if value - q_lo[i] < params.limit_tolerance_rad:
             at_limits.append(f"{joint} (lower)")
         elif q_hi[i] - value < params.limit_tolerance_rad:

@@ -42,3 +42,10 @@ def test_path_prints_the_shipped_file(capsys) -> None:
     assert main(["--path", "bucket"]) == 0
     assert capsys.readouterr().out.strip().endswith("bucket.toml")
     assert main(["--path", "hammock"]) == 1
+
+
+def test_fsm_table_is_printed(capsys) -> None:
+    assert main(["--fsm"]) == 0
+    out = capsys.readouterr().out
+    assert "hold_walk_left" in out and "hold_walk_single" in out
+    assert "-> safe" in out and "qp_failure" in out and "partner" not in out
