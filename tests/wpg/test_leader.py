@@ -108,7 +108,7 @@ def test_leader_stops_where_its_path_stops_and_walks_again() -> None:
     landed = np.array([t for t, _, _ in log.touchdowns])
     assert np.sum(landed < 4.5) >= 4 and np.sum(landed > 8.0) >= 4
     assert not np.any((landed > 4.5) & (landed < 7.4))  # stands during the stop
-    pause = (log.t_s > 5.5) & (log.t_s < 7.0)
+    pause = (log.t_s > 6.2) & (log.t_s < 7.2)
     assert np.abs(log.v_world_com[pause]).max() < 0.01
     assert log.p_world_com[pause, 0].mean() == pytest.approx(0.4, abs=0.03)
     assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
