@@ -217,11 +217,16 @@ class WalkingPatternGenerator:
             self.machine.anchor(side, pose)
 
     # ----- the per-tick update --------------------------------------------
-    def update(self, h_world_com: FloatArray) -> WalkingReference:
+    def update(
+        self, h_world_com: FloatArray, anchor: Mapping[Side, FootPose] | None = None
+    ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
         Args:
             h_world_com: (6,) ``[f; n]`` at the CoM in a world-aligned frame [N, N m].
+            anchor: Optional measured poses of feet on the ground (typically the
+                stance foot right after a touchdown); the plan is re-anchored on
+                them before solving (see :meth:`anchor_foot`).
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -229,6 +234,8 @@ class WalkingPatternGenerator:
         p = self.params
         timing, robot, machine = p.timing, p.robot, self.machine
         reasons: list[str] = []
+        for side, pose in (anchor or {}).items():
+            self.anchor_foot(side, pose)
         h = self._usable_wrench(h_world_com, reasons)
         t_now = self.t_s
         self.predictor.update(t_now, h)

@@ -63,8 +63,7 @@ def test_anchoring_a_measured_foot_moves_the_plan() -> None:
     refs = [gen.update(PULL) for _ in range(200)]  # the left foot lands at 0.3 + 0.7 s
     assert refs[-1].touchdown == "left"
     measured = FootPose(refs[-1].feet["left"].x_m + 0.01, refs[-1].feet["left"].y_m, 0.0)
-    gen.anchor_foot("left", measured)
-    ref = gen.update(PULL)
+    ref = gen.update(PULL, anchor={"left": measured})
     assert ref.feet["left"] == measured
     assert ref.zmp_bounds.p_world_centre[0] == pytest.approx(
         0.5 * (measured.x_m + ref.feet["right"].x_m)
