@@ -181,12 +181,15 @@ class ExternalWrench:
         p_world_sensor_m: Side -> sensor origin, world frame [m].
         at_com: ``h = [f; n]`` at the CoM, world-aligned (eq. 3's wrench) [N, N m].
         p_world_com_m: The CoM the wrench was moved to [m].
+        filtered: Side -> the low-pass filtered raw reading (sensor frame, hand
+            weight included), as the paper's Fig. 11 shows it.
     """
 
     hands_world: dict[Side, np.ndarray]
     p_world_sensor_m: dict[Side, np.ndarray]
     at_com: np.ndarray
     p_world_com_m: np.ndarray
+    filtered: dict[Side, WristReading]
 
 
 class WristWrenchEstimator:
@@ -267,5 +270,9 @@ class WristWrenchEstimator:
             points[side] = T.translation.copy()
             h += shift_wrench(world, T.translation, p_com)
         return ExternalWrench(
-            hands_world=hands, p_world_sensor_m=points, at_com=h, p_world_com_m=p_com
+            hands_world=hands,
+            p_world_sensor_m=points,
+            at_com=h,
+            p_world_com_m=p_com,
+            filtered=readings,
         )

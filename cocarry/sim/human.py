@@ -17,6 +17,14 @@ body every physics step. The model has two layers:
   ``f = K_h (p_hand - p_grip) + D_h (v_hand - v_grip) + [0, 0, share m g]``:
   the human supports its share of the weight and keeps its end level.
 
+* **Force mode** (optional). With a force profile (segments ramping a
+  horizontal force, for sustained pushes and pulls) the human applies that
+  force exactly: its hand follows the grip (no horizontal spring) and the
+  profile's force is added.
+
+The intention and the force profile start when :meth:`HumanPartner.start` is
+called (the runner starts them with the carry) or after ``start_delay_s``.
+
 Sign convention: ``force_on_object_n`` is the force the human applies to the
 object, world frame [N]; a human ahead of the robot (+x) pulling the robot
 forward applies +x.
@@ -52,6 +60,40 @@ class PathSegment:
             raise InvalidValueError("PathSegment.duration_s", self.duration_s, "> 0 [s]")
         if not self.speed_mps >= 0:
             raise InvalidValueError("PathSegment.speed_mps", self.speed_mps, ">= 0 [m/s]")
+
+
+@dataclass(frozen=True)
+class ForceRamp:
+    """One piece of a force profile: ramp linearly to ``force_n`` over ``duration_s``.
+
+    Attributes:
+        force_n: Horizontal force at the end of the segment [N] (along ``heading_rad``).
+        heading_rad: Direction of the force in the world frame [rad].
+        duration_s: Ramp (or hold) duration [s].
+    """
+
+    force_n: float
+    heading_rad: float
+    duration_s: float
+
+    def __post_init__(self) -> None:
+        if not self.duration_s > 0:
+            raise InvalidValueError("ForceRamp.duration_s", self.duration_s, "> 0 [s]")
+
+
+def profile_force(profile: tuple[ForceRamp, ...], t_s: float) -> np.ndarray:
+    """Horizontal force of a profile at ``t_s`` [N] (0 before, last value held after)."""
+    if t_s < 0 or not profile:
+        return np.zeros(2)
+    start, previous = 0.0, np.zeros(2)
+    for seg in profile:
+        target = seg.force_n * np.array([np.cos(seg.heading_rad), np.sin(seg.heading_rad)])
+        if t_s < start + seg.duration_s:
+            alpha = (t_s - start) / seg.duration_s
+            return (1 - alpha) * previous + alpha * target
+        start += seg.duration_s
+        previous = target
+    return previous
 
 
 def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
@@ -122,6 +164,7 @@ class HumanPartner:
         object_mass_kg: float,
         body_offset_m: float = 0.35,
         log_every: int = 5,
+        force_profile: tuple[ForceRamp, ...] = (),
     ) -> None:
         """Place the human ``body_offset_m`` behind its grip along ``heading_rad``.
 
@@ -134,9 +177,12 @@ class HumanPartner:
             object_mass_kg: Mass of the carried object [kg].
             body_offset_m: Horizontal distance from the body centre to the hand [m].
             log_every: Log one sample every this many physics steps.
+            force_profile: Horizontal force to apply (force mode), or empty.
         """
         self.params = params
         self.path = path
+        self.force_profile = force_profile
+        self.start_s = params.start_delay_s
         self.heading_rad = heading_rad
         self.object_mass_kg = object_mass_kg
         facing = np.array([np.cos(heading_rad), np.sin(heading_rad)])
@@ -160,25 +206,37 @@ class HumanPartner:
         p[2] += self.hand_height_m
         return p
 
+    def start(self, t_s: float) -> None:
+        """Start the intention (and force profile) at time ``t_s`` [s]."""
+        self.start_s = t_s
+
     def intent(self, t_s: float) -> np.ndarray:
         """Intended horizontal velocity [m/s]."""
-        return path_velocity(self.path, t_s - self.params.start_delay_s)
+        return path_velocity(self.path, t_s - self.start_s)
 
     def step(
         self, t_s: float, dt_s: float, p_world_grip_m: np.ndarray, v_world_grip_mps: np.ndarray
     ) -> np.ndarray:
         """Advance the human by ``dt_s`` and return its force on the object, world frame [N]."""
         p = self.params
+        if self.force_profile:
+            # force mode: the hand rides on the grip and pushes with the profile
+            self.p_world_body_m = p_world_grip_m[:2] - self.hand_offset_m[:2]
+            self.v_world_body_mps = v_world_grip_mps[:2].copy()
         v_hand = np.zeros(3)
         v_hand[:2] = self.v_world_body_mps
         force = self._stiffness * (self.p_world_hand_m - p_world_grip_m)
         force += self._damping * (v_hand - v_world_grip_mps)
         force[2] += self._support_n
+        if self.force_profile:
+            force[:2] = profile_force(self.force_profile, t_s - self.start_s)
         norm = float(np.sqrt(force @ force))
         if norm > p.max_force_n:
             force *= p.max_force_n / norm
         self.force_on_object_n = force
         v_intent = self.intent(t_s)
+        if self.force_profile:
+            v_intent = self.v_world_body_mps
         accel = (
             p.admittance_damping_n_s_per_m * (v_intent - self.v_world_body_mps) - force[:2]
         ) / p.admittance_mass_kg

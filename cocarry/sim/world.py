@@ -29,7 +29,7 @@ from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, load_robot
 from cocarry.sim import robot_spec as rs
 from cocarry.sim.conventions import StateMap, quat_xyzw_to_wxyz
-from cocarry.sim.human import HumanParams, HumanPartner, PathSegment
+from cocarry.sim.human import ForceRamp, HumanParams, HumanPartner, PathSegment
 from cocarry.sim.objects import ObjectSpec
 
 log = logging.getLogger(__name__)
@@ -86,11 +86,13 @@ class HumanSetup:
         params: Compliance.
         path: Intention.
         handle: Object handle the human holds.
+        force_profile: Force to apply instead of walking (force mode), or empty.
     """
 
     params: HumanParams = field(default_factory=HumanParams)
     path: tuple[PathSegment, ...] = ()
     handle: str = "human"
+    force_profile: tuple[ForceRamp, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -194,6 +196,7 @@ class World:
                 p_grip,
                 heading_rad=float(np.arctan2(to_robot[1], to_robot[0])),
                 object_mass_kg=obj.mass_kg,
+                force_profile=human.force_profile,
             )
             self._human_site = self._site_id(f"handle_{human.handle}")
             self._update_avatar()
@@ -337,6 +340,9 @@ class World:
         self._robot_bodies = set(range(1, m.nbody)) - {self._object_body}
         if self.object_spec is not None:
             self._robot_bodies -= {b for b in range(m.nbody) if m.body_mocapid[b] >= 0}
+        self._support_geoms = [
+            g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("support")
+        ]
         self._geom_holds: dict[int, int] = {}
         self._geom_saved: dict[int, tuple[int, int]] = {}
 
@@ -348,6 +354,14 @@ class World:
         return int(sid)
 
     # ------------------------------------------------------------- queries
+    def remove_supports(self) -> None:
+        """Take the supports away (a helper removes the trestles once the object is lifted):
+        they stop colliding and turn transparent."""
+        for g in self._support_geoms:
+            self.model.geom_contype[g] = 0
+            self.model.geom_conaffinity[g] = 0
+            self.model.geom_rgba[g, 3] = 0.15
+
     def grasp_points(self) -> list[GraspPoint]:
         """Every robot frame that may hold the object, with the MuJoCo body that holds."""
         points = [GraspPoint(f"{side}_grasp", self.elements.hand_bodies[side]) for side in SIDES]

@@ -1,0 +1,79 @@
+"""Smooth point-to-point motions for set-points (grasp frames, the held object).
+
+A set-point that jumps makes the whole-body QP accelerate as hard as its
+gains allow, which a position-controlled humanoid does not survive. The FSM
+states' targets are therefore reached along minimum-jerk paths: position
+``p(s) = p0 + (p1 - p0) (10 s^3 - 15 s^4 + 6 s^5)`` and orientation along the
+geodesic with the same timing law, ``s = t / T``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.errors import require_positive
+
+
+def min_jerk(s: float) -> tuple[float, float, float]:
+    """Minimum-jerk timing law and its first two derivatives in ``s`` in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return (
+        10 * s**3 - 15 * s**4 + 6 * s**5,
+        30 * s**2 - 60 * s**3 + 30 * s**4,
+        60 * s - 180 * s**2 + 120 * s**3,
+    )
+
+
+@dataclass(frozen=True)
+class PoseTrajectory:
+    """A minimum-jerk motion between two world poses.
+
+    Attributes:
+        T_start: Pose at ``t_start_s``.
+        T_end: Pose at ``t_start_s + duration_s``.
+        t_start_s: Start time [s].
+        duration_s: Duration [s].
+    """
+
+    T_start: pin.SE3
+    T_end: pin.SE3
+    t_start_s: float
+    duration_s: float
+
+    def __post_init__(self) -> None:
+        require_positive("duration_s", self.duration_s)
+
+    @staticmethod
+    def between(
+        T_start: pin.SE3,
+        T_end: pin.SE3,
+        t_start_s: float,
+        speed_mps: float = 0.15,
+        angular_speed_rad_s: float = 0.6,
+        min_duration_s: float = 0.8,
+    ) -> PoseTrajectory:
+        """A motion whose duration follows from average linear and angular speeds [m/s, rad/s]."""
+        distance = float(np.linalg.norm(T_end.translation - T_start.translation))
+        angle = float(np.linalg.norm(pin.log3(T_start.rotation.T @ T_end.rotation)))
+        duration = max(min_duration_s, distance / speed_mps, angle / angular_speed_rad_s)
+        return PoseTrajectory(T_start, T_end, t_start_s, duration)
+
+    def sample(self, t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
+        """Pose, velocity ``[v; omega]`` and acceleration ``[a; alpha]`` (world axes) at ``t_s``."""
+        s, ds, dds = min_jerk((t_s - self.t_start_s) / self.duration_s)
+        ds, dds = ds / self.duration_s, dds / self.duration_s**2
+        if t_s - self.t_start_s >= self.duration_s:
+            ds = dds = 0.0
+        dp = self.T_end.translation - self.T_start.translation
+        axis_angle = pin.log3(self.T_start.rotation.T @ self.T_end.rotation)
+        R = self.T_start.rotation @ pin.exp3(s * axis_angle)
+        omega_world = self.T_start.rotation @ axis_angle
+        pose = pin.SE3(R, self.T_start.translation + s * dp)
+        return pose, np.r_[ds * dp, ds * omega_world], np.r_[dds * dp, dds * omega_world]
+
+    def done(self, t_s: float) -> bool:
+        """Whether the motion is over at ``t_s``."""
+        return t_s >= self.t_start_s + self.duration_s
