@@ -15,13 +15,14 @@ from __future__ import annotations
 
 import logging
 import math
+import time
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
 
 import numpy as np
 
-from cocarry.errors import InvalidValueError
+from cocarry.errors import CocarryError, InvalidValueError
 from cocarry.robot.description import SIDES, Side, other_side
 from cocarry.wpg.model import FloatArray, integrate, zmp_from_wrench, zmp_offset_m
 from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
@@ -249,37 +250,49 @@ class WalkingPatternGenerator:
         sample_t = (sample_ticks * dt).astype(np.float64)
         schedule = machine.schedule(sample_ticks)
         wrench = self.predictor.predict(np.append(sample_t, t_now + dt))
+        # a predictor may extrapolate f_z past what eq. 3 can use: keep it under half the weight
+        np.minimum(wrench[:, 2], 0.5 * robot.mass_kg * GRAVITY_MPS2, out=wrench[:, 2])
         objective = self._objective(sample_t, wrench[-2], schedule.box)
         wrench_objective = self._saturate_follower_force(wrench[:-1])
         prev_next = (
             self._last.steps[0].pose if self._last is not None and self._last.steps else None
         )
         tick_box = machine.physical_support(machine.tick + 1, prev_next)
-        solution = self.mpc.solve(
-            self._state,
-            first_dt,
-            dt,
-            wrench[:-1],
-            wrench[-1],
-            schedule,
-            objective,
-            tick_box,
-            follower_force=wrench_objective,
+        started = time.perf_counter()
+        solution: MpcSolution | None = None
+        try:
+            solution = self.mpc.solve(
+                self._state,
+                first_dt,
+                dt,
+                wrench[:-1],
+                wrench[-1],
+                schedule,
+                objective,
+                tick_box,
+                follower_force=wrench_objective,
+            )
+            status = solution.status
+        except (CocarryError, ValueError, np.linalg.LinAlgError) as err:  # never raise mid-walk
+            status = f"mpc error: {err}"
+        ok = solution is not None and solution.ok
+        solve_ms = (
+            solution.solve_ms if solution is not None else 1e3 * (time.perf_counter() - started)
         )
-
-        fallback = not solution.ok
-        if solution.ok:
+        n_variables = solution.n_variables if solution is not None else 0
+        if ok and solution is not None:
             jerk = solution.jerk[0]
             self._last, self._last_t = solution, t_now
+            plan: MpcSolution | None = solution
         else:
-            reasons.append(solution.status)
+            reasons.append(status)
             jerk = self._fallback_jerk(t_now)
-            log.warning(
-                "walking MPC at t = %.3f s: %s; using the previous plan", t_now, solution.status
-            )
-        plan = solution if solution.ok else self._last
+            plan = self._last
+            log.warning("walking MPC at t = %.3f s: %s; using the previous plan", t_now, status)
         steps = plan.steps if plan is not None else ()
-        next_step = steps[0].pose if steps else None
+        swing_next = other_side(machine.support_side)
+        upcoming = [s for s in steps if s.t_land_s > t_now + 1e-9]
+        next_step = upcoming[0].pose if upcoming and upcoming[0].side == swing_next else None
 
         if machine.needs_freeze() and next_step is not None:
             machine.freeze(next_step)
@@ -308,19 +321,19 @@ class WalkingPatternGenerator:
             support=machine.phase(),
             feet=MappingProxyType(dict(machine.feet)),
             swing=swing_ref,
-            footsteps=tuple(s for s in steps if s.t_land_s > self.t_s + 1e-9),
+            footsteps=tuple(s for s in upcoming if s.t_land_s > self.t_s + 1e-9),
             touchdown=touchdown,
             leader_wrench=leader_wrench,
             walking=machine.mode != "standing",
             mode=machine.mode,
             role=self._role.name,
             qp=QpReport(
-                ok=solution.ok,
-                status=solution.status,
-                fallback=fallback,
+                ok=ok,
+                status=status,
+                fallback=not ok,
                 reason="; ".join(reasons),
-                solve_ms=solution.solve_ms,
-                n_variables=solution.n_variables,
+                solve_ms=solve_ms,
+                n_variables=n_variables,
             ),
         )
 

@@ -104,3 +104,24 @@ def test_a_failed_qp_gives_a_flagged_fallback_from_the_previous_plan(monkeypatch
     v = np.array([r.v_world_com for r in [*refs[-3:], *bad, good]])
     assert np.abs(np.diff(p, axis=0)).max() < 0.5 * PARAMS.timing.control_period_s
     assert np.abs(np.diff(v, axis=0)).max() < 2.0 * PARAMS.timing.control_period_s
+
+
+def test_an_error_inside_the_mpc_is_a_flagged_fallback_too(monkeypatch) -> None:
+    gen = make_generator("follower", PARAMS)
+    for _ in range(100):
+        gen.update(np.array([10.0, 0, 0, 0, 0, 0]))
+
+    def broken(*args, **kwargs):
+        raise np.linalg.LinAlgError("singular")
+
+    monkeypatch.setattr(gen.mpc, "solve", broken)
+    ref = gen.update(np.array([10.0, 0, 0, 0, 0, 0]))
+    assert ref.qp.fallback and "singular" in ref.qp.reason
+    assert np.all(np.isfinite(ref.p_world_com))
+
+
+def test_a_fast_growing_vertical_load_never_breaks_the_linear_predictor() -> None:
+    gen = make_generator("follower", PARAMS, predictor="linear")
+    for k in range(200):  # f_z ramps up at 2 m g per second: extrapolation past m g
+        ref = gen.update(np.array([5.0, 0, 2.0 * 885.0 * min(k * 0.005, 0.2), 0, 0, 0]))
+    assert np.all(np.isfinite(ref.p_world_com)) and ref.qp.ok
