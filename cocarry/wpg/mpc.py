@@ -128,6 +128,34 @@ class _Blocks:
     GtGt: FloatArray
 
 
+@dataclass(frozen=True)
+class _Geometry:
+    """Where the supports of the preview are, as maps of the footstep variables d.
+
+    Attributes:
+        nf: Number of free footsteps.
+        slot_const, slot_mat: Per support slot (last row: the double-support
+            box), world centre = const (2,) + mat (2, 2 nf) @ d [m].
+        P_const, P_mat: The same per preview sample.
+        hx, hy, yaw: (N,) half extents [m] and yaw [rad] of each sample's box.
+        rotated: Whether any box (or the next tick's) is rotated.
+        d_lower, d_upper: (2 nf,) footstep bounds in the preceding foot's frame
+            (eq. 14) [m].
+    """
+
+    nf: int
+    slot_const: FloatArray
+    slot_mat: FloatArray
+    P_const: FloatArray
+    P_mat: FloatArray
+    hx: FloatArray
+    hy: FloatArray
+    yaw: FloatArray
+    rotated: bool
+    d_lower: FloatArray
+    d_upper: FloatArray
+
+
 class WalkingMpc:
     """Builds and solves the condensed QP for a given state, schedule and objective."""
 
@@ -138,6 +166,8 @@ class WalkingMpc:
         self.propagator = Propagator(t.sample_period_s, self.N)
         # per first-interval length (a few values: one per control tick of a sample)
         self._cache: dict[int, _Blocks] = {}
+        self._geometry_key: object = None
+        self._geometry_value: _Geometry | None = None
         r, wb = params.robot, params.wrench_bounds
         self._weight = r.mass_kg * GRAVITY_MPS2
         self._lateral = (r.feet_distance_min_m, r.feet_distance_max_m)
@@ -165,6 +195,74 @@ class WalkingMpc:
                 self._cache.clear()
             self._cache[key] = entry
         return entry
+
+    def _geometry(self, schedule: SupportSchedule, tick_box: SupportBox | None) -> _Geometry:
+        """Support geometry of the preview; recomputed only when the schedule changes
+        (each sample boundary, touchdown or freeze), else reused."""
+        box = schedule.box
+        key = (
+            schedule.sample_step.tobytes(),
+            tuple((s.side, s.pose, s.yaw_rad) for s in schedule.steps),
+            None
+            if box is None
+            else (*box.p_world_centre.tolist(), box.yaw_rad, box.half_x_m, box.half_y_m),
+            None if tick_box is None else tick_box.yaw_rad != 0.0,
+        )
+        if self._geometry_key == key and self._geometry_value is not None:
+            return self._geometry_value
+        robot = self.params.robot
+        steps_in = schedule.steps
+        nf = sum(1 for slot in steps_in if slot.pose is None)
+        nd = 2 * nf
+        n_slots = len(steps_in)
+        slot_const = np.zeros((n_slots + 1, 2))
+        slot_mat = np.zeros((n_slots + 1, 2, nd))
+        slot_yaw = np.zeros(n_slots + 1)
+        slot_hx = np.full(n_slots + 1, robot.zmp_half_length_m)
+        slot_hy = np.full(n_slots + 1, robot.zmp_half_width_m)
+        d_lower, d_upper = np.empty(nd), np.empty(nd)
+        j = 0
+        prev_yaw = 0.0
+        for i, slot in enumerate(steps_in):
+            if slot.pose is not None:
+                slot_const[i] = (slot.pose.x_m, slot.pose.y_m)
+                prev_yaw = slot_yaw[i] = slot.pose.yaw_rad
+                continue
+            c, sn = math.cos(prev_yaw), math.sin(prev_yaw)
+            slot_const[i] = slot_const[i - 1]
+            slot_mat[i] = slot_mat[i - 1]
+            slot_mat[i, 0, j] += c
+            slot_mat[i, 1, j] += sn
+            slot_mat[i, 0, nf + j] -= sn
+            slot_mat[i, 1, nf + j] += c
+            prev_yaw = slot_yaw[i] = slot.yaw_rad
+            d_lower[j], d_upper[j] = robot.step_length_min_m, robot.step_length_max_m
+            if slot.side == "left":
+                d_lower[nf + j], d_upper[nf + j] = self._lateral
+            else:
+                d_lower[nf + j], d_upper[nf + j] = -self._lateral[1], -self._lateral[0]
+            j += 1
+        if box is not None:
+            slot_const[-1], slot_yaw[-1] = box.p_world_centre, box.yaw_rad
+            slot_hx[-1], slot_hy[-1] = box.half_x_m, box.half_y_m
+        k = schedule.sample_step
+        yaw = slot_yaw[k]
+        rotated = bool(np.any(yaw != 0.0)) or (tick_box is not None and tick_box.yaw_rad != 0.0)
+        value = _Geometry(
+            nf=nf,
+            slot_const=slot_const,
+            slot_mat=slot_mat,
+            P_const=slot_const[k],
+            P_mat=slot_mat[k],
+            hx=slot_hx[k],
+            hy=slot_hy[k],
+            yaw=yaw,
+            rotated=rotated,
+            d_lower=d_lower,
+            d_upper=d_upper,
+        )
+        self._geometry_key, self._geometry_value = key, value
+        return value
 
     def solve(
         self,
@@ -223,47 +321,20 @@ class WalkingMpc:
 
         # footsteps: world position of each slot = const + mat @ d (eq. 7)
         steps_in = schedule.steps
-        nf = sum(1 for slot in steps_in if slot.pose is None)
-        nd, nw = 2 * nf, (4 * N if with_wrench else 0)
+        geo = self._geometry(schedule, tick_box)
+        nd = 2 * geo.nf
+        nw = 4 * N if with_wrench else 0
         ow, ou = nd, nd + nw
         nv = nd + nw + 2 * N
-        n_slots = len(steps_in)
-        slot_const = np.zeros((n_slots + 1, 2))
-        slot_mat = np.zeros((n_slots + 1, 2, nd))
-        slot_yaw = np.zeros(n_slots + 1)
-        slot_hx = np.full(n_slots + 1, robot.zmp_half_length_m)
-        slot_hy = np.full(n_slots + 1, robot.zmp_half_width_m)
-        d_lower, d_upper = np.empty(nd), np.empty(nd)
-        j = 0
-        prev_yaw = 0.0
-        for i, slot in enumerate(steps_in):
-            if slot.pose is not None:
-                slot_const[i] = (slot.pose.x_m, slot.pose.y_m)
-                prev_yaw = slot_yaw[i] = slot.pose.yaw_rad
-                continue
-            c, sn = math.cos(prev_yaw), math.sin(prev_yaw)
-            slot_const[i] = slot_const[i - 1]
-            slot_mat[i] = slot_mat[i - 1]
-            slot_mat[i, 0, j] += c
-            slot_mat[i, 1, j] += sn
-            slot_mat[i, 0, nf + j] -= sn
-            slot_mat[i, 1, nf + j] += c
-            prev_yaw = slot_yaw[i] = slot.yaw_rad
-            d_lower[j], d_upper[j] = robot.step_length_min_m, robot.step_length_max_m
-            if slot.side == "left":
-                d_lower[nf + j], d_upper[nf + j] = self._lateral
-            else:
-                d_lower[nf + j], d_upper[nf + j] = -self._lateral[1], -self._lateral[0]
-            j += 1
-        if schedule.box is not None:
-            box = schedule.box
-            slot_const[-1], slot_yaw[-1] = box.p_world_centre, box.yaw_rad
-            slot_hx[-1], slot_hy[-1] = box.half_x_m, box.half_y_m
-        k = schedule.sample_step
-        P_const, P_mat = slot_const[k], slot_mat[k]
-        hx, hy = slot_hx[k], slot_hy[k]
-        yaw = slot_yaw[k]
-        rotated = bool(np.any(yaw != 0.0)) or (tick_box is not None and tick_box.yaw_rad != 0.0)
+        P_const, P_mat, hx, hy, yaw, rotated = (
+            geo.P_const,
+            geo.P_mat,
+            geo.hx,
+            geo.hy,
+            geo.yaw,
+            geo.rotated,
+        )
+        d_lower, d_upper = geo.d_lower, geo.d_upper
 
         # global ZMP minus support centre: D x + e0 (x rows, then y rows)
         D = np.zeros((2 * N, nv))
@@ -367,14 +438,16 @@ class WalkingMpc:
             if i == 0:
                 continue
             if slot.pose is None:
-                xy = slot_const[i] + slot_mat[i] @ d
+                xy = geo.slot_const[i] + geo.slot_mat[i] @ d
                 pose = FootPose(float(xy[0]), float(xy[1]), slot.yaw_rad)
                 steps.append(PlannedStep(slot.side, pose, slot.t_land_s, True))
             else:
                 steps.append(PlannedStep(slot.side, slot.pose, slot.t_land_s, False))
         wrench = x[ow : ow + nw].reshape(4, N).T.copy() if with_wrench else None
-        zg = D @ x + e0
-        p_zmp = np.column_stack((zg[:N], zg[N:])) + P_const + P_mat @ d
+        zg = D @ x + e0  # ZMP minus support centre
+        p_zmp = zg.reshape(2, N).T + P_const
+        if nd:
+            p_zmp += P_mat @ d
         p_com = pos0 + cond.pos_u @ jerk
         return MpcSolution(
             ok=ok,
