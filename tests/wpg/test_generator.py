@@ -68,3 +68,34 @@ def test_anchoring_a_measured_foot_moves_the_plan() -> None:
     assert ref.zmp_bounds.p_world_centre[0] == pytest.approx(
         0.5 * (measured.x_m + ref.feet["right"].x_m)
     )
+
+
+def test_cached_blocks_give_the_same_plan_as_a_fresh_build() -> None:
+    from cocarry.wpg.mpc import WalkingMpc
+
+    gen = WalkingPatternGenerator(PARAMS, role="follower")
+    calls = []
+    solve = gen.mpc.solve
+
+    def spy(*args, **kwargs):
+        calls.append((args, kwargs))
+        return solve(*args, **kwargs)
+
+    gen.mpc.solve = spy
+    planned = [gen.update(PULL) for _ in range(420)]
+    for i in (150, 151, 299, 333, 419):  # mid-sample, sample boundaries, after touchdowns
+        args, kwargs = calls[i]
+        fresh = WalkingMpc(PARAMS).solve(*args, **kwargs)
+        np.testing.assert_allclose(fresh.jerk[0], gen_jerk(planned, i), atol=1e-9)
+        again = solve(*args, **kwargs)
+        np.testing.assert_allclose(again.jerk, fresh.jerk, atol=1e-9)
+        xy_again = [(s.pose.x_m, s.pose.y_m) for s in again.steps]
+        xy_fresh = [(s.pose.x_m, s.pose.y_m) for s in fresh.steps]
+        np.testing.assert_allclose(xy_again, xy_fresh, atol=1e-9)
+
+
+def gen_jerk(refs, i: int) -> np.ndarray:
+    """The jerk the generator applied at update i, from its acceleration change."""
+    dt = PARAMS.timing.control_period_s
+    before = refs[i - 1].a_world_com[:2] if i else np.zeros(2)
+    return (refs[i].a_world_com[:2] - before) / dt
