@@ -82,6 +82,10 @@ class SurfaceContact:
         """``K_fc`` of eq. 24 for this contact (12 x 4m): corner forces, world axes [N per unit]."""
         return np.kron(np.eye(4), R_world_frame) @ self._local_point_forces
 
+    def corner_forces(self, R_world_frame: np.ndarray, lam: np.ndarray) -> np.ndarray:
+        """Corner forces ``K_fc lambda`` (eq. 24), one row per corner (4 x 3), world axes [N]."""
+        return (self._local_point_forces @ lam).reshape(4, 3) @ R_world_frame.T
+
     def wrench_matrix(self, R_world_frame: np.ndarray) -> np.ndarray:
         """``G`` (6 x 4m): wrench ``[f; n]`` at the frame origin, world axes, per unit weight.
 

@@ -232,6 +232,7 @@ class WholeBodyController:
         model = robot.model
         self.kin = KinematicState(robot)
         self.contacts: dict[str, SurfaceContact] = {}
+        self._layouts: dict[tuple[str, ...], QpLayout] = {}
         for side in SIDES:
             foot = robot.description.feet[side]
             self.add_contact(
@@ -272,6 +273,7 @@ class WholeBodyController:
         """Register a contact (switched on by the states that name it)."""
         self.robot.frame_id(contact.frame)  # fails early, listing the valid frames
         self.contacts[contact.name] = contact
+        self._layouts = {}
 
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Set the integrated state (e.g. to the measured state at start-up)."""
@@ -340,7 +342,10 @@ class WholeBodyController:
                 self._start_hold(problem.holds, targets)
             else:
                 self._active_holds, self._object_task = (), None
-        layout = QpLayout(self.robot.model.nv, tuple(self.contacts[c] for c in problem.contacts))
+        layout = self._layouts.get(problem.contacts)
+        if layout is None:
+            contacts = tuple(self.contacts[c] for c in problem.contacts)
+            layout = self._layouts[problem.contacts] = QpLayout(self.robot.model.nv, contacts)
         costs: list[CostTerm] = [t.cost(self.kin, layout) for t in self._tasks(problem, targets)]
         tick = TickData.build(self.kin, layout, self.params.dt_s, dict(targets.wrenches))
         constraints: list[Constraint] = [
@@ -395,7 +400,7 @@ class WholeBodyController:
             lam_c = x[layout.lambda_slices[contact.name]]
             wrenches[contact.name] = tick.G[contact.name] @ lam_c
             R = kin.frame(contact.frame).T_world_frame.rotation
-            forces[contact.name] = (contact.point_force_matrix(R) @ lam_c).reshape(4, 3)
+            forces[contact.name] = contact.corner_forces(R, lam_c)
         v_next = kin.v + qdd * dt
         q_next = pin.integrate(kin.model, kin.q, kin.v * dt + 0.5 * qdd * dt**2)
         self.q_cmd, self.v_cmd = q_next, v_next

@@ -144,9 +144,8 @@ class KinematicState:
         J = pin.getFrameJacobian(model, data, fid, _LWA)
         velocity = pin.getFrameVelocity(model, data, fid, _LWA).vector
         drift = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        kin = FrameKinematics(
-            data.oMf[fid].copy(), np.array(velocity), np.array(J), np.array(drift)
-        )
+        # J is a fresh array; the 6-vectors are views of temporaries and are copied.
+        kin = FrameKinematics(data.oMf[fid].copy(), velocity.copy(), J, drift.copy())
         self._frames[name] = kin
         return kin
 

@@ -38,46 +38,157 @@ log = logging.getLogger(__name__)
 
 
 @numba.njit(cache=True)
-def _eliminate(P, g, A, lb, ub, eq_rows, in_rows, box_lb, box_ub, B, N):  # pragma: no cover
-    """Reduced QP data for ``y = x_N`` (see the module docstring)."""
-    C = A[eq_rows]
-    d = lb[eq_rows]
-    CB = np.ascontiguousarray(C[:, B])
-    CN = np.ascontiguousarray(C[:, N])
-    E = -np.linalg.solve(CB, CN)
-    e = np.linalg.solve(CB, d)
-    P_NB = np.ascontiguousarray(P[N][:, B])
-    P_BB = np.ascontiguousarray(P[B][:, B])
+def _lu_solve(A_in, B_in):  # pragma: no cover
+    """``A^{-1} B`` by LU with partial pivoting; raises on a singular ``A``.
+
+    Written out because LAPACK's call overhead dominates at these sizes (24 x 24).
+    """
+    A = A_in.copy()
+    X = B_in.copy()
+    n, m = A.shape[0], X.shape[1]
+    scale = 0.0
+    for i in range(n):
+        for j in range(n):
+            scale = max(scale, abs(A[i, j]))
+    for k in range(n):
+        p, best = k, abs(A[k, k])
+        for i in range(k + 1, n):
+            if abs(A[i, k]) > best:
+                best, p = abs(A[i, k]), i
+        if best <= 1e-12 * scale:
+            raise ValueError("singular elimination matrix")
+        if p != k:
+            for j in range(n):
+                A[k, j], A[p, j] = A[p, j], A[k, j]
+            for j in range(m):
+                X[k, j], X[p, j] = X[p, j], X[k, j]
+        for i in range(k + 1, n):
+            factor = A[i, k] / A[k, k]
+            if factor != 0.0:
+                for j in range(k + 1, n):
+                    A[i, j] -= factor * A[k, j]
+                for j in range(m):
+                    X[i, j] -= factor * X[k, j]
+    for k in range(n - 1, -1, -1):
+        for j in range(m):
+            acc = X[k, j]
+            for i in range(k + 1, n):
+                acc -= A[k, i] * X[i, j]
+            X[k, j] = acc / A[k, k]
+    return X
+
+
+@numba.njit(cache=True)
+def _eliminate(P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N):  # pragma: no cover
+    """Reduced QP data for ``y = x_N``, read straight from the constraint blocks.
+
+    ``As`` / ``lbs`` / ``ubs`` are the blocks' matrices (over the first
+    ``A.shape[1]`` entries of ``x``) and bounds, ``eqs`` their equality flags;
+    ``b_idx`` / ``b_lb`` / ``b_ub`` the bound blocks. Returns ``ok`` False when
+    the data are not finite; raises when the eliminated block is singular.
+    """
+    n, k, m = P.shape[0], B.size, N.size
+    pos_B = np.full(n, -1)
+    pos_N = np.full(n, -1)
+    for j in range(k):
+        pos_B[B[j]] = j
+    for j in range(m):
+        pos_N[N[j]] = j
+    box_lb = np.full(n, -_INF)
+    box_ub = np.full(n, _INF)
+    for t in range(len(b_idx)):
+        idx, lo, hi = b_idx[t], b_lb[t], b_ub[t]
+        for a in range(idx.size):
+            box_lb[idx[a]] = max(box_lb[idx[a]], lo[a])
+            box_ub[idx[a]] = min(box_ub[idx[a]], hi[a])
+    ok = np.isfinite(P).all() and np.isfinite(g).all()
+    n_in = 0
+    n_eq = 0
+    for t in range(len(As)):
+        ok = ok and np.isfinite(As[t]).all()
+        ok = ok and not (np.isnan(lbs[t]).any() or np.isnan(ubs[t]).any())
+        if eqs[t]:
+            n_eq += As[t].shape[0]
+        else:
+            n_in += As[t].shape[0]
+    if not ok or n_eq != k:
+        z = np.zeros((0, 0))
+        v = np.zeros(0)
+        return False, z, v, z, v, v, v, v, z, v, box_lb, box_ub
+    # Equality rows -> [C_B | -C_N | d]; inequality rows -> their B and N parts.
+    CB = np.zeros((k, k))
+    rhs = np.zeros((k, m + 1))
+    A_inB = np.zeros((n_in, k))
+    G = np.zeros((n_in + k, m))
+    gl = np.empty(n_in + k)
+    gu = np.empty(n_in + k)
+    re = 0
+    ri = 0
+    for t in range(len(As)):
+        A, lo, hi = As[t], lbs[t], ubs[t]
+        for a in range(A.shape[0]):
+            if eqs[t]:
+                for c in range(A.shape[1]):
+                    if pos_B[c] >= 0:
+                        CB[re, pos_B[c]] = A[a, c]
+                    else:
+                        rhs[re, pos_N[c]] = -A[a, c]
+                rhs[re, m] = min(max(lo[a], -_INF), _INF)
+                re += 1
+            else:
+                for c in range(A.shape[1]):
+                    if pos_B[c] >= 0:
+                        A_inB[ri, pos_B[c]] = A[a, c]
+                    else:
+                        G[ri, pos_N[c]] = A[a, c]
+                gl[ri] = min(max(lo[a], -_INF), _INF)
+                gu[ri] = min(max(hi[a], -_INF), _INF)
+                ri += 1
+    Ee = _lu_solve(CB, rhs)
+    E = np.ascontiguousarray(Ee[:, :m])
+    e = np.ascontiguousarray(Ee[:, m])
+    P_NB = np.empty((m, k))
+    P_BB = np.empty((k, k))
+    H = np.empty((m, m))
+    for a in range(m):
+        for c in range(k):
+            P_NB[a, c] = P[N[a], B[c]]
+        for c in range(m):
+            H[a, c] = P[N[a], N[c]]
+    for a in range(k):
+        for c in range(k):
+            P_BB[a, c] = P[B[a], B[c]]
+    gB = np.empty(k)
+    gN = np.empty(m)
+    for a in range(k):
+        gB[a] = g[B[a]]
+    for a in range(m):
+        gN[a] = g[N[a]]
     PBB_E = P_BB @ E
-    H = np.ascontiguousarray(P[N][:, N]) + P_NB @ E
+    H += P_NB @ E
     H += E.T @ (P_NB.T + PBB_E)
-    f = g[N] + E.T @ g[B] + (P_NB + E.T @ P_BB) @ e
-    A_in = A[in_rows]
-    AB = np.ascontiguousarray(A_in[:, B])
-    bounded = np.zeros(B.size, dtype=np.bool_)
-    for j in range(B.size):
-        bounded[j] = box_lb[B[j]] > -_INF or box_ub[B[j]] < _INF
-    nb = int(bounded.sum())
-    m_in = in_rows.size
-    G = np.empty((m_in + nb, N.size))
-    G[:m_in] = np.ascontiguousarray(A_in[:, N]) + AB @ E
-    shift = np.empty(m_in + nb)
-    shift[:m_in] = AB @ e
-    gl = np.empty(m_in + nb)
-    gu = np.empty(m_in + nb)
-    gl[:m_in] = lb[in_rows]
-    gu[:m_in] = ub[in_rows]
-    r = m_in
-    for j in range(B.size):
-        if bounded[j]:
+    f = gN + E.T @ gB + (P_NB + E.T @ P_BB) @ e
+    # Inequality rows, then the bounds of the eliminated (bounded) entries.
+    G[:n_in] += A_inB @ E
+    shift = np.zeros(n_in + k)
+    shift[:n_in] = A_inB @ e
+    r = n_in
+    for j in range(k):
+        if box_lb[B[j]] > -_INF or box_ub[B[j]] < _INF:
             G[r] = E[j]
             shift[r] = e[j]
             gl[r] = box_lb[B[j]]
             gu[r] = box_ub[B[j]]
             r += 1
-    gl -= shift
-    gu -= shift
-    return H, f, G, gl, gu, box_lb[N], box_ub[N], E, e
+    G = np.ascontiguousarray(G[:r])
+    gl = gl[:r] - shift[:r]
+    gu = gu[:r] - shift[:r]
+    bl = np.empty(m)
+    bu = np.empty(m)
+    for a in range(m):
+        bl[a] = box_lb[N[a]]
+        bu[a] = box_ub[N[a]]
+    return True, H, f, G, gl, gu, bl, bu, E, e, box_lb, box_ub
 
 
 @numba.njit(cache=True)
@@ -110,7 +221,7 @@ def _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol):  # pragm
         row = act[k]
         target = gu[row] if w_row[row] > 0 else gl[row]
         rhs[nf + k] = target - G[row, fixed] @ y[fixed]
-    sol = np.linalg.solve(K, rhs)
+    sol = _lu_solve(K, rhs.reshape(-1, 1))[:, 0]
     y[free] = sol[:nf]
     lam_row = np.zeros(m)
     lam_row[act] = sol[nf:]
@@ -163,11 +274,16 @@ class ReducedSolver:
     tol: float = 1e-9
     structures: dict[tuple, _Structure] = field(default_factory=dict)
 
-    def _structure(self, problem: QpProblem, C_qdd: np.ndarray) -> _Structure:
+    def _structure(self, problem: QpProblem) -> _Structure | None:
         eq_blocks = tuple((b.name, b.A.shape[0]) for b in problem.blocks if b.equality)
         key = (problem.layout.n_x, *eq_blocks)
         st = self.structures.get(key)
         if st is None:
+            nv = problem.layout.nv
+            A, _, _, eq = problem.stacked()
+            C_qdd = A[eq, :nv]
+            if C_qdd.shape[0] == 0 or C_qdd.shape[0] >= nv:
+                return None
             _, _, perm = scipy.linalg.qr(C_qdd, pivoting=True, mode="economic")
             B = np.sort(perm[: C_qdd.shape[0]]).astype(np.int64)
             mask = np.ones(problem.layout.n_x, dtype=bool)
@@ -177,72 +293,77 @@ class ReducedSolver:
 
     def solve(self, problem: QpProblem) -> QpSolution | None:
         """Solve ``problem``; None when the fast path does not apply or fails."""
-        nv = problem.layout.nv
-        A, lb, ub, eq = problem.stacked()
-        eq_rows = np.flatnonzero(eq)
-        if eq_rows.size == 0 or eq_rows.size >= nv:
+        st = self._structure(problem)
+        if st is None:
             return None
-        st = self._structure(problem, A[eq_rows, :nv])
-        box_lb, box_ub = problem.box()
+        blocks, bounds = problem.blocks, problem.bounds
         try:
-            H, f, G, gl, gu, bl, bu, E, e = _eliminate(
+            ok, H, f, G, gl, gu, bl, bu, E, e, _, _ = _eliminate(
                 problem.P,
                 problem.g,
-                A,
-                lb,
-                ub,
-                eq_rows,
-                np.flatnonzero(~eq),
-                box_lb,
-                box_ub,
+                tuple(np.ascontiguousarray(b.A) for b in blocks),
+                tuple(np.ascontiguousarray(b.lb) for b in blocks),
+                tuple(np.ascontiguousarray(b.ub) for b in blocks),
+                np.array([b.equality for b in blocks]),
+                tuple(b.indices.astype(np.int64) for b in bounds),
+                tuple(np.ascontiguousarray(b.lb, dtype=float) for b in bounds),
+                tuple(np.ascontiguousarray(b.ub, dtype=float) for b in bounds),
                 st.B,
                 st.N,
             )
         except Exception:  # singular elimination: let the plain path answer
             log.debug("elimination failed; plain path", exc_info=True)
             return None
+        if not ok:
+            return None
         y = None
         if st.w_bound is not None and st.w_row is not None and st.w_row.size == G.shape[0]:
             try:
-                ok, y_ws, _, _ = _solve_on_active_set(
+                warm_ok, y_ws, _, _ = _solve_on_active_set(
                     H, f, G, gl, gu, bl, bu, st.w_bound, st.w_row, self.tol
                 )
             except Exception:
-                ok = False
-            if ok:
+                warm_ok = False
+            if warm_ok:
                 y = y_ws
                 st.warm_hits += 1
         exitflag, iterations = 1, 0
         if y is None:
-            try:
-                y_d, _, exitflag, info = daqp.solve(
-                    H, f, G, np.concatenate([bu, gu]), np.concatenate([bl, gl])
-                )
-            except Exception:
-                log.exception("daqp raised on the reduced whole-body QP")
+            y = self._solve_cold(st, H, f, G, gl, gu, bl, bu)
+            if y is None:
                 return None
-            if exitflag not in (1, 2):
-                st.w_bound = st.w_row = None
-                return None
-            lam = np.asarray(info["lam"])
-            w = np.sign(lam).astype(np.int64)
-            st.w_bound, st.w_row = w[: H.shape[0]].copy(), w[H.shape[0] :].copy()
-            iterations = int(info.get("iterations", 0))
-            st.cold_solves += 1
-            # daqp's answer is checked like a warm one: re-solved on its active set.
-            ok, y_chk, _, _ = _solve_on_active_set(
-                H, f, G, gl, gu, bl, bu, st.w_bound, st.w_row, self.tol
-            )
-            if not ok or np.max(np.abs(y_chk - np.asarray(y_d))) > 1e-6 * (
-                1 + np.max(np.abs(y_chk))
-            ):
-                st.w_bound = st.w_row = None
-                return None
-            y = y_chk
+            exitflag = 1
         x = np.empty(problem.layout.n_x)
         x[st.N] = y
         x[st.B] = E @ y + e
-        # The original equalities hold (the elimination was exact).
-        eq_res = float(np.max(np.abs(A[eq_rows] @ x - lb[eq_rows])))
-        kkt = eq_res / (1.0 + float(np.max(np.abs(lb[eq_rows]))))
-        return QpSolution(SolveStatus.OPTIMAL, x, "reduced", int(exitflag), iterations, kkt)
+        # The original equalities hold (the elimination is exact up to round-off).
+        res = 0.0
+        for b in blocks:
+            if b.equality:
+                w = b.A.shape[1]
+                res = max(res, float(np.max(np.abs(b.A @ x[:w] - b.lb))))
+        if res > 1e-6:
+            return None
+        return QpSolution(SolveStatus.OPTIMAL, x, "reduced", int(exitflag), iterations, res)
+
+    def _solve_cold(self, st: _Structure, H, f, G, gl, gu, bl, bu) -> np.ndarray | None:
+        """daqp on the reduced QP, its answer re-checked on its own active set."""
+        try:
+            y_d, _, exitflag, info = daqp.solve(
+                H, f, G, np.concatenate([bu, gu]), np.concatenate([bl, gl])
+            )
+        except Exception:
+            log.exception("daqp raised on the reduced whole-body QP")
+            return None
+        st.w_bound = st.w_row = None
+        if exitflag not in (1, 2):
+            return None
+        w = np.sign(np.asarray(info["lam"])).astype(np.int64)
+        w_bound, w_row = w[: H.shape[0]].copy(), w[H.shape[0] :].copy()
+        st.cold_solves += 1
+        ok, y_chk, _, _ = _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, self.tol)
+        gap = float(np.max(np.abs(y_chk - np.asarray(y_d))))
+        if not ok or gap > 1e-6 * (1.0 + float(np.max(np.abs(y_chk)))):
+            return None
+        st.w_bound, st.w_row = w_bound, w_row
+        return y_chk

@@ -65,7 +65,10 @@ class QpSolution:
         path: Which path produced ``x`` (``"plain"`` or ``"reduced"``).
         exitflag: daqp's exit flag of the last solve.
         iterations: daqp's active-set iterations of the last solve.
-        kkt_residual: Largest KKT residual of the accepted answer (NaN when unchecked).
+        kkt_residual: Plain path: largest KKT residual of the answer (stationarity
+            with daqp's multipliers, primal feasibility). Reduced path: residual of
+            the original equalities, after the reduced problem's full optimality
+            check passed (NaN when unchecked).
         conflicts: Per-block residuals of the elastic problem when infeasible,
             largest first (only blocks with a non-zero residual).
     """
@@ -224,11 +227,6 @@ def solve_qp(problem: QpProblem, fast: FastPath | None = None) -> QpSolution:
     it has one; otherwise the plain path solves the full problem. Non-finite
     data and infeasibility come back with the blocks responsible.
     """
-    bad = () if problem.all_finite() else nonfinite_blocks(problem)
-    if bad:
-        log.warning("whole-body QP has non-finite data in: %s", [b.name for b in bad])
-        n = problem.layout.n_x
-        return QpSolution(SolveStatus.FAILED, np.full(n, np.nan), "plain", 0, 0, conflicts=bad)
     if fast is not None:
         try:
             sol = fast.solve(problem)
@@ -237,6 +235,11 @@ def solve_qp(problem: QpProblem, fast: FastPath | None = None) -> QpSolution:
             sol = None
         if sol is not None and sol.ok:
             return sol
+    bad = () if problem.all_finite() else nonfinite_blocks(problem)
+    if bad:
+        log.warning("whole-body QP has non-finite data in: %s", [b.name for b in bad])
+        n = problem.layout.n_x
+        return QpSolution(SolveStatus.FAILED, np.full(n, np.nan), "plain", 0, 0, conflicts=bad)
     sol = solve_plain(problem)
     if not sol.ok:
         conflicts = diagnose_infeasibility(problem)

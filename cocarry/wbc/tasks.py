@@ -215,9 +215,15 @@ class ForceRegularisationTask(Task):
     def __init__(self, weight: float, name: str = "force_regularisation") -> None:
         self.name = name
         self.weight = float(weight)
+        self._terms: dict[tuple[int, int], CostTerm] = {}
 
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
-        n = layout.n_lambda
-        # eq. 35 has no 1/2: weight 2 w in the 0.5-scaled form.
-        w = np.full(n, 2.0 * self.weight)
-        return CostTerm(self.name, np.eye(n), np.zeros(n), w, layout.nv, diagonal=True)
+        key = (layout.nv, layout.n_lambda)
+        term = self._terms.get(key)
+        if term is None:  # the term depends on the sizes only: built once per layout
+            n = layout.n_lambda
+            # eq. 35 has no 1/2: weight 2 w in the 0.5-scaled form.
+            w = np.full(n, 2.0 * self.weight)
+            term = CostTerm(self.name, np.eye(n), np.zeros(n), w, layout.nv, diagonal=True)
+            self._terms[key] = term
+        return term

@@ -65,6 +65,21 @@ def test_reduced_equals_plain(talos: RobotModel, problem: StateProblem) -> None:
     assert np.allclose(fast.x[nv:], plain.x[nv:], atol=1e-5)
 
 
+def test_wrong_warm_active_set_is_rejected_by_the_optimality_check(talos: RobotModel) -> None:
+    ctrl = WholeBodyController(talos)
+    ctrl.kin.update(ctrl.q_cmd, ctrl.v_cmd)
+    qp = ctrl.build(hold_lift_place(GRASPS), WbcTargets())
+    solver = ReducedSolver()
+    first = solver.solve(qp)
+    assert first is not None and first.ok
+    (st,) = solver.structures.values()
+    assert st.w_bound is not None
+    st.w_bound = np.where(np.arange(st.w_bound.size) >= 14, -1, 0)  # every lambda at zero
+    again = solver.solve(qp)
+    assert again is not None and np.allclose(again.x, first.x, atol=1e-9)
+    assert st.warm_hits == 0 and st.cold_solves == 2  # the wrong guess was not accepted
+
+
 def test_kkt_check_rejects_a_wrong_answer(talos: RobotModel) -> None:
     ctrl = WholeBodyController(talos)
     ctrl.kin.update(ctrl.q_cmd, ctrl.v_cmd)
