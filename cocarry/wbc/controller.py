@@ -247,7 +247,7 @@ class WholeBodyController:
         self.com_task = ComTask(params.com)
         self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
         self.force_task = ForceRegularisationTask(params.force_weight)
-        self._frame_tasks: dict[str, FrameTask] = {}
+        self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
         self._holds: dict[tuple[str, str], HoldConstraint] = {}
         self._active_holds: tuple[str, ...] = ()
@@ -283,11 +283,12 @@ class WholeBodyController:
 
     # ------------------------------------------------------------ building
     def _frame_task(self, servo: states.FrameServo) -> FrameTask:
-        task = self._frame_tasks.get(servo.frame)
+        key = (servo.frame, servo.role, servo.axes)
+        task = self._frame_tasks.get(key)
         if task is None:
             gains = self.params.swing_foot if servo.role == "swing" else self.params.grasp
-            task = FrameTask(f"frame:{servo.frame}", servo.frame, gains)
-            self._frame_tasks[servo.frame] = task
+            task = FrameTask(f"frame:{servo.frame}", servo.frame, gains, servo.axes)
+            self._frame_tasks[key] = task
         return task
 
     def _start_hold(self, frames: tuple[str, ...], targets: WbcTargets) -> None:

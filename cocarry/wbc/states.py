@@ -17,6 +17,7 @@ from typing import Literal
 
 from cocarry.errors import InvalidValueError, require_choice
 from cocarry.robot.description import SIDES, Side, other_side
+from cocarry.wbc.tasks import FrameMode
 
 ServoMode = Literal["tracking", "set_point"]
 Phase = Literal["double", "left", "right"]
@@ -44,11 +45,13 @@ class FrameServo:
             ``"set_point"`` zeroes them.
         role: ``"swing"`` (reference: the swing-foot trajectory) or ``"grasp"``
             (reference: the frame's own set-point).
+        axes: ``"pose"``, ``"position"`` or ``"orientation"``: which rows the task has.
     """
 
     frame: str
     mode: ServoMode
     role: Literal["swing", "grasp"]
+    axes: FrameMode = "pose"
 
 
 @dataclass(frozen=True)
@@ -104,11 +107,15 @@ def single_support(side: Side) -> StateProblem:
     return StateProblem(f"single_support:{side}", "tracking", contacts, frames)
 
 
-def grasp(frames: Sequence[str], phase: str = "pregrasp") -> StateProblem:
-    """Pregrasp, squeeze or release (43): grasp frames servoed to set-points, standing."""
+def grasp(frames: Sequence[str], phase: str = "pregrasp", axes: FrameMode = "pose") -> StateProblem:
+    """Pregrasp, squeeze or release (43): grasp frames servoed to set-points, standing.
+
+    ``axes`` selects position, orientation or both for every grasp frame (a
+    body-surface contact often needs its position and normal only).
+    """
     require_choice("grasp phase", phase, GRASP_PHASES)
     contacts, _ = _feet("double")
-    servos = tuple(FrameServo(f, "set_point", "grasp") for f in _frames(frames, 1))
+    servos = tuple(FrameServo(f, "set_point", "grasp", axes) for f in _frames(frames, 1))
     return StateProblem(f"{phase}", "set_point", contacts, servos)
 
 

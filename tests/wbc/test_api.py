@@ -3,11 +3,12 @@
 from __future__ import annotations
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from cocarry.errors import InvalidValueError, UnknownNameError
 from cocarry.robot import RobotModel
-from cocarry.wbc import WbcParams, WbcTargets, WholeBodyController
+from cocarry.wbc import PoseReference, WbcParams, WbcTargets, WholeBodyController
 from cocarry.wbc.states import StateProblem, double_support, grasp, hold_walk, single_support
 
 
@@ -20,6 +21,20 @@ def test_states_declare_their_parts() -> None:
     assert hw.object_task and hw.com == "tracking"
     g = grasp(("left_grasp",), "release")
     assert g.com == "set_point" and g.frames[0].mode == "set_point"
+    assert grasp(("chest",), axes="position").frames[0].axes == "position"
+
+
+def test_grasp_set_point_is_reached(talos: RobotModel) -> None:
+    """Pregrasp (43): a grasp frame servoed 5 cm forward gets there, feet still."""
+    ctrl = WholeBodyController(talos)
+    T0 = talos.frame_pose(talos.q_reference, "right_grasp")
+    target = pin.SE3(T0.rotation, T0.translation + np.array([0.05, 0.0, 0.0]))
+    problem = grasp(("right_grasp",), "pregrasp", axes="position")
+    for _ in range(300):
+        res = ctrl.step(problem, WbcTargets(frames={"right_grasp": PoseReference(target)}))
+        assert not res.fallback
+    T = talos.frame_pose(res.q_command, "right_grasp")
+    assert np.linalg.norm(T.translation - target.translation) < 2e-3
 
 
 def test_bad_names_list_the_valid_ones(talos: RobotModel) -> None:
