@@ -93,6 +93,9 @@ class MpcSolution:
         p_world_com: (N, 2) predicted CoM at the sample ends [m].
         n_variables: Size of the decision vector.
         solve_ms: Build + solve time [ms].
+        diagnosis: When the QP failed: the ZMP constraints that a solve with
+            softened ZMP rows had to violate, worst first, e.g.
+            ``"ZMP y (support frame) at sample 1 by 0.052 m"``.
     """
 
     ok: bool
@@ -105,6 +108,7 @@ class MpcSolution:
     p_world_com: FloatArray
     n_variables: int
     solve_ms: float
+    diagnosis: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -429,8 +433,12 @@ class WalkingMpc:
         x, _, exitflag, _ = daqp.solve(H, f, A, upper, lower)
         ok = exitflag == 1 and bool(np.all(np.isfinite(x)))
         status = "optimal" if ok else _daqp_status(exitflag)
+        diagnosis: tuple[str, ...] = ()
         if not ok:
             x = np.zeros(nv)
+            diagnosis = self._diagnose(H, f, A, upper, lower, len(upper) - len(a_lim), N)
+            if diagnosis:
+                status += "; violated if softened: " + ", ".join(diagnosis[:3])
         d = x[:nd]
         jerk = np.column_stack((x[ou : ou + N], x[ou + N :]))
         steps = []
@@ -460,7 +468,45 @@ class WalkingMpc:
             p_world_com=p_com,
             n_variables=nv,
             solve_ms=1e3 * (time.perf_counter() - started),
+            diagnosis=diagnosis,
         )
+
+    def _diagnose(
+        self,
+        H: FloatArray,
+        f: FloatArray,
+        A: FloatArray,
+        upper: FloatArray,
+        lower: FloatArray,
+        n_simple: int,
+        N: int,
+    ) -> tuple[str, ...]:
+        """Which ZMP rows make the QP infeasible: re-solve with them soft (daqp sense 8)
+        and name those left violated, worst first. Only runs after a failure."""
+        sense = np.zeros(len(upper), dtype=np.int32)
+        sense[n_simple:] = 8
+        try:
+            x, _, exitflag, _ = daqp.solve(H, f, A, upper, lower, sense)
+        except Exception:  # diagnostics must never raise
+            return ()
+        if exitflag not in (1, 2) or not np.all(np.isfinite(x)):
+            return ("the footstep or wrench bounds themselves",)
+        ax = A @ x
+        excess = np.maximum(lower[n_simple:] - ax, ax - upper[n_simple:])
+        order = np.argsort(-excess)
+        names = []
+        for row in order:
+            if excess[row] <= 1e-6:
+                break
+            if row < 2 * N:
+                axis, sample = "xy"[row // N], row % N + 1
+                names.append(
+                    f"ZMP {axis} (support frame) at sample {sample} by {excess[row]:.3f} m"
+                )
+            else:
+                axis = "xy"[row - 2 * N]
+                names.append(f"ZMP {axis} (support frame) at the next tick by {excess[row]:.3f} m")
+        return tuple(names)
 
     def _add_tracking(
         self,

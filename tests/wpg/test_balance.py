@@ -125,3 +125,28 @@ def test_a_fast_growing_vertical_load_never_breaks_the_linear_predictor() -> Non
     for k in range(200):  # f_z ramps up at 2 m g per second: extrapolation past m g
         ref = gen.update(np.array([5.0, 0, 2.0 * 885.0 * min(k * 0.005, 0.2), 0, 0, 0]))
     assert np.all(np.isfinite(ref.p_world_com)) and ref.qp.ok
+
+
+def test_an_infeasible_qp_names_the_zmp_constraints_it_cannot_meet() -> None:
+    from cocarry.wpg.mpc import WalkingMpc
+    from cocarry.wpg.timing import SupportBox
+
+    gen = make_generator("follower", PARAMS)
+    calls = []
+    solve = gen.mpc.solve
+
+    def spy(*args, **kwargs):
+        calls.append(args)
+        return solve(*args, **kwargs)
+
+    gen.mpc.solve = spy
+    for _ in range(3):
+        gen.update(np.zeros(6))
+    args = list(calls[-1])
+    # the next tick's ZMP 1 m to the side, while the next sample's stays under the feet:
+    # both depend on the first jerk only, so no jerk satisfies both
+    args[7] = SupportBox(np.array([0.0, 1.0]), 0.0, 0.001, 0.001)
+    result = WalkingMpc(PARAMS).solve(*args)
+    assert not result.ok and "infeasible" in result.status
+    assert result.diagnosis and any("next tick" in d or "sample 1 " in d for d in result.diagnosis)
+    assert "violated if softened" in result.status
