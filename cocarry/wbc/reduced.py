@@ -79,6 +79,23 @@ def _lu_solve(A_in, B_in):  # pragma: no cover
 
 
 @numba.njit(cache=True)
+def _all_finite(M):  # pragma: no cover
+    for i in range(M.shape[0]):
+        for j in range(M.shape[1]):
+            if not np.isfinite(M[i, j]):
+                return False
+    return True
+
+
+@numba.njit(cache=True)
+def _any_nan(v):  # pragma: no cover
+    for i in range(v.size):
+        if np.isnan(v[i]):
+            return True
+    return False
+
+
+@numba.njit(cache=True)
 def _eliminate(P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N):  # pragma: no cover
     """Reduced QP data for ``y = x_N``, read straight from the constraint blocks.
 
@@ -101,12 +118,11 @@ def _eliminate(P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N):  # pragma: no 
         for a in range(idx.size):
             box_lb[idx[a]] = max(box_lb[idx[a]], lo[a])
             box_ub[idx[a]] = min(box_ub[idx[a]], hi[a])
-    ok = np.isfinite(P).all() and np.isfinite(g).all()
+    ok = _all_finite(P) and _all_finite(g.reshape(1, -1))
     n_in = 0
     n_eq = 0
     for t in range(len(As)):
-        ok = ok and np.isfinite(As[t]).all()
-        ok = ok and not (np.isnan(lbs[t]).any() or np.isnan(ubs[t]).any())
+        ok = ok and _all_finite(As[t]) and not _any_nan(lbs[t]) and not _any_nan(ubs[t])
         if eqs[t]:
             n_eq += As[t].shape[0]
         else:
@@ -192,6 +208,35 @@ def _eliminate(P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N):  # pragma: no 
 
 
 @numba.njit(cache=True)
+def _cholesky_solve(A, b):  # pragma: no cover
+    """``A^{-1} b`` for a symmetric positive definite ``A``; raises when it is not."""
+    n = A.shape[0]
+    L = np.zeros((n, n))
+    for j in range(n):
+        acc = A[j, j]
+        for p in range(j):
+            acc -= L[j, p] * L[j, p]
+        if acc <= 0.0:
+            raise ValueError("matrix not positive definite")
+        L[j, j] = np.sqrt(acc)
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for p in range(j):
+                acc -= L[i, p] * L[j, p]
+            L[i, j] = acc / L[j, j]
+    z = b.copy()
+    for i in range(n):
+        for p in range(i):
+            z[i] -= L[i, p] * z[p]
+        z[i] /= L[i, i]
+    for i in range(n - 1, -1, -1):
+        for p in range(i + 1, n):
+            z[i] -= L[p, i] * z[p]
+        z[i] /= L[i, i]
+    return z
+
+
+@numba.njit(cache=True)
 def _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol):  # pragma: no cover
     """Solve the reduced QP with a given active set and check its optimality.
 
@@ -221,7 +266,10 @@ def _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol):  # pragm
         row = act[k]
         target = gu[row] if w_row[row] > 0 else gl[row]
         rhs[nf + k] = target - G[row, fixed] @ y[fixed]
-    sol = _lu_solve(K, rhs.reshape(-1, 1))[:, 0]
+    if na == 0:  # the usual case: only bounds active, H_ff is positive definite
+        sol = _cholesky_solve(K, rhs)
+    else:
+        sol = _lu_solve(K, rhs.reshape(-1, 1))[:, 0]
     y[free] = sol[:nf]
     lam_row = np.zeros(m)
     lam_row[act] = sol[nf:]
