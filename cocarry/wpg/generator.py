@@ -371,7 +371,7 @@ class WalkingPatternGenerator:
         p = self.params
         fwd, back, side = p.robot.max_speeds_mps(p.timing.step_period_s)
         scale = p.follower_speed_fraction * p.impedance.damping_ns_per_m
-        yaw = self.machine.yaw_rad
+        yaw = self.machine.feet[self.machine.support_side].yaw_rad
         c, s = math.cos(yaw), math.sin(yaw)
         f = wrench[:, :2]
         local_x = np.clip(c * f[:, 0] + s * f[:, 1], -scale * back, scale * fwd)
@@ -411,6 +411,10 @@ class WalkingPatternGenerator:
             machine.start(first)
         elif machine.mode == "walking" and not wants:
             machine.stop()
+        if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
+            heading = self._path.heading_at(t_now - self._path_t0 + horizon_s / 2)
+            if heading is not None:
+                machine.heading_rad = heading
 
     def _objective(
         self, sample_t: FloatArray, h_last: FloatArray, box: SupportBox | None

@@ -61,6 +61,8 @@ class RobotParams:
         max_lean_m: Largest horizontal CoM-ZMP offset the robot can hold
             against a steady wrench [m]; a wrench that needs more is reported
             as not balanceable (eq. 3: offset = (c_z |f| + |n|)/(m g - f_z)).
+        max_turn_per_step_rad: Largest yaw change of a foot relative to the
+            preceding one [rad] when the feet turn towards a new heading.
     """
 
     mass_kg: float = 90.27
@@ -76,11 +78,12 @@ class RobotParams:
     step_length_max_m: float = 0.25
     step_height_m: float = 0.07
     max_lean_m: float = 0.25
+    max_turn_per_step_rad: float = 0.3
 
     def __post_init__(self) -> None:
         for name in ("mass_kg", "com_height_m", "sole_length_m", "sole_width_m", "max_lean_m"):
             require_positive(name, getattr(self, name))
-        for name in ("zmp_margin_x_m", "zmp_margin_y_m", "step_height_m"):
+        for name in ("zmp_margin_x_m", "zmp_margin_y_m", "step_height_m", "max_turn_per_step_rad"):
             _require_nonnegative(name, getattr(self, name))
         if 2 * self.zmp_margin_x_m >= self.sole_length_m:
             raise InvalidValueError(

@@ -150,6 +150,15 @@ class LeaderPath:
                 return True
         return False
 
+    def heading_at(self, t_s: float) -> float | None:
+        """Heading [rad] of the segment at t [s since start], or None at rest or past the end."""
+        start = 0.0
+        for seg in self.segments:
+            if start <= t_s < start + seg.duration_s:
+                return seg.heading_rad if seg.speed_mps != 0.0 else None
+            start += seg.duration_s
+        return None
+
     def direction_at(self, t_s: float) -> FloatArray:
         """Unit-free reference velocity (2,) [m/s] at t (0 at rest)."""
         return self.sample(np.array([t_s]), np.zeros(2)).v_world_com[0]

@@ -168,7 +168,8 @@ class WalkingStateMachine:
         self.steps_landed = 0
         self.frozen_target: FootPose | None = None
         self.stop_index: int | None = None  # index of the stop step relative to support
-        self.yaw_rad = feet["left"].yaw_rad
+        self.heading_rad = feet[self.support_side].yaw_rad
+        """Yaw [rad] the feet turn towards, at most ``robot.max_turn_per_step_rad`` a step."""
 
     # ----- queries -------------------------------------------------------------
     def t_s(self, tick: int | None = None) -> float:
@@ -276,6 +277,12 @@ class WalkingStateMachine:
                 self.stop_index = None
         return side
 
+    def _turn(self, yaw_rad: float) -> float:
+        """The next step's yaw [rad]: towards ``heading_rad``, by at most the turn limit."""
+        error = math.remainder(self.heading_rad - yaw_rad, 2.0 * math.pi)
+        limit = self.robot.max_turn_per_step_rad
+        return yaw_rad + min(max(error, -limit), limit)
+
     def stop_pose(self, preceding: FootPose, side: Side) -> FootPose:
         """Where a stop step of ``side`` lands: beside ``preceding`` at the nominal distance."""
         sign = 1.0 if side == "left" else -1.0
@@ -312,6 +319,7 @@ class WalkingStateMachine:
         steps: list[StepSlot] = []
         side = self.support_side
         fixed: FootPose = self.feet[side]  # the latest fixed foot (a stop step follows one)
+        yaw = fixed.yaw_rad
         stop_feet: dict[Side, FootPose] = {}
         box = double_support_box(self.feet, robot) if index.min() < 0 else None
         for i in range(0, max(last, 0) + 1):
@@ -327,7 +335,10 @@ class WalkingStateMachine:
                 pose = self.frozen_target
             if pose is not None:
                 fixed = pose
-            steps.append(StepSlot(i, side, t_land, pose, self.yaw_rad, is_stop))
+                yaw = pose.yaw_rad
+            else:
+                yaw = self._turn(yaw)
+            steps.append(StepSlot(i, side, t_land, pose, yaw, is_stop))
             if is_stop:
                 break
             side = other_side(side)

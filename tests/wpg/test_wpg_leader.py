@@ -112,3 +112,17 @@ def test_leader_stops_where_its_path_stops_and_walks_again() -> None:
     assert np.abs(log.v_world_com[pause]).max() < 0.01
     assert log.p_world_com[pause, 0].mean() == pytest.approx(0.4, abs=0.03)
     assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
+
+
+def test_leader_turns_its_feet_with_the_path_heading() -> None:
+    path = LeaderPath((VelocitySegment(0.1, 0.0, 3.0), VelocitySegment(0.1, np.pi / 2, 7.0)))
+    log = simulate(make_generator("leader", PARAMS, path=path), load_profile("none"), 10.2)
+    yaws = np.array([pose.yaw_rad for _, _, pose in log.touchdowns])
+    limit = PARAMS.robot.max_turn_per_step_rad
+    assert np.all(np.abs(np.diff(np.concatenate(([0.0], yaws)))) <= limit + 1e-12)
+    assert yaws[-1] == pytest.approx(np.pi / 2)
+    window = (log.t_s >= 7.0) & (log.t_s < 10.2)  # two whole step pairs along +y
+    v = log.v_world_com[window].mean(axis=0)
+    assert v[1] == pytest.approx(0.1, rel=0.05) and abs(v[0]) < 0.01
+    assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
+    assert_steps_in_bounds(log, PARAMS.robot)  # in each rotated preceding-foot frame
