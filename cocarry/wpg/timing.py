@@ -12,7 +12,10 @@ Support foot i holds the ZMP on ``(a0 + i P, a0 + (i+1) P]``: first a transition
 of ``transition_s`` with both feet down, then single support while the other
 foot swings to land at ``a0 + (i+1) P``. A stop makes one step land beside its
 preceding foot (feet side by side at the nominal distance), after which the ZMP
-is in the box around both feet again.
+is in the box around both feet again. Future steps turn towards ``heading_rad``
+(set by the generator from the leader's path) by at most
+``max_turn_per_step_rad`` per step; their yaw is fixed here, never optimised, so
+the MPC stays a QP.
 """
 
 from __future__ import annotations
@@ -168,8 +171,8 @@ class WalkingStateMachine:
         self.steps_landed = 0
         self.frozen_target: FootPose | None = None
         self.stop_index: int | None = None  # index of the stop step relative to support
+        # yaw [rad] the future steps turn towards, at most max_turn_per_step_rad a step
         self.heading_rad = feet[self.support_side].yaw_rad
-        """Yaw [rad] the feet turn towards, at most ``robot.max_turn_per_step_rad`` a step."""
 
     # ----- queries -------------------------------------------------------------
     def t_s(self, tick: int | None = None) -> float:
