@@ -89,7 +89,7 @@ def _all_finite(M):  # pragma: no cover
 
 @numba.njit(cache=True)
 def _any_nan(v):  # pragma: no cover
-    for i in range(v.size):
+    for i in range(v.size):  # noqa: SIM110 (explicit loop: no allocation in the kernel)
         if np.isnan(v[i]):
             return True
     return False
@@ -266,10 +266,8 @@ def _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol):  # pragm
         row = act[k]
         target = gu[row] if w_row[row] > 0 else gl[row]
         rhs[nf + k] = target - G[row, fixed] @ y[fixed]
-    if na == 0:  # the usual case: only bounds active, H_ff is positive definite
-        sol = _cholesky_solve(K, rhs)
-    else:
-        sol = _lu_solve(K, rhs.reshape(-1, 1))[:, 0]
+    # Usually only bounds are active: H_ff is positive definite, Cholesky suffices.
+    sol = _cholesky_solve(K, rhs) if na == 0 else _lu_solve(K, rhs.reshape(-1, 1))[:, 0]
     y[free] = sol[:nf]
     lam_row = np.zeros(m)
     lam_row[act] = sol[nf:]
