@@ -19,7 +19,7 @@ from cocarry.wpg.model import FloatArray, zmp_from_wrench
 from cocarry.wpg.params import WalkingParams
 from cocarry.wpg.profiles import ForceProfile
 from cocarry.wpg.roles import LeaderPath
-from cocarry.wpg.timing import FootPose
+from cocarry.wpg.timing import FootPose, hull_violation_m, support_hull
 
 
 @dataclass
@@ -34,6 +34,9 @@ class SimulationLog:
         p_world_zmp_measured: (K, 2) model ZMP with the profile's wrench [m].
         zmp_violation_m: (K,) distance of the model ZMP outside its box [m].
         zmp_violation_measured_m: (K,) same with the profile's wrench [m].
+        zmp_outside_hull_m: (K,) distance of the model ZMP outside the convex hull
+            of the grounded soles' margin-reduced boxes [m] (the exact support
+            region; the MPC's double-support box is its bounding box).
         box_centre, box_half, box_yaw: (K, 2), (K, 2), (K,) the ZMP box.
         wrench: (K, 6) the profile's wrench [N, N m].
         leader_wrench: (K, 4) planned ``[n_y, f_x, n_x, f_y]`` (NaN if none).
@@ -56,6 +59,7 @@ class SimulationLog:
     p_world_zmp_measured: FloatArray
     zmp_violation_m: FloatArray
     zmp_violation_measured_m: FloatArray
+    zmp_outside_hull_m: FloatArray
     box_centre: FloatArray
     box_half: FloatArray
     box_yaw: FloatArray
@@ -91,7 +95,7 @@ def simulate(
     ticks = round(duration_s / dt)
     rng = np.random.default_rng(seed)
     rows: dict[str, list] = {k: [] for k in ("t", "c", "v", "a", "z", "zm", "viol", "violm")}
-    rows.update({k: [] for k in ("bc", "bh", "by", "h", "lw", "sup", "ms", "sz")})
+    rows.update({k: [] for k in ("bc", "bh", "by", "h", "lw", "sup", "ms", "sz", "hull")})
     touchdowns: list[tuple[float, Side, FootPose]] = []
     references = []
     failures = 0
@@ -123,6 +127,10 @@ def simulate(
         rows["z"].append(z)
         rows["zm"].append(zm)
         rows["viol"].append(box.violation_m(z))
+        grounded = [
+            pose for side, pose in ref.feet.items() if ref.swing is None or side != ref.swing.side
+        ]
+        rows["hull"].append(hull_violation_m(support_hull(grounded, robot), z))
         rows["violm"].append(box.violation_m(zm))
         rows["bc"].append(box.p_world_centre)
         rows["bh"].append((box.half_x_m, box.half_y_m))
@@ -149,6 +157,7 @@ def simulate(
         p_world_zmp_measured=arr["zm"],
         zmp_violation_m=arr["viol"],
         zmp_violation_measured_m=arr["violm"],
+        zmp_outside_hull_m=arr["hull"],
         box_centre=arr["bc"],
         box_half=arr["bh"],
         box_yaw=arr["by"],
@@ -194,6 +203,7 @@ def summarise(log: SimulationLog, max_lean_m: float = math.inf) -> dict:
         "zmp_violation_max_measured_wrench_m": float(log.zmp_violation_measured_m.max())
         if len(ms)
         else 0.0,
+        "zmp_outside_support_hull_max_m": float(log.zmp_outside_hull_m.max()) if len(ms) else 0.0,
         "qp_failures": log.qp_failures,
         "solve_ms": {
             "median": float(np.median(ms)) if len(ms) else math.nan,

@@ -98,6 +98,44 @@ def double_support_box(feet: dict[Side, FootPose], robot: RobotParams) -> Suppor
     return SupportBox(centre, yaw, half_x, half_y)
 
 
+def support_hull(feet: list[FootPose], robot: RobotParams) -> FloatArray:
+    """Convex hull (K, 2) [m], counter-clockwise, of the soles' ZMP boxes (margins removed)."""
+    hx, hy = robot.zmp_half_length_m, robot.zmp_half_width_m
+    corners = []
+    for foot in feet:
+        for dx, dy in ((hx, hy), (-hx, hy), (-hx, -hy), (hx, -hy)):
+            p = foot.offset(dx, dy)
+            corners.append((p.x_m, p.y_m))
+    points = sorted(set(corners))
+
+    def cross(o: tuple, a: tuple, b: tuple) -> float:
+        return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+    lower: list[tuple] = []
+    upper: list[tuple] = []
+    for pt in points:
+        while len(lower) >= 2 and cross(lower[-2], lower[-1], pt) <= 0:
+            lower.pop()
+        lower.append(pt)
+    for pt in reversed(points):
+        while len(upper) >= 2 and cross(upper[-2], upper[-1], pt) <= 0:
+            upper.pop()
+        upper.append(pt)
+    return np.array(lower[:-1] + upper[:-1])
+
+
+def hull_violation_m(hull: FloatArray, p_world_zmp: FloatArray) -> float:
+    """Distance [m] of a point (2,) outside a counter-clockwise convex polygon (0 inside)."""
+    p = np.asarray(p_world_zmp)[:2]
+    a, b = hull, np.roll(hull, -1, axis=0)
+    edge = b - a
+    outward = (edge[:, 0] * (p[1] - a[:, 1]) - edge[:, 1] * (p[0] - a[:, 0])) < 0
+    if not np.any(outward):
+        return 0.0
+    t = np.clip(np.einsum("ij,ij->i", p - a, edge) / np.einsum("ij,ij->i", edge, edge), 0, 1)
+    return float(np.min(np.linalg.norm(a + t[:, None] * edge - p, axis=1)))
+
+
 def foot_box(foot: FootPose, robot: RobotParams) -> SupportBox:
     """The ZMP box of one sole."""
     return SupportBox(

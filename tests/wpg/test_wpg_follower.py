@@ -37,6 +37,8 @@ def test_constant_pull_keeps_the_zmp_and_the_footsteps_in_bounds(pull: dict) -> 
     assert pull["summary"]["qp_failures"] == 0
     assert log.zmp_violation_m.max() < 1e-9
     assert log.zmp_violation_measured_m.max() < 1e-9  # the measured wrench is the predicted one
+    # the double-support box is a bounding box: check the exact hull of the soles too
+    assert log.zmp_outside_hull_m.max() < 1e-9
     assert_steps_in_bounds(log, PARAMS.robot)
 
 

@@ -48,3 +48,18 @@ def test_swing_foot_is_smooth_while_its_target_moves_and_lands_on_the_frozen_tar
     # velocity is the derivative of position, and does not jump
     np.testing.assert_allclose(np.diff(p, axis=0) / dt, 0.5 * (v[1:] + v[:-1]), atol=2e-3)
     assert np.abs(np.diff(v, axis=0)).max() < 0.05
+
+
+def test_support_hull_of_two_offset_soles() -> None:
+    from cocarry.wpg.params import RobotParams
+    from cocarry.wpg.timing import hull_violation_m, support_hull
+
+    robot = RobotParams()
+    hx, hy = robot.zmp_half_length_m, robot.zmp_half_width_m
+    hull = support_hull([FootPose(0.0, 0.085), FootPose(0.2, -0.085)], robot)
+    assert len(hull) == 6  # two boxes offset diagonally: a hexagon
+    assert hull_violation_m(hull, np.array([0.1, 0.0])) == 0.0  # between the feet
+    assert hull_violation_m(hull, np.array([0.0, 0.085 + hy + 0.01])) == pytest.approx(0.01)
+    # the bounding box corner next to the left foot's front is outside the hull
+    corner = np.array([0.2 + hx, 0.085 + hy])
+    assert hull_violation_m(hull, corner) > 0.05
