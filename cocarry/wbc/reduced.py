@@ -296,6 +296,51 @@ def _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol):  # pragm
     return True, y, lam_bound, lam_row
 
 
+@numba.njit(cache=True)
+def _map_back(y, E, e, B, N, As, lbs, eqs):  # pragma: no cover
+    """``x`` from ``y`` and the largest residual of the original equality rows."""
+    x = np.empty(B.size + N.size)
+    for j in range(N.size):
+        x[N[j]] = y[j]
+    xB = E @ y + e
+    for j in range(B.size):
+        x[B[j]] = xB[j]
+    res = 0.0
+    for t in range(len(As)):
+        if eqs[t]:
+            A, lo = As[t], lbs[t]
+            for a in range(A.shape[0]):
+                acc = -lo[a]
+                for c in range(A.shape[1]):
+                    acc += A[a, c] * x[c]
+                res = max(res, abs(acc))
+    return x, res
+
+
+@numba.njit(cache=True)
+def _fast_tick(
+    P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N, w_bound, w_row, tol
+):  # pragma: no cover
+    """Eliminate, solve on the given active set, check, map back: one compiled call.
+
+    Returns ``(status, x, residual, reduced data...)`` with status -1 (data not
+    finite), 0 (warm answer accepted), 1 (needs a cold solve of the reduced QP).
+    """
+    ok, H, f, G, gl, gu, bl, bu, E, e, _, _ = _eliminate(
+        P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N
+    )
+    x = np.zeros(0)
+    if not ok:
+        return -1, x, 0.0, H, f, G, gl, gu, bl, bu, E, e
+    if w_bound.size != H.shape[0] or w_row.size != G.shape[0]:
+        return 1, x, 0.0, H, f, G, gl, gu, bl, bu, E, e
+    warm_ok, y, _, _ = _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol)
+    if not warm_ok:
+        return 1, x, 0.0, H, f, G, gl, gu, bl, bu, E, e
+    x, res = _map_back(y, E, e, B, N, As, lbs, eqs)
+    return 0, x, res, H, f, G, gl, gu, bl, bu, E, e
+
+
 @dataclass
 class _Structure:
     """Per problem structure: eliminated columns and the last active set."""
@@ -343,54 +388,43 @@ class ReducedSolver:
         if st is None:
             return None
         blocks, bounds = problem.blocks, problem.bounds
+        As = tuple(np.ascontiguousarray(b.A) for b in blocks)
+        lbs = tuple(np.ascontiguousarray(b.lb) for b in blocks)
+        eqs = np.array([b.equality for b in blocks])
+        no_guess = np.zeros(0, dtype=np.int64)
         try:
-            ok, H, f, G, gl, gu, bl, bu, E, e, _, _ = _eliminate(
+            status, x, res, H, f, G, gl, gu, bl, bu, E, e = _fast_tick(
                 problem.P,
                 problem.g,
-                tuple(np.ascontiguousarray(b.A) for b in blocks),
-                tuple(np.ascontiguousarray(b.lb) for b in blocks),
+                As,
+                lbs,
                 tuple(np.ascontiguousarray(b.ub) for b in blocks),
-                np.array([b.equality for b in blocks]),
+                eqs,
                 tuple(b.indices.astype(np.int64) for b in bounds),
                 tuple(np.ascontiguousarray(b.lb, dtype=float) for b in bounds),
                 tuple(np.ascontiguousarray(b.ub, dtype=float) for b in bounds),
                 st.B,
                 st.N,
+                no_guess if st.w_bound is None else st.w_bound,
+                no_guess if st.w_row is None else st.w_row,
+                self.tol,
             )
         except Exception:  # singular elimination: let the plain path answer
-            log.debug("elimination failed; plain path", exc_info=True)
+            log.debug("fast path failed; plain path", exc_info=True)
             return None
-        if not ok:
+        if status < 0:
             return None
-        y = None
-        if st.w_bound is not None and st.w_row is not None and st.w_row.size == G.shape[0]:
-            try:
-                warm_ok, y_ws, _, _ = _solve_on_active_set(
-                    H, f, G, gl, gu, bl, bu, st.w_bound, st.w_row, self.tol
-                )
-            except Exception:
-                warm_ok = False
-            if warm_ok:
-                y = y_ws
-                st.warm_hits += 1
-        exitflag, iterations = 1, 0
-        if y is None:
+        if status == 0:
+            st.warm_hits += 1
+        else:
             y = self._solve_cold(st, H, f, G, gl, gu, bl, bu)
             if y is None:
                 return None
-            exitflag = 1
-        x = np.empty(problem.layout.n_x)
-        x[st.N] = y
-        x[st.B] = E @ y + e
+            x, res = _map_back(y, E, e, st.B, st.N, As, lbs, eqs)
         # The original equalities hold (the elimination is exact up to round-off).
-        res = 0.0
-        for b in blocks:
-            if b.equality:
-                w = b.A.shape[1]
-                res = max(res, float(np.max(np.abs(b.A @ x[:w] - b.lb))))
         if res > 1e-6:
             return None
-        return QpSolution(SolveStatus.OPTIMAL, x, "reduced", int(exitflag), iterations, res)
+        return QpSolution(SolveStatus.OPTIMAL, x, "reduced", 1, 0, float(res))
 
     def _solve_cold(self, st: _Structure, H, f, G, gl, gu, bl, bu) -> np.ndarray | None:
         """daqp on the reduced QP, its answer re-checked on its own active set."""
