@@ -56,7 +56,7 @@ class TickData:
         G, JtG = {}, {}
         for contact in layout.contacts:
             frame = kin.frame(contact.frame)
-            G[contact.name] = contact.wrench_matrix(frame.T_world_frame.rotation)
+            G[contact.name] = contact.wrench_matrix(frame.R_world_frame)
             JtG[contact.name] = frame.J.T @ G[contact.name]
         tau_ext = np.zeros(layout.nv)
         for name, wrench in wrenches.items():
@@ -118,31 +118,45 @@ class HoldConstraint(Constraint):
         self.name = f"hold:{frame_a}-{frame_b}"
         self.K = float(stiffness)
         self.B = 2.0 * np.sqrt(self.K) if damping is None else float(damping)
-        self.T_a_b_ref: pin.SE3 | None = None
+        self._T_a_b_ref: pin.SE3 | None = None
+        self._p_ref, self._R_ref = np.zeros(3), np.eye(3)
 
     def relative_error(self, kin: KinematicState) -> np.ndarray:
         """``[p_err; rot_err]`` of the relative pose, world axes [m, rad] (zero when held)."""
-        Ta, Tb = kin.frame(self.frame_a).T_world_frame, kin.frame(self.frame_b).T_world_frame
-        ref = self.T_a_b_ref if self.T_a_b_ref is not None else Ta.actInv(Tb)
-        T_world_bref = Ta * ref
+        a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
+        if self.T_a_b_ref is None:
+            return np.zeros(6)
+        Ra = a.R_world_frame
         err = np.empty(6)
-        err[:3] = Tb.translation - T_world_bref.translation
-        err[3:] = pin.log3(Tb.rotation @ T_world_bref.rotation.T)
+        err[:3] = b.p_world_frame - a.p_world_frame - Ra @ self._p_ref
+        err[3:] = pin.log3(b.R_world_frame @ (Ra @ self._R_ref).T)
         return err
+
+    @property
+    def T_a_b_ref(self) -> pin.SE3 | None:
+        """Pose of frame b in frame a that the hold keeps (None: taken at the next tick)."""
+        return self._T_a_b_ref
+
+    @T_a_b_ref.setter
+    def T_a_b_ref(self, value: pin.SE3 | None) -> None:
+        self._T_a_b_ref = value
+        if value is not None:
+            self._p_ref, self._R_ref = value.translation, value.rotation
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         kin = tick.kin
         a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
         if self.T_a_b_ref is None:
             self.T_a_b_ref = a.T_world_frame.actInv(b.T_world_frame)
-        r = b.T_world_frame.translation - a.T_world_frame.translation
+        r = b.p_world_frame - a.p_world_frame
         omega_a = a.velocity[3:]
         J = b.J - a.J
         J[:3] += skew(r) @ a.J[3:]
-        v_rel = b.velocity - a.velocity
+        dv = b.velocity - a.velocity
+        v_rel = dv.copy()
         v_rel[:3] -= cross(omega_a, r)
         drift = b.drift - a.drift
-        drift[:3] += cross(r, a.drift[3:]) - cross(omega_a, b.velocity[:3] - a.velocity[:3])
+        drift[:3] += cross(r, a.drift[3:]) - cross(omega_a, dv[:3])
         rhs = -self.K * self.relative_error(kin) - self.B * v_rel - drift
         return [ConstraintBlock(self.name, J, rhs, rhs, equality=True)]
 
@@ -204,17 +218,15 @@ class JointPositionLimit(Constraint):
         self.q_min = np.asarray(q_min, dtype=float)
         self.q_max = np.asarray(q_max, dtype=float)
         self.horizon_s = float(horizon_s)
+        self._idx = np.arange(6, 6 + self.q_min.size)
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         q, v = tick.kin.q[7:], tick.kin.v[6:]
-        idx = np.arange(6, tick.layout.nv)
-        lb = np.full(idx.size, -np.inf)
-        ub = np.full(idx.size, np.inf)
-        for h in (tick.dt_s, max(self.horizon_s, tick.dt_s)):
-            scale = 2.0 / h**2
-            lb = np.maximum(lb, scale * (self.q_min - q - v * h))
-            ub = np.minimum(ub, scale * (self.q_max - q - v * h))
-        return [BoundBlock(self.name, idx, lb, ub)]
+        dt, h = tick.dt_s, max(self.horizon_s, tick.dt_s)
+        lo, hi = self.q_min - q, self.q_max - q
+        lb = np.maximum(2.0 / dt**2 * (lo - v * dt), 2.0 / h**2 * (lo - v * h))
+        ub = np.minimum(2.0 / dt**2 * (hi - v * dt), 2.0 / h**2 * (hi - v * h))
+        return [BoundBlock(self.name, self._idx, lb, ub)]
 
 
 class FrictionConeConstraint(Constraint):

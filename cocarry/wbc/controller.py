@@ -400,7 +400,7 @@ class WholeBodyController:
         for contact in layout.contacts:
             lam_c = x[layout.lambda_slices[contact.name]]
             wrenches[contact.name] = tick.G[contact.name] @ lam_c
-            R = kin.frame(contact.frame).T_world_frame.rotation
+            R = kin.frame(contact.frame).R_world_frame
             forces[contact.name] = contact.corner_forces(R, lam_c)
         v_next = kin.v + qdd * dt
         q_next = pin.integrate(kin.model, kin.q, kin.v * dt + 0.5 * qdd * dt**2)

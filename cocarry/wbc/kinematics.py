@@ -15,7 +15,7 @@ the origin's world position [m/s^2] and the angular acceleration [rad/s^2]).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import pinocchio as pin
@@ -27,14 +27,15 @@ _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Cross product of two 3-vectors (``np.cross`` is slow on small arrays)."""
-    return np.array(
-        [a[1] * b[2] - a[2] * b[1], a[2] * b[0] - a[0] * b[2], a[0] * b[1] - a[1] * b[0]]
-    )
+    ax, ay, az = a.tolist()
+    bx, by, bz = b.tolist()
+    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
 
 
 def skew(p: np.ndarray) -> np.ndarray:
     """Cross-product matrix: ``skew(p) @ u == np.cross(p, u)``."""
-    return np.array([[0.0, -p[2], p[1]], [p[2], 0.0, -p[0]], [-p[1], p[0], 0.0]])
+    x, y, z = p.tolist()
+    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
 @dataclass(frozen=True)
@@ -47,16 +48,25 @@ class FrameKinematics:
         J: Jacobian (6 x nv), ``velocity = J @ qd`` (eq. 27), world axes.
         drift: Classical acceleration at ``qdd = 0``, ``Jd @ qd`` (eq. 28)
             [m/s^2, rad/s^2], world axes.
+        p_world_frame: Origin of the frame in the world [m].
+        R_world_frame: Orientation of the frame in the world.
     """
 
     T_world_frame: pin.SE3
     velocity: np.ndarray
     J: np.ndarray
     drift: np.ndarray
+    p_world_frame: np.ndarray = field(init=False)
+    R_world_frame: np.ndarray = field(init=False)
+
+    def __post_init__(self) -> None:
+        # Converted once: every SE3 attribute access copies.
+        object.__setattr__(self, "p_world_frame", self.T_world_frame.translation)
+        object.__setattr__(self, "R_world_frame", self.T_world_frame.rotation)
 
     def offset(self, T_frame_point: pin.SE3) -> FrameKinematics:
         """Kinematics of a frame rigidly attached to this one (e.g. the held object's frame)."""
-        R = self.T_world_frame.rotation
+        R = self.R_world_frame
         r_world = R @ T_frame_point.translation
         omega = self.velocity[3:]
         J = self.J.copy()

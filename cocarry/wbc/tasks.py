@@ -13,6 +13,7 @@ per axis; ``B = 2 sqrt(K)`` (critical damping) unless given.
 from __future__ import annotations
 
 import abc
+import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -74,6 +75,16 @@ class PoseReference:
         """The same pose with zero velocity and acceleration (eq. 30)."""
         return PoseReference(self.T_world_target)
 
+    @functools.cached_property
+    def p_world_target(self) -> np.ndarray:
+        """Desired position [m] (converted once)."""
+        return self.T_world_target.translation
+
+    @functools.cached_property
+    def R_world_target(self) -> np.ndarray:
+        """Desired orientation (converted once)."""
+        return self.T_world_target.rotation
+
 
 @dataclass(frozen=True)
 class PointReference:
@@ -112,10 +123,9 @@ def _frame_residual(
     kin_frame: FrameKinematics, ref: PoseReference, K: np.ndarray, B: np.ndarray
 ) -> np.ndarray:
     """Desired minus drift acceleration of eq. 29 for a pose task, 6 rows [m/s^2, rad/s^2]."""
-    T = kin_frame.T_world_frame
     err = np.empty(6)
-    err[:3] = ref.T_world_target.translation - T.translation
-    err[3:] = pin.log3(ref.T_world_target.rotation @ T.rotation.T)
+    err[:3] = ref.p_world_target - kin_frame.p_world_frame
+    err[3:] = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
     return K * err + B * (ref.velocity - kin_frame.velocity) + ref.acceleration - kin_frame.drift
 
 
