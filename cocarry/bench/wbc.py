@@ -85,10 +85,11 @@ class PlacoPeer:
             raise RuntimeError("PlaCo peer exited")
         return line
 
-    def tick(self) -> float:
-        """One peer tick; its own measured time [s]."""
+    def tick(self) -> tuple[float, float]:
+        """One peer tick: its own measured time [s] and its vertical contact force [N]."""
         self._send("tick")
-        return float(json.loads(self._read())["t"])
+        answer = json.loads(self._read())
+        return float(answer["t"]), float(answer["fz"])
 
     def close(self) -> None:
         self._send("quit")
@@ -124,18 +125,20 @@ def run(ticks: int, warmup: int, with_peer: bool, fast: bool) -> dict:
         }
         peer = PlacoPeer(ensure_placo_venv(), setup)
     ours, theirs, fallbacks, paths = [], [], 0, {"plain": 0, "reduced": 0}
+    fz, fz_peer = float("nan"), float("nan")
     try:
         for k in range(warmup + ticks):
             t0 = time.perf_counter()
             res = ctrl.step(problem, targets)
             dt = time.perf_counter() - t0
-            t_peer = peer.tick() if peer is not None else float("nan")
+            t_peer, fz_peer = peer.tick() if peer is not None else (float("nan"), float("nan"))
             if k >= warmup:
                 ours.append(dt)
                 theirs.append(t_peer)
                 fallbacks += int(res.fallback)
                 if res.solution is not None:
                     paths[res.solution.path] += 1
+                fz = float(sum(w[2] for w in res.contact_wrenches.values()))
     finally:
         if peer is not None:
             peer.close()
@@ -148,6 +151,8 @@ def run(ticks: int, warmup: int, with_peer: bool, fast: bool) -> dict:
         "p99_ms": float(np.percentile(ms, 99)),
         "fallbacks": fallbacks,
         "paths": paths,
+        "contact_fz_N": fz,
+        "peer_contact_fz_N": fz_peer if peer is not None else None,
         "peer": PlacoPeer.name if peer is not None else None,
         "peer_median_ms": None,
         "peer_p99_ms": None,
@@ -183,4 +188,8 @@ def main(argv: list[str]) -> int:
             f"p99 {summary['peer_p99_ms']:.3f} ms"
         )
         print(f"  ratio cocarry / peer (median): {summary['ratio']:.2f}")
+        print(
+            f"  vertical contact force, last tick: cocarry {summary['contact_fz_N']:.1f} N, "
+            f"peer {summary['peer_contact_fz_N']:.1f} N"
+        )
     return 0

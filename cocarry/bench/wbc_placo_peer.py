@@ -6,8 +6,9 @@ Protocol over stdin/stdout, one JSON object per line:
 
 * first line in: ``{"urdf": path, "q": [...], "dt": s, "mu": -, "foot": [length, width],
   "com_target": [x, y, z]}``; answer ``{"ready": true}``;
-* then ``tick`` -> ``{"t": seconds}`` (PlaCo's own tick time: update the
-  kinematics, build and solve, integrate), ``quit`` -> exit.
+* then ``tick`` -> ``{"t": seconds, "fz": newtons}`` (PlaCo's own tick time:
+  update the kinematics, build and solve, integrate; and the vertical contact
+  force, a check that both sides solve the same problem), ``quit`` -> exit.
 
 Problem: two planar foot contacts, CoM task, posture task, the two wrists held
 together by a hard relative-frame task, torque, joint and velocity limits.
@@ -44,6 +45,7 @@ def main() -> None:
     solver.enable_joint_limits(True)
     solver.enable_velocity_limits(True)
     keep = []  # the bindings do not keep tasks alive
+    contacts = []
     for side in ("left", "right"):
         frame = f"{side}_sole_link"
         task = solver.add_frame_task(frame, robot.get_T_world_frame(frame))
@@ -52,6 +54,7 @@ def main() -> None:
         contact.length, contact.width = setup["foot"]
         contact.mu = setup["mu"]
         keep += [task, contact]
+        contacts.append(contact)
     com = solver.add_com_task(np.array(setup["com_target"]))
     com.configure("com", "soft", 100.0)
     posture = solver.add_joints_task()
@@ -69,7 +72,8 @@ def main() -> None:
         robot.update_kinematics()
         solver.solve(True)
         dt = time.perf_counter() - t0
-        print(json.dumps({"t": dt}), flush=True)
+        fz = float(sum(c.wrench[2] for c in contacts))
+        print(json.dumps({"t": dt, "fz": fz}), flush=True)
 
 
 if __name__ == "__main__":

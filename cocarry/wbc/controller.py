@@ -14,8 +14,11 @@ State used by the QP: by default the controller's own integrated state
 integral of the QP's accelerations, the servos track them). With
 ``measured=`` given to :meth:`step` and ``WbcParams.feedback == "measured"``,
 the QP runs at the measured state instead (torque control, or closing the loop
-on the estimator); with ``"integrated"`` the measured state is only used to
-re-anchor the floating base when ``reanchor_base`` is set.
+on the estimator); with ``"integrated"`` the measured state is not used, and
+:meth:`WholeBodyController.reset` re-anchors the integrated state on a measured
+one (start-up, after a fallback). Balance feedback under position control (a
+DCM term on the CoM target, notes/walking-facts.md) belongs to the caller, which
+owns the walking MPC's plan; the sag feed-forward of the output stage is here.
 
 The carried load enters the dynamics as known external wrenches at the grasp
 frames (``WbcTargets.wrenches``): the wrist F/T sensors measure the object's
