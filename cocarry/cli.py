@@ -12,6 +12,7 @@ import sys
 
 # subcommand -> (module, one-line help)
 _COMMANDS: dict[str, tuple[str, str]] = {
+    "run": ("cocarry.run.cli", "run a carrying scenario in simulation (grasp, lift, carry, place)"),
     "robots": ("cocarry.robot.cli", "list the robot descriptions and their frames"),
     "demo": ("cocarry.demos.cli", "simulation demos: the robot holding an object with a human"),
     "scenarios": ("cocarry.carry.cli", "list the carrying scenarios with their taxonomy class"),

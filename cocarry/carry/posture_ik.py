@@ -281,6 +281,8 @@ def solve_posture_ik(
             logger.warning("posture IK: daqp exit flag %d at iteration %d", exitflag, iterations)
             break
         q = pin.integrate(model, q, np.asarray(dq))
+        # the QP's limit rows hold to the solver's tolerance; clip its round-off
+        q[7:] = np.clip(q[7:], model.lowerPositionLimit[7:], model.upperPositionLimit[7:])
         if np.max(np.abs(dq)) < params.converged_step:
             break
     pin.framesForwardKinematics(model, data, q)

@@ -832,6 +832,10 @@ def _human(t: _Table) -> HumanSpec:
     return spec
 
 
+_DEFAULT_TIMEOUTS_S = {"approach_s": 60.0, "pregrasp_s": 10.0, "release_s": 10.0}
+"""Timeouts a scenario does not set [s] (the hands reach over the object along two legs)."""
+
+
 def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     top = _Table(source, "", data)
     name = top.string("name")
@@ -886,7 +890,7 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     to_t = top.table("timeouts", required=False)
     timeouts = Timeouts(
         **{
-            f.name: to_t.number(f.name, 60.0 if f.name == "approach_s" else 5.0, positive=True)
+            f.name: to_t.number(f.name, _DEFAULT_TIMEOUTS_S.get(f.name, 5.0), positive=True)
             for f in dataclasses.fields(Timeouts)
         }
     )

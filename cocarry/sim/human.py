@@ -13,9 +13,12 @@ body every physics step. The model has two layers:
   whatever the object does (the robot leads); with a path it leads, slowed
   down by the robot's resistance. At steady state ``f_xy = B_h (v_intent - v_body)``.
 * **Hand impedance**. The hand is a point fixed to the body at the grip's
-  initial offset and height; the force on the object is
-  ``f = K_h (p_hand - p_grip) + D_h (v_hand - v_grip) + [0, 0, share m g]``:
-  the human supports its share of the weight and keeps its end level.
+  initial horizontal offset; the force on the object is
+  ``f = K_h (p_hand - p_grip) + D_h (v_hand - v_grip) + [0, 0, share m g]``.
+  Once the intention has started, the hand height follows a vertical
+  admittance ``B_z dz_hand/dt = share m g - f_z``: the human carries its share
+  of the weight and goes along when the robot raises or lowers its end (before,
+  the hand holds its height: the object rests, the robot squeezes and lifts).
 
 * **Force mode** (optional). With a force profile (segments ramping a
   horizontal force, for sustained pushes and pulls) the human applies that
@@ -118,6 +121,7 @@ class HumanParams:
         weight_share: Fraction of the object's weight the human supports [-].
         max_force_n: Force norm the human never exceeds [N].
         start_delay_s: Time before the intention starts [s].
+        vertical_damping_n_s_per_m: Damping of the hand-height admittance B_z [N s/m].
     """
 
     admittance_mass_kg: float = 10.0
@@ -127,9 +131,15 @@ class HumanParams:
     weight_share: float = 0.5
     max_force_n: float = 200.0
     start_delay_s: float = 0.0
+    vertical_damping_n_s_per_m: float = 150.0
 
     def __post_init__(self) -> None:
-        for name in ("admittance_mass_kg", "admittance_damping_n_s_per_m", "max_force_n"):
+        for name in (
+            "admittance_mass_kg",
+            "admittance_damping_n_s_per_m",
+            "max_force_n",
+            "vertical_damping_n_s_per_m",
+        ):
             if not getattr(self, name) > 0:
                 raise InvalidValueError(f"HumanParams.{name}", getattr(self, name), "> 0")
         if not 0.0 <= self.weight_share <= 1.0:
@@ -242,6 +252,8 @@ class HumanPartner:
         ) / p.admittance_mass_kg
         self.v_world_body_mps = self.v_world_body_mps + accel * dt_s
         self.p_world_body_m = self.p_world_body_m + self.v_world_body_mps * dt_s
+        if t_s >= self.start_s:
+            self.hand_height_m += (self._support_n - force[2]) / p.vertical_damping_n_s_per_m * dt_s
         if self._steps % self._log_every == 0:
             log = self.log
             log.time_s.append(t_s)

@@ -393,19 +393,30 @@ class World:
         return pin.SE3(self.data.xmat[b].reshape(3, 3).copy(), self.data.xpos[b].copy())
 
     def contact_force_with_object(self, link: str) -> float:
-        """Sum of normal contact forces between a robot body's geoms and the object [N]."""
+        """Sum of normal contact forces between the object and a robot link with the
+        bodies it carries (a hand and its fingers) [N]."""
         if self._object_body < 0:
             return 0.0
-        body = self.model.body(link).id
+        bodies = self._subtree(self.model.body(link).id)
         total = 0.0
         wrench = np.zeros(6)
         for i in range(self.data.ncon):
             c = self.data.contact[i]
             b1, b2 = self.model.geom_bodyid[c.geom1], self.model.geom_bodyid[c.geom2]
-            if {b1, b2} == {body, self._object_body}:
+            if (b1 == self._object_body and b2 in bodies) or (
+                b2 == self._object_body and b1 in bodies
+            ):
                 mujoco.mj_contactForce(self.model, self.data, i, wrench)
                 total += abs(wrench[0])
         return total
+
+    def _subtree(self, root: int) -> set[int]:
+        """Body ids of ``root`` and its descendants."""
+        out = {root}
+        for b in range(root + 1, self.model.nbody):
+            if self.model.body_parentid[b] in out:
+                out.add(b)
+        return out
 
     def is_held(self, grasp: str) -> bool:
         """Whether the hold of ``grasp`` (a grasp point name) is active."""

@@ -91,6 +91,11 @@ class WbcParams:
         grasp: Grasp-frame set-point task gains and weight.
         object: Object-frame set-point task gains and weight.
         posture: Posture task (33) gains and weight (low: a default posture).
+        torso: Torso orientation task (a base objective next to the posture): keeps
+            the torso upright, its yaw free to follow the feet; weights per world
+            axis (six entries, the last three for roll, pitch, yaw). Without it the
+            QP reaches for far grasp targets by pitching the whole upper body, which
+            a position-controlled humanoid does not survive. Zero weights switch it off.
         force_weight: Weight of ``||lambda||^2`` (35) [1/N^2].
         hold_stiffness: Stabilising stiffness of the hold constraints [1/s^2].
         regularisation: Added to the QP Hessian's diagonal [-].
@@ -110,6 +115,9 @@ class WbcParams:
     grasp: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=100.0))
     object: TaskGains = field(default_factory=lambda: TaskGains(stiffness=100.0, weight=100.0))
     posture: TaskGains = field(default_factory=lambda: TaskGains(stiffness=10.0, weight=0.1))
+    torso: TaskGains = field(
+        default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 10.0, 10.0, 1.0))
+    )
     force_weight: float = 1e-6
     hold_stiffness: float = 400.0
     regularisation: float = 1e-9
@@ -250,6 +258,7 @@ class WholeBodyController:
         self.com_task = ComTask(params.com)
         self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
         self.force_task = ForceRegularisationTask(params.force_weight)
+        self.torso_task = FrameTask("torso_upright", "torso", params.torso, mode="orientation")
         self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
         self._holds: dict[tuple[str, str], HoldConstraint] = {}
@@ -319,6 +328,12 @@ class WholeBodyController:
             self.robot.q_reference if targets.posture is None else targets.posture
         )
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
+        if np.any(np.asarray(self.params.torso.weight) > 0):
+            T_torso = self.kin.frame("torso").T_world_frame
+            yaw = float(np.arctan2(T_torso.rotation[1, 0], T_torso.rotation[0, 0]))
+            upright = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), T_torso.translation)
+            self.torso_task.set_reference(PoseReference(upright))
+            tasks.append(self.torso_task)
         for servo in problem.frames:
             task = self._frame_task(servo)
             ref = targets.swing_foot if servo.role == "swing" else targets.frames.get(servo.frame)

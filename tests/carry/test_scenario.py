@@ -157,7 +157,7 @@ def test_missing_pose_of_a_grasp_frame() -> None:
     text = STRETCHER_TEXT[:start] + STRETCHER_TEXT[start:].replace(
         "[grasp.squeeze.right_grasp]\nposition_m = [-0.74, -0.25, 0.0]\n", "", 1
     )
-    err = _error(text.replace("rpy_deg = [0.0, -90.0, 0.0]\n\n[role]", "\n[role]"))
+    err = _error(text.replace("rpy_deg = [0.0, -55.0, 0.0]\n\n[role]", "\n[role]"))
     assert err.key.startswith("grasp.squeeze.right_grasp")
 
 
@@ -165,7 +165,7 @@ def test_wrong_type() -> None:
     err = _error(STRETCHER_TEXT.replace("mass_kg = 1.325", 'mass_kg = "13 N"'))
     assert err.key == "object.mass_kg" and "wrong type" in err.problem
     err = _error(
-        STRETCHER_TEXT.replace("position_m = [1.19, 0.0, 0.80]", "position_m = [1.19, 0.0]")
+        STRETCHER_TEXT.replace("position_m = [1.14, 0.0, 0.90]", "position_m = [1.14, 0.0]")
     )
     assert err.key == "object.position_m" and "3 numbers" in err.problem
 

@@ -46,8 +46,10 @@ def test_infeasible_problem_returns_fallback_with_conflicting_blocks(talos: Robo
     } <= names
     assert "friction_cone" not in names
     assert "hold:left_grasp-right_grasp" in res.message
-    # The fallback holds the last feasible posture.
-    assert np.allclose(res.q_command[7:], good.q_command[7:], atol=1e-6)
+    # The fallback holds the last feasible posture: it moves at most by what the last
+    # (damped) velocity covers in one tick.
+    drift = np.max(np.abs(good.v_command[6:])) * ctrl.params.dt_s
+    assert np.allclose(res.q_command[7:], good.q_command[7:], atol=drift + 1e-9)
     assert np.all(np.isfinite(res.joint_setpoints))
 
 

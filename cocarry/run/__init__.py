@@ -1,0 +1,1 @@
+"""Closed-loop carrying runs: scenario -> simulation -> log, plots, summary (``cocarry run``)."""

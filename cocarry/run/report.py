@@ -1,0 +1,226 @@
+"""What a run leaves behind: the signal log, the paper's plots, ``summary.json``.
+
+Files written into the output folder:
+
+* ``log.csv.gz``: every signal at the control rate, one row per tick, one
+  column per scalar (vectors as ``name_0``, ``name_1``...); read it with
+  ``pandas.read_csv("log.csv.gz")``. Columns: ``t`` [s], ``state`` (index in
+  :class:`cocarry.carry.fsm.CarryState`), ``support`` (0 double, 1 left, 2
+  right), ``com_ref_*`` / ``com_*`` [m], ``zmp_ref_*`` / ``zmp_*`` [m] (the
+  measured ZMP is the CoP of the foot contact forces), ``h_*`` (the wrench at
+  the CoM, eq. 3) [N, N m], ``wrist_left_*`` / ``wrist_right_*`` (filtered
+  F/T, sensor frame) [N, N m], ``human_force_*`` [N], ``object_*``, ``base_*`` [m]...
+* ``fsm_log.json``: every FSM transition and role change with its cause.
+* ``fig06_com_zmp.png`` (CoM and ZMP, reference vs achieved), ``fig10_follower.png``
+  (CoM / ZMP with the pulling force), ``fig11_wrists.png`` (wrist F/T per hand),
+  ``fig12_roles.png`` (role and interaction force), as in the paper.
+* ``summary.json`` (see :func:`summarize`).
+"""
+
+from __future__ import annotations
+
+import gzip
+import json
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt
+import numpy as np
+
+from cocarry.carry.fsm import CarryState
+from cocarry.run.runner import RunResult, Signals
+
+WALKING_STATES = [
+    list(CarryState).index(s)
+    for s in (CarryState.HOLD_WALK_DOUBLE, CarryState.HOLD_WALK_LEFT, CarryState.HOLD_WALK_RIGHT)
+]
+CARRY_STATES = [*WALKING_STATES, list(CarryState).index(CarryState.HOLD_STAND)]
+
+
+def _stats_ms(values: list[float]) -> dict[str, float]:
+    arr = np.asarray(values, dtype=float)
+    if arr.size == 0:
+        return {"median": float("nan"), "p99": float("nan")}
+    return {"median": float(np.median(arr)), "p99": float(np.percentile(arr, 99))}
+
+
+def summarize(result: RunResult) -> dict[str, object]:
+    """The run's summary: outcome, walking figures, forces and timings."""
+    s = result.signals
+    t = s.array("t")
+    state = s.array("state")
+    walking = np.isin(state, WALKING_STATES)
+    carrying = np.isin(state, CARRY_STATES)
+    base = s.array("base")
+    distance = (
+        float(np.sum(np.linalg.norm(np.diff(base[:, :2], axis=0), axis=1))) if len(t) > 1 else 0.0
+    )
+    com_err = s.array("com")[:, :2] - s.array("com_ref")[:, :2]
+    wrist_z = s.array("hand_left_world")[:, 2] + s.array("hand_right_world")[:, 2]
+    share = (
+        float(np.mean(-wrist_z[walking]) / result.object_weight_n)
+        if walking.any()
+        else float("nan")
+    )
+    h = s.array("h")
+    leader = s.array("leader")
+    moving_com = s.array("com_vel_ref")[:, :2]
+    sc = result.scenario
+    return {
+        "scenario": sc.name,
+        "robot": result.robot,
+        "role": str(sc.role.default),
+        "grasp": str(sc.grasp.type),
+        "taxonomy": sc.taxonomy.label(),
+        "refused": result.refused,
+        "completed": result.completed,
+        "fell": result.fell,
+        "object_dropped": result.object_dropped,
+        "sim_time_s": result.sim_time_s,
+        "wall_time_s": result.wall_time_s,
+        "real_time_factor": result.sim_time_s / result.wall_time_s
+        if result.wall_time_s > 0
+        else 0.0,
+        "fsm_states": result.fsm_states,
+        "distance_walked_m": distance,
+        "steps": result.steps,
+        "com_tracking_rms_m": float(np.sqrt(np.mean(np.sum(com_err**2, axis=1))))
+        if len(t)
+        else 0.0,
+        "zmp_in_support_fraction": float(np.mean(s.array("zmp_in_support"))) if len(t) else 0.0,
+        "load_share_robot": share,
+        "max_interaction_force_n": float(np.max(np.linalg.norm(h[carrying, :2], axis=1)))
+        if carrying.any()
+        else 0.0,
+        "mean_walking_speed_mps": float(np.mean(np.linalg.norm(moving_com[walking], axis=1)))
+        if walking.any()
+        else 0.0,
+        "leader_fraction": float(np.mean(leader[carrying])) if carrying.any() else 0.0,
+        "qp_failures": result.qp_failures,
+        "fallbacks": result.fallbacks,
+        "wbc_tick_ms": _stats_ms(result.wbc_tick_ms),
+        "wpg_solve_ms": _stats_ms(result.wpg_solve_ms),
+    }
+
+
+def write_log(signals: Signals, path: Path) -> None:
+    """Every signal as a gzip-compressed CSV (readable with ``pandas.read_csv``)."""
+    names = list(signals.columns)
+    data = np.column_stack([signals.columns[n] for n in names]) if names else np.zeros((0, 0))
+    with gzip.open(path, "wt") as f:
+        f.write(",".join(names) + "\n")
+        np.savetxt(f, data, delimiter=",", fmt="%.6g")
+
+
+def _phase_shading(ax: plt.Axes, t: np.ndarray, state: np.ndarray) -> None:
+    walking = np.isin(state, WALKING_STATES)
+    edges = np.flatnonzero(np.diff(np.r_[0, walking.astype(int), 0]))
+    for start, end in zip(edges[::2], edges[1::2], strict=True):
+        ax.axvspan(t[start], t[min(end, len(t) - 1)], color="0.92", lw=0)
+
+
+def plot_com_zmp(signals: Signals, path: Path, title: str) -> None:
+    """Fig. 6: CoM and ZMP, reference (WPG) and achieved, along x and y."""
+    t, state = signals.array("t"), signals.array("state")
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
+        _phase_shading(ax, t, state)
+        ax.plot(t, signals.array("com_ref")[:, i], "C0--", label="CoM reference")
+        ax.plot(t, signals.array("com")[:, i], "C0", label="CoM measured")
+        ax.plot(t, signals.array("zmp_ref")[:, i], "C3--", label="ZMP reference (model)")
+        ax.plot(t, signals.array("zmp")[:, i], "C3", lw=0.7, alpha=0.7, label="ZMP measured (CoP)")
+        ax.set_ylabel(f"{axis} [m]")
+        ax.grid(alpha=0.3)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[0].set_title(title + " (shaded: walking while holding)")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_follower(signals: Signals, path: Path, title: str) -> None:
+    """Fig. 10: forward CoM / ZMP and the pulling force at the CoM."""
+    t, state = signals.array("t"), signals.array("state")
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    _phase_shading(axes[0], t, state)
+    axes[0].plot(t, signals.array("com_ref")[:, 0], "C0--", label="CoM x reference")
+    axes[0].plot(t, signals.array("com")[:, 0], "C0", label="CoM x measured")
+    axes[0].plot(t, signals.array("zmp_ref")[:, 0], "C3--", label="ZMP x reference")
+    axes[0].plot(t, signals.array("zmp")[:, 0], "C3", lw=0.7, alpha=0.7, label="ZMP x measured")
+    axes[0].set_ylabel("x [m]")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(title)
+    _phase_shading(axes[1], t, state)
+    axes[1].plot(t, signals.array("h")[:, 0], "C2", label="f_x at the CoM (wrist sensors)")
+    axes[1].plot(
+        t, signals.array("human_force")[:, 0], "C1", lw=0.7, label="human force x (ground truth)"
+    )
+    axes[1].axhline(1.0, color="k", ls=":", lw=0.8, label="walking trigger 1 N")
+    axes[1].set_ylabel("force [N]")
+    axes[1].set_xlabel("time [s]")
+    axes[1].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_wrists(signals: Signals, path: Path, title: str) -> None:
+    """Fig. 11: low-pass filtered wrist forces in the sensor frames, one panel per hand."""
+    t = signals.array("t")
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for ax, side in zip(axes, ("left", "right"), strict=True):
+        w = signals.array(f"wrist_{side}")
+        for i, axis in enumerate("xyz"):
+            ax.plot(t, w[:, i], f"C{i}", label=f"f_{axis}")
+        ax.set_ylabel(f"{side} wrist [N]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=8, loc="upper right")
+    axes[0].set_title(title + ": filtered F/T readings, sensor frames")
+    axes[-1].set_xlabel("time [s]")
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def plot_roles(signals: Signals, path: Path, title: str) -> None:
+    """Fig. 12: the role, the CoM reference and the interaction force."""
+    t, state = signals.array("t"), signals.array("state")
+    fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
+    axes[0].plot(t, signals.array("leader"), "k", drawstyle="steps-post")
+    axes[0].set_yticks([0, 1], ["follower", "leader"])
+    axes[0].set_title(title + ": role switching")
+    _phase_shading(axes[1], t, state)
+    axes[1].plot(t, signals.array("com_ref")[:, 0], "C0--", label="CoM x reference")
+    axes[1].plot(t, signals.array("com")[:, 0], "C0", label="CoM x measured")
+    axes[1].set_ylabel("x [m]")
+    axes[1].legend(fontsize=8)
+    axes[2].plot(t, signals.array("h")[:, 0], "C2", label="f_x at the CoM")
+    axes[2].set_ylabel("force [N]")
+    axes[2].set_xlabel("time [s]")
+    axes[2].legend(fontsize=8)
+    for ax in axes:
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
+def write_report(result: RunResult, out: Path) -> dict[str, object]:
+    """Write every output file of a run into ``out`` and return the summary."""
+    out.mkdir(parents=True, exist_ok=True)
+    summary = summarize(result)
+    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2))
+    if result.signals.columns:
+        write_log(result.signals, out / "log.csv.gz")
+        title = f"{result.scenario.name} ({result.robot})"
+        plot_com_zmp(result.signals, out / "fig06_com_zmp.png", title)
+        plot_follower(result.signals, out / "fig10_follower.png", title)
+        plot_wrists(result.signals, out / "fig11_wrists.png", title)
+        plot_roles(result.signals, out / "fig12_roles.png", title)
+    return summary

@@ -1,0 +1,770 @@
+"""One closed-loop carrying run: the paper's Fig. 4 pipeline in MuJoCo.
+
+A control tick reads top to bottom (every 5 ms):
+
+1. read the robot's sensors (:class:`cocarry.interface.RobotSensors`);
+2. estimate: wrist wrenches filtered, compensated and moved to the CoM (the
+   ``h`` of eq. 3), measured CoM, measured ZMP from the foot contacts;
+3. walking pattern generator (Sec. IV): one MPC iteration with the measured
+   wrench, in the role the FSM asks for;
+4. carrying FSM (Sec. II-B, Fig. 2): one step with the sensed values; it
+   selects the whole-body problem (41-46);
+5. whole-body QP (Sec. V) on that problem, the CoM target shifted by the DCM
+   stabiliser (:mod:`cocarry.control.stabilizer`);
+6. joint set-points to the simulator; log.
+
+The robot moves only through its actuators and the object only through
+contacts and the grasp welds; the human partner is the environment. The only
+interventions on the world are the ones a person would make: the trestle the
+object starts on is taken away once the object is lifted.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import logging
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+import pinocchio as pin
+
+from cocarry.carry.fsm import CarryFsm, CarryState, FsmOutput, SensedState, WpgMode
+from cocarry.carry.scenario import Role, Scenario
+from cocarry.control.stabilizer import DcmStabilizer
+from cocarry.control.trajectory import PoseTrajectory
+from cocarry.errors import UnknownNameError
+from cocarry.estimation.wrist_ft import ExternalWrench, WristWrenchEstimator, shift_wrench
+from cocarry.interface import JointCommand, RobotSensors
+from cocarry.robot.description import SIDES, Side
+from cocarry.robot.model import RobotModel, load_robot
+from cocarry.sim.human import ForceRamp, HumanParams
+from cocarry.sim.human import PathSegment as HumanSegment
+from cocarry.sim.objects import ObjectSpec, get_object
+from cocarry.sim.render import VideoRecorder
+from cocarry.sim.world import HumanSetup, Support, World, WorldConfig
+from cocarry.wbc import states
+from cocarry.wbc.controller import (
+    MeasuredState,
+    WbcParams,
+    WbcResult,
+    WbcTargets,
+    WholeBodyController,
+)
+from cocarry.wbc.states import FrameServo, Phase, ServoMode, StateProblem
+from cocarry.wbc.tasks import PointReference, PoseReference
+from cocarry.wpg.generator import WalkingPatternGenerator, WalkingReference
+from cocarry.wpg.params import RobotParams, WalkingParams
+from cocarry.wpg.roles import LeaderPath, VelocitySegment
+from cocarry.wpg.timing import FootPose
+
+log = logging.getLogger(__name__)
+
+FALL_DROP_M = 0.25
+RISK_DIVERGENCE_DEG = 8.0
+"""Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
+CALIBRATION_S = 0.4
+
+
+@dataclass(frozen=True)
+class RunOptions:
+    """How to run a scenario.
+
+    Attributes:
+        robot: Robot registry name (default: the scenario's).
+        duration_s: Longest simulated time [s] (default: the scenario's own length).
+        short: Run the scenario's short (CI) version.
+        video: MP4 path, or None.
+        seed: Seed of the sensor noise [-].
+        wrist_noise_n: Standard deviation of the wrist force noise [N].
+        dcm_gain: DCM stabiliser gain [-].
+    """
+
+    robot: str | None = None
+    duration_s: float | None = None
+    short: bool = False
+    video: Path | None = None
+    seed: int = 0
+    wrist_noise_n: float = 0.2
+    dcm_gain: float = 1.0
+
+
+@dataclass
+class Signals:
+    """Every logged signal, one row per control tick (appended, then stacked)."""
+
+    columns: dict[str, list[float]] = field(default_factory=dict)
+
+    def add(self, **values: float | np.ndarray) -> None:
+        """Append one tick; array values become ``name_0``, ``name_1``... columns."""
+        for name, value in values.items():
+            arr = np.atleast_1d(np.asarray(value, dtype=float))
+            if arr.size == 1:
+                self.columns.setdefault(name, []).append(float(arr[0]))
+            else:
+                for i, x in enumerate(arr):
+                    self.columns.setdefault(f"{name}_{i}", []).append(float(x))
+
+    def array(self, name: str) -> np.ndarray:
+        """One column (or the stacked ``name_i`` columns) as an array."""
+        if name in self.columns:
+            return np.array(self.columns[name])
+        parts = []
+        i = 0
+        while f"{name}_{i}" in self.columns:
+            parts.append(self.columns[f"{name}_{i}"])
+            i += 1
+        if not parts:
+            raise UnknownNameError("signal", name, self.columns)
+        return np.array(parts).T
+
+
+@dataclass
+class RunResult:
+    """Everything a run produced (the report turns it into files)."""
+
+    scenario: Scenario
+    robot: str
+    signals: Signals
+    fsm_log: list[dict[str, object]]
+    fsm_states: list[str]
+    completed: bool
+    fell: bool
+    object_dropped: bool
+    sim_time_s: float
+    wall_time_s: float
+    steps: int
+    qp_failures: int
+    fallbacks: int
+    wbc_tick_ms: list[float]
+    wpg_solve_ms: list[float]
+    object_weight_n: float
+    refused: str | None = None
+
+
+def _robot_params(robot: RobotModel) -> RobotParams:
+    """The walking MPC's reduced model, from the robot description and reference posture."""
+    q = robot.q_reference
+    soles = {side: robot.frame_pose(q, f"{side}_sole").translation for side in SIDES}
+    distance = float(soles["left"][1] - soles["right"][1])
+    foot = robot.description.feet["left"]
+    return RobotParams(
+        mass_kg=robot.mass_kg,
+        com_height_m=float(robot.com(q)[2]),
+        sole_length_m=foot.length_m,
+        sole_width_m=foot.width_m,
+        feet_distance_m=distance,
+        feet_distance_min_m=min(distance, 0.9 * distance),
+        feet_distance_max_m=max(distance + 0.1, 1.5 * distance),
+    )
+
+
+def _leader_path(segments: tuple) -> LeaderPath:
+    """The scenario's leader path (headings in degrees) as the WPG's reference path."""
+    return LeaderPath(
+        tuple(
+            VelocitySegment(s.speed_mps, np.radians(s.heading_deg), s.duration_s) for s in segments
+        )
+    )
+
+
+SUPPORT_HALF_WIDTH_M = 0.12
+
+
+def _object_bottom_m(obj: ObjectSpec, within_m: float | None = None) -> float:
+    """Lowest point of a level object below its frame origin [m]; with ``within_m``, only
+    of the parts above the square of that half-width around the origin (what a pedestal
+    under the object's centre touches)."""
+    lows = []
+    for part in obj.parts:
+        vertical = part.shape == "box" or part.axis == "z"
+        if within_m is not None and any(abs(part.xyz_m[i]) > within_m for i in (0, 1)):
+            continue
+        half = part.size_m[2] / 2 if vertical else part.size_m[0]
+        lows.append(part.xyz_m[2] - half)
+    return float(min(lows)) if lows else 0.0
+
+
+class CarryRun:
+    """Builds the world and the controllers of a scenario and runs the closed loop."""
+
+    def __init__(self, scenario: Scenario, options: RunOptions | None = None) -> None:
+        self.options = options or RunOptions()
+        self.scenario = scenario
+        self.robot_name = self.options.robot or scenario.robot
+        self.robot = load_robot(self.robot_name)
+        sc = scenario
+        self.object = get_object(sc.object.kind, sc.object.mass_kg)
+        T_obj = sc.object.T_world_object()
+        self.T_world_object_plan = T_obj
+        top = T_obj.translation[2] + _object_bottom_m(self.object, SUPPORT_HALF_WIDTH_M)
+        width = 2 * SUPPORT_HALF_WIDTH_M
+        support = Support(
+            (width, width, top), (float(T_obj.translation[0]), float(T_obj.translation[1]), top / 2)
+        )
+        human = HumanSetup(
+            params=HumanParams(
+                admittance_mass_kg=sc.human.admittance_mass_kg,
+                admittance_damping_n_s_per_m=sc.human.admittance_damping_n_s_per_m,
+                weight_share=sc.human.weight_share,
+                start_delay_s=1e9,  # the intention starts with the carry
+            ),
+            path=tuple(
+                HumanSegment(
+                    abs(s.speed_mps),
+                    np.radians(s.heading_deg) + (np.pi if s.speed_mps < 0 else 0.0),
+                    s.duration_s,
+                )
+                for s in sc.human.path
+            ),
+            force_profile=tuple(
+                ForceRamp(f.force_n, np.radians(f.heading_deg), f.duration_s)
+                for f in sc.human.force_profile
+            ),
+        )
+        self.config = WorldConfig(robot=self.robot_name)
+        self.world = World(self.config, self.object, T_obj, human, supports=(support,))
+        self.dt = self.config.control_period_s
+        self.estimator = WristWrenchEstimator(self.robot, self.dt)
+        self.wbc = WholeBodyController(self.robot, WbcParams(dt_s=self.dt))
+        self.wbc.reset(self.robot.q_reference)
+        rp = _robot_params(self.robot)
+        self.stabilizer = DcmStabilizer(rp.com_height_m, gain=self.options.dcm_gain)
+        q = self.robot.q_reference
+        feet: dict[Side, FootPose] = {}
+        for side in SIDES:
+            T = self.robot.frame_pose(q, f"{side}_sole")
+            feet[side] = FootPose(float(T.translation[0]), float(T.translation[1]), 0.0)
+        self.wpg = WalkingPatternGenerator(
+            dataclasses.replace(WalkingParams(), robot=rp), feet=feet
+        )
+        self.fsm = CarryFsm(scenario)
+        self.frames = scenario.grasp.frames
+        self._rng = np.random.default_rng(self.options.seed)
+        self._data = self.robot.model.createData()
+        self._grasp_links = {p.name: p.link for p in self.world.grasp_points()}
+        self._calibration: list[RobotSensors] = []
+        self._carry_started = False
+        self._role: Role | None = None
+        self._com_at_carry = np.zeros(3)
+        self._object_z0 = float(T_obj.translation[2])
+        self._trajectories: dict[str, list[PoseTrajectory]] = {}
+        self._latched: dict[str, float] = {}
+        self._held_object: pin.SE3 | None = None
+
+    # ----------------------------------------------------------------- run
+    def run(self, progress: Callable[[float, float], None] | None = None) -> RunResult:
+        """Run until the FSM is done, the robot fell, or the time is up."""
+        sc = self.scenario
+        duration = self.options.duration_s or self._natural_duration()
+        recorder = VideoRecorder(self.world, self.options.video) if self.options.video else None
+        signals = Signals()
+        wbc_ms: list[float] = []
+        wpg_ms: list[float] = []
+        qp_failures = fallbacks = 0
+        fell = False
+        base_z0 = float(self.world.read().q[2])
+        out: FsmOutput | None = None
+        start = time.perf_counter()
+        ticks = round(duration / self.dt)
+        for tick in range(ticks):
+            sensors = self._noisy(self.world.read())
+            wrench = self._estimate(sensors)
+            h = wrench.at_com if wrench is not None else np.zeros(6)
+            ref = self._walking_step(h, out)
+            wpg_ms.append(ref.qp.solve_ms)
+            qp_failures += int(not ref.qp.ok)
+            sensed = self._sensed(sensors, wrench, ref, out)
+            out = self.fsm.step(sensed)
+            self._world_events(out)
+            t0 = time.perf_counter()
+            result = self._whole_body(sensors, wrench, ref, out)
+            wbc_ms.append((time.perf_counter() - t0) * 1e3)
+            fallbacks += int(result.fallback)
+            qp_failures += int(result.fallback)
+            self.world.send(JointCommand(q_set_rad=result.joint_setpoints))
+            self.world.step()
+            if recorder is not None:
+                recorder.capture()
+            self._log(signals, sensors, wrench, ref, out, result)
+            floor = self.world.robot_floor_contacts()
+            if base_z0 - sensors.q[2] > FALL_DROP_M or floor:
+                fell = True
+                log.warning(
+                    "t=%.2f s: the robot fell (base drop %.2f m, on the floor: %s)",
+                    sensors.time_s,
+                    base_z0 - sensors.q[2],
+                    floor,
+                )
+                break
+            if progress is not None and tick % 40 == 0:
+                progress(sensors.time_s, duration)
+            if self.fsm.done:
+                break
+        wall = time.perf_counter() - start
+        if recorder is not None:
+            recorder.close()
+        dropped = self._object_dropped()
+        return RunResult(
+            scenario=sc,
+            robot=self.robot_name,
+            signals=signals,
+            fsm_log=self.fsm.log_records(),
+            fsm_states=[str(s) for s in self.fsm.visited],
+            completed=self.fsm.done,
+            fell=fell,
+            object_dropped=dropped,
+            sim_time_s=self.world.time_s,
+            wall_time_s=wall,
+            steps=int(np.sum(signals.array("touchdown"))) if signals.columns else 0,
+            qp_failures=qp_failures,
+            fallbacks=fallbacks,
+            wbc_tick_ms=wbc_ms,
+            wpg_solve_ms=wpg_ms,
+            object_weight_n=self.object.weight_n,
+        )
+
+    def _natural_duration(self) -> float:
+        """Time for grasping, the carry and placing, with margins [s]."""
+        sc = self.scenario
+        t = sc.timeouts
+        human = sum(s.duration_s for s in sc.human.path) + sum(
+            f.duration_s for f in sc.human.force_profile
+        )
+        leader = sum(s.duration_s for s in sc.leader_path)
+        carry = max(sc.durations.carry_s, human, leader)
+        return float(
+            sc.durations.settle_s
+            + t.pregrasp_s
+            + t.squeeze_s
+            + t.lift_s
+            + carry
+            + t.place_s
+            + t.release_s
+            + 4.0
+        )
+
+    # ------------------------------------------------------------ sensing
+    def _noisy(self, sensors: RobotSensors) -> RobotSensors:
+        sigma = self.options.wrist_noise_n
+        if sigma <= 0:
+            return sensors
+        wrists = {
+            side: dataclasses.replace(
+                r,
+                force_n=r.force_n + self._rng.normal(0.0, sigma, 3),
+                torque_nm=r.torque_nm + self._rng.normal(0.0, 0.1 * sigma, 3),
+            )
+            for side, r in sensors.wrists.items()
+        }
+        return dataclasses.replace(sensors, wrists=wrists)
+
+    def _estimate(self, sensors: RobotSensors) -> ExternalWrench | None:
+        """Calibrate the hands during the first standing period, then process every tick."""
+        if self.estimator.loads is None:
+            if sensors.time_s > 0.5 * CALIBRATION_S:
+                self._calibration.append(sensors)
+            self.estimator.filtered(sensors)
+            if sensors.time_s >= CALIBRATION_S:
+                self.estimator.calibrate(self._calibration)
+            return None
+        return self.estimator.update(sensors)
+
+    def _sensed(
+        self,
+        sensors: RobotSensors,
+        wrench: ExternalWrench | None,
+        ref: WalkingReference,
+        out: FsmOutput | None,
+    ) -> SensedState:
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, sensors.q)
+        distances = {}
+        targets = self._grasp_targets(out)
+        for frame in self.frames:
+            p = data.oMf[self.robot.frame_id(frame)].translation
+            distances[frame] = (
+                float(np.linalg.norm(p - targets[frame].translation)) if targets else np.inf
+            )
+        h = wrench.at_com if wrench is not None else np.zeros(6)
+        contact = self._grasp_contacts(out)
+        divergence = _angle_deg(sensors.q, self.wbc.q_cmd)
+        return SensedState(
+            time_s=sensors.time_s,
+            contact_force_n=contact,
+            target_distance_m=distances,
+            wrist_force_n={side: _xyz(wrench.hands_world[side]) for side in SIDES}
+            if wrench is not None
+            else {},
+            interaction_force_n=(float(h[0]), float(h[1])) if self._carry_started else (0.0, 0.0),
+            support=_phase(ref.support),
+            walking=ref.walking,
+            object_height_m=self._robot_end_height(),
+            wbc_ok=True,
+            fall_risk=divergence > RISK_DIVERGENCE_DEG,
+        )
+
+    def _grasp_contacts(self, out: FsmOutput | None) -> dict[str, float]:
+        """Contact force per grasp frame [N]. While squeezing, a frame that touches the object
+        with the squeeze force closes its grip at once (its hold is made), as a gripper
+        closing on contact would; its force is then latched at the largest value felt."""
+        forces = {
+            f: self.world.contact_force_with_object(self._grasp_links[f]) for f in self.frames
+        }
+        squeezing = out is not None and out.state == CarryState.SQUEEZE
+        need = self.scenario.grasp.squeeze_force_n
+        for frame, force in forces.items():
+            if squeezing and force >= need and frame not in self._latched:
+                self.world.grasp(frame, require_contact=False)
+                self._latched[frame] = force
+            if frame in self._latched:
+                self._latched[frame] = max(self._latched[frame], force)
+                forces[frame] = self._latched[frame]
+        return forces
+
+    def _grasp_targets(self, out: FsmOutput | None) -> dict[str, pin.SE3]:
+        which = out.grasp_targets if out is not None else None
+        if which is None:
+            which = "pregrasp"
+        return self.scenario.grasp_targets(which)
+
+    # ------------------------------------------------------------ walking
+    def _walking_step(self, h: np.ndarray, out: FsmOutput | None) -> WalkingReference:
+        """One MPC iteration; before the carry the robot stands (no horizontal force felt)."""
+        if out is not None and out.wpg.carry_time_s is not None and not self._carry_started:
+            self._start_carry()
+        if out is not None and self._carry_started:
+            self._update_role(out)
+        walking_allowed = out is not None and (
+            out.wpg.mode == WpgMode.WALKING or out.state == CarryState.HOLD_STAND
+        )
+        h_used = h.copy()
+        if not (self._carry_started and walking_allowed):
+            h_used[:2] = 0.0
+        return self.wpg.update(h_used)
+
+    def _start_carry(self) -> None:
+        self._carry_started = True
+        self._com_at_carry = self.wpg.state[0].copy()
+        self.wpg.set_equilibrium(self.wpg.state[0].copy())
+        if self.world.human is not None:
+            self.world.human.start(self.world.time_s)
+        log.info("t=%.2f s: carry starts", self.world.time_s)
+
+    def _update_role(self, out: FsmOutput) -> None:
+        role = out.wpg.role
+        if role == self._role:
+            return
+        self._role = role
+        if role == Role.FOLLOWER:
+            self.wpg.set_role("follower")
+        else:
+            path = _leader_path(self.scenario.leader_path)
+            weight = out.wpg.leader_weight if role == Role.BLEND else None
+            self.wpg.set_role(str(role), leader_weight=weight, path=path)
+
+    # --------------------------------------------------------- whole body
+    def _problem(self, out: FsmOutput, ref: WalkingReference) -> StateProblem:
+        frames = self.frames
+        name = out.wbc_problem
+        phase = _phase(ref.support)
+        walking = states.double_support() if phase == "double" else states.single_support(phase)
+        if name in ("pregrasp", "squeeze", "release"):
+            return states.grasp(frames, name)
+        holding = out.holding
+        if not holding:
+            return walking
+        if len(frames) >= 2:
+            if name in ("hold_lift", "hold_place") or (name == "safe" and phase == "double"):
+                return states.hold_lift_place(frames)
+            return states.hold_walk(frames, phase)
+        # one grasp frame: no hold pair; the frame itself carries the object target
+        servo = FrameServo(frames[0], "set_point", "grasp")
+        com: ServoMode = "set_point" if name in ("hold_lift", "hold_place") else "tracking"
+        return dataclasses.replace(
+            walking, name=f"{name}:one-hand", com=com, frames=(*walking.frames, servo)
+        )
+
+    def _whole_body(
+        self,
+        sensors: RobotSensors,
+        wrench: ExternalWrench | None,
+        ref: WalkingReference,
+        out: FsmOutput,
+    ) -> WbcResult:
+        problem = self._problem(out, ref)
+        pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)
+        c_meas, v_meas = self._data.com[0].copy(), self._data.vcom[0].copy()
+        c_target = self.stabilizer.target(ref.p_world_com, ref.v_world_com, c_meas, v_meas)
+        swing = None
+        if ref.swing is not None:
+            s = ref.swing
+            swing = PoseReference(
+                pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, s.yaw_rad), np.asarray(s.p_world_foot)),
+                np.r_[s.v_world_foot, 0.0, 0.0, s.yaw_rate_radps],
+                np.r_[s.a_world_foot, 0.0, 0.0, 0.0],
+            )
+        t = sensors.time_s
+        frames: dict[str, PoseReference] = {}
+        if out.grasp_targets is not None:
+            for f, T in self.scenario.grasp_targets(out.grasp_targets).items():
+                frames[f] = self._smooth(f, T, t, self._commanded_pose(f), rise_first=True)
+        obj_target = None
+        if out.holding:
+            walk_shift = np.zeros(3)
+            if self._carry_started:
+                walk_shift[:2] = ref.p_world_com[:2] - self._com_at_carry[:2]
+            held = self._object_at_hold()
+            lifted = self._lifted(held, out.object_lift_m)
+            obj_target = _shifted(self._smooth("object", lifted, t, held), walk_shift)
+            if len(self.frames) == 1:
+                frame = self.frames[0]
+                start = held * self._object_in_grasp().inverse()
+                T_frame = self._lifted(held, out.object_lift_m) * self._object_in_grasp().inverse()
+                frames = {frame: _shifted(self._smooth(frame, T_frame, t, start), walk_shift)}
+        wrenches = {}
+        if wrench is not None:
+            wrenches = _net_hand_wrenches(wrench)
+        targets = WbcTargets(
+            com=PointReference(c_target, ref.v_world_com, ref.a_world_com),
+            swing_foot=swing,
+            frames=frames,
+            object=obj_target,
+            object_in_grasp=self._object_in_grasp() if out.holding else None,
+            wrenches=wrenches,
+        )
+        return self.wbc.step(problem, targets, MeasuredState(sensors.q, sensors.v))
+
+    def _commanded_pose(self, frame: str) -> pin.SE3:
+        """World pose of a frame in the controller's own (integrated) configuration."""
+        return self.robot.frame_pose(self.wbc.q_cmd, frame)
+
+    def _smooth(
+        self, key: str, T_goal: pin.SE3, t_s: float, T_from: pin.SE3, rise_first: bool = False
+    ) -> PoseReference:
+        """Reach a set-point along minimum-jerk paths; a new goal starts a new path from
+        where the previous one is now (or from ``T_from``). With ``rise_first`` a frame
+        below its goal first rises to the goal's height, then moves across (hands come
+        over an object, not through it)."""
+        legs = self._trajectories.get(key)
+        if legs is None or not legs[-1].T_end.isApprox(T_goal, 1e-6):
+            start = _sample_legs(legs, t_s)[0] if legs is not None else T_from
+            if rise_first and start.translation[2] < T_goal.translation[2] - 0.02:
+                via = pin.SE3(T_goal.rotation, np.r_[start.translation[:2], T_goal.translation[2]])
+                first = PoseTrajectory.between(start, via, t_s)
+                legs = [first, PoseTrajectory.between(via, T_goal, t_s + first.duration_s)]
+            else:
+                legs = [PoseTrajectory.between(start, T_goal, t_s)]
+            self._trajectories[key] = legs
+        pose, velocity, acceleration = _sample_legs(legs, t_s)
+        return PoseReference(pose, velocity, acceleration)
+
+    def _robot_end_in_object(self) -> np.ndarray:
+        """Where the robot holds the object: the mean of its squeeze points, object frame [m]."""
+        points = [pose.position_m for pose in self.scenario.grasp.squeeze.values()]
+        return np.mean(np.array(points, dtype=float), axis=0)
+
+    def _lifted(self, T_world_object: pin.SE3, lift_m: float) -> pin.SE3:
+        """The object with the robot's end raised by ``lift_m`` [m], pivoting about the
+        partner's grip (the partner holds its end: raising the whole object would fight it)."""
+        if lift_m == 0.0:
+            return T_world_object
+        p_human = T_world_object.act(self.object.handle("human"))
+        p_robot = T_world_object.act(self._robot_end_in_object())
+        arm = p_robot - p_human
+        length = float(np.linalg.norm(arm[:2]))
+        if length < 0.05:
+            lifted = T_world_object.copy()
+            lifted.translation = lifted.translation + np.array([0.0, 0.0, lift_m])
+            return lifted
+        axis = np.cross(np.array([0.0, 0.0, 1.0]), np.append(arm[:2] / length, 0.0))
+        angle = float(np.arcsin(np.clip(lift_m / length, -1.0, 1.0)))
+        R = pin.exp3(-angle * axis)
+        rotation = pin.SE3(R, p_human - R @ p_human)
+        return rotation * T_world_object
+
+    def _robot_end_height(self) -> float:
+        """Height of the robot's end of the object above its start [m] (the lift the FSM checks)."""
+        T_now = self.world.object_pose()
+        p = self._robot_end_in_object()
+        return float(T_now.act(p)[2] - self.T_world_object_plan.act(p)[2])
+
+    def _object_at_hold(self) -> pin.SE3:
+        """The object frame as the controller models it from the moment the hold starts:
+        the planned grasp offset applied to where the first grasp frame then is."""
+        if self._held_object is None:
+            self._held_object = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
+        return self._held_object
+
+    def _object_in_grasp(self) -> pin.SE3:
+        """The planned object frame in the first grasp frame (the controller's grasp model)."""
+        T_frame = self.scenario.grasp_targets("squeeze")[self.frames[0]]
+        return T_frame.actInv(self.T_world_object_plan)
+
+    # ----------------------------------------------------------- the world
+    def _world_events(self, out: FsmOutput) -> None:
+        """Holds made when the FSM enters a holding state, released when it releases."""
+        for entry in out.entries:
+            if entry.kind != "transition":
+                continue
+            if entry.target == CarryState.HOLD_LIFT:
+                for frame in self.frames:
+                    self.world.grasp(frame, require_contact=False)
+                self.world.remove_supports()
+            if entry.target == CarryState.RELEASE or (
+                entry.target == CarryState.SAFE and entry.source == CarryState.SQUEEZE
+            ):
+                for frame in self.frames:
+                    self.world.release(frame)
+                self._latched.clear()
+                self._held_object = None
+
+    def _object_dropped(self) -> bool:
+        """The object touches the floor while the robot is meant to hold it, or fell off."""
+        z = float(self.world.object_pose().translation[2])
+        return z + _object_bottom_m(self.object) < 0.05 and not self.fsm.done
+
+    # ----------------------------------------------------------------- log
+    def _log(
+        self,
+        signals: Signals,
+        sensors: RobotSensors,
+        wrench: ExternalWrench | None,
+        ref: WalkingReference,
+        out: FsmOutput,
+        result: WbcResult,
+    ) -> None:
+        model, data = self.robot.model, self._data
+        pin.centerOfMass(model, data, sensors.q, sensors.v)
+        fz = {side: sensors.feet[side].force_world_n[2] for side in SIDES}
+        total = sum(fz.values())
+        if total > 1.0:
+            cop = sum(fz[s] * np.nan_to_num(sensors.feet[s].cop_world_m[:2]) for s in SIDES) / total
+        else:
+            cop = np.full(2, np.nan)
+        human = self.world.human
+        state_index = list(CarryState).index(out.state)
+        signals.add(
+            t=sensors.time_s,
+            state=state_index,
+            support={"double": 0, "left": 1, "right": 2}[ref.support],
+            walking=float(ref.walking),
+            touchdown=float(ref.touchdown is not None),
+            com_ref=ref.p_world_com,
+            com_vel_ref=ref.v_world_com,
+            com=data.com[0],
+            zmp_ref=ref.p_world_zmp,
+            zmp=cop,
+            zmp_in_support=float(self._cop_in_support(sensors, cop)),
+            h=wrench.at_com if wrench is not None else np.zeros(6),
+            wrist_left=_reading(wrench, "left"),
+            wrist_right=_reading(wrench, "right"),
+            hand_left_world=wrench.hands_world["left"] if wrench is not None else np.zeros(6),
+            hand_right_world=wrench.hands_world["right"] if wrench is not None else np.zeros(6),
+            human_force=human.force_on_object_n if human is not None else np.zeros(3),
+            human_body=human.p_world_body_m if human is not None else np.zeros(2),
+            object=self.world.object_pose().translation,
+            base=sensors.q[:3],
+            tilt_deg=_tilt_deg(sensors.q),
+            fallback=float(result.fallback),
+            wpg_ok=float(ref.qp.ok),
+            leader=float(ref.role != "follower"),
+            foot_fz_left=fz["left"],
+            foot_fz_right=fz["right"],
+        )
+
+    def _cop_in_support(self, sensors: RobotSensors, cop: np.ndarray) -> bool:
+        """Whether the measured CoP lies in the convex hull of the loaded soles."""
+        if not np.all(np.isfinite(cop)):
+            return False
+        model, data = self.robot.model, self._data
+        pin.framesForwardKinematics(model, data, sensors.q)
+        corners = []
+        for side in SIDES:
+            if sensors.feet[side].force_world_n[2] < 5.0:
+                continue
+            foot = self.robot.description.feet[side]
+            T = data.oMf[self.robot.frame_id(f"{side}_sole")]
+            for sx in (-0.5, 0.5):
+                for sy in (-0.5, 0.5):
+                    corners.append(
+                        T.act(np.array([sx * foot.length_m, sy * foot.width_m, 0.0]))[:2]
+                    )
+        return _in_convex_hull(np.array(corners), cop, tolerance_m=1e-3) if corners else False
+
+
+def _xyz(vector: np.ndarray) -> tuple[float, float, float]:
+    return (float(vector[0]), float(vector[1]), float(vector[2]))
+
+
+def _phase(support: str) -> Phase:
+    """The walking generator's support name as a whole-body phase."""
+    if support == "left":
+        return "left"
+    if support == "right":
+        return "right"
+    return "double"
+
+
+def _net_hand_wrenches(wrench: ExternalWrench) -> dict[str, np.ndarray]:
+    """The measured hand wrenches for the whole-body dynamics, internal forces removed.
+
+    When both hands hold one rigid object, part of what they measure is the squeeze
+    between them (equal and opposite). Compensating it in the torques would make
+    each arm push back against the other and the squeeze grow (a positive feedback
+    through the closed chain). Only the net wrench, which moves the robot, is kept:
+    shared equally by the hands, about the midpoint of the sensors (their total
+    force and moment equal the measured net wrench).
+    """
+    points = np.array([wrench.p_world_sensor_m[s] for s in SIDES])
+    mid = points.mean(axis=0)
+    net = np.zeros(6)
+    for s in SIDES:
+        net += shift_wrench(wrench.hands_world[s], wrench.p_world_sensor_m[s], mid)
+    n = len(SIDES)
+    return {f"{s}_wrist_ft": np.concatenate([net[:3] / n, net[3:] / n]) for s in SIDES}
+
+
+def _sample_legs(legs: list[PoseTrajectory], t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
+    """Sample a chain of trajectories: the first one not finished at ``t_s`` (or the last)."""
+    for leg in legs:
+        if not leg.done(t_s):
+            return leg.sample(t_s)
+    return legs[-1].sample(t_s)
+
+
+def _shifted(ref: PoseReference, shift_m: np.ndarray) -> PoseReference:
+    """A pose reference translated by ``shift_m`` [m] (world)."""
+    T = ref.T_world_target.copy()
+    T.translation = T.translation + shift_m
+    return PoseReference(T, ref.velocity, ref.acceleration)
+
+
+def _reading(wrench: ExternalWrench | None, side: str) -> np.ndarray:
+    if wrench is None:
+        return np.zeros(6)
+    r = wrench.filtered[side]  # type: ignore[index]
+    return np.concatenate([r.force_n, r.torque_nm])
+
+
+def _tilt_deg(q: np.ndarray) -> float:
+    R = pin.Quaternion(q[3:7]).toRotationMatrix()
+    return float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
+
+
+def _angle_deg(q_a: np.ndarray, q_b: np.ndarray) -> float:
+    """Angle between the base orientations of two configurations [deg]."""
+    R_a = pin.Quaternion(q_a[3:7]).toRotationMatrix()
+    R_b = pin.Quaternion(q_b[3:7]).toRotationMatrix()
+    return float(np.degrees(np.linalg.norm(pin.log3(R_a.T @ R_b))))
+
+
+def _in_convex_hull(points: np.ndarray, p: np.ndarray, tolerance_m: float) -> bool:
+    """Whether ``p`` (2,) lies inside the convex hull of ``points`` (n, 2), within a tolerance."""
+    from scipy.spatial import ConvexHull
+
+    hull = ConvexHull(points)
+    # each facet: normal . x + offset <= 0 inside
+    return bool(np.all(hull.equations[:, :2] @ p + hull.equations[:, 2] <= tolerance_m))
