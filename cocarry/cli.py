@@ -8,7 +8,11 @@ CLI stays cheap and subcommands stay independent.
 from __future__ import annotations
 
 import importlib
+import os
 import sys
+
+# Small dense matrices: multi-threaded BLAS is slower, about 5x on a loaded 2-core machine.
+os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 # subcommand -> (module, one-line help)
 _COMMANDS: dict[str, tuple[str, str]] = {

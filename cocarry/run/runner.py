@@ -253,6 +253,11 @@ class CarryRun:
         self._trajectories: dict[str, list[PoseTrajectory]] = {}
         self._latched: dict[str, float] = {}
         self._held_object: pin.SE3 | None = None
+        timing = self.wpg.params.timing
+        self._pull_ticks = round((timing.single_support_s + timing.transition_s) / self.dt)
+        self._pull_window: list[np.ndarray] = []
+        self._pull_sum = np.zeros(2)
+        self._pull_mean = np.zeros(2)
 
     # ----------------------------------------------------------------- run
     def run(self, progress: Callable[[float, float], None] | None = None) -> RunResult:
@@ -272,7 +277,8 @@ class CarryRun:
         for tick in range(ticks):
             sensors = self._noisy(self.world.read())
             wrench = self._estimate(sensors)
-            h = wrench.at_com if wrench is not None else np.zeros(6)
+            h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
+            h[:2] = self._pull_average(h[:2])
             ref = self._walking_step(h, out)
             wpg_ms.append(ref.qp.solve_ms)
             qp_failures += int(not ref.qp.ok)
@@ -388,7 +394,7 @@ class CarryRun:
             distances[frame] = (
                 float(np.linalg.norm(p - targets[frame].translation)) if targets else np.inf
             )
-        h = wrench.at_com if wrench is not None else np.zeros(6)
+        h = self._pull_mean
         contact = self._grasp_contacts(out)
         divergence = _angle_deg(sensors.q, self.wbc.q_cmd)
         return SensedState(
@@ -405,6 +411,21 @@ class CarryRun:
             wbc_ok=True,
             fall_risk=divergence > RISK_DIVERGENCE_DEG,
         )
+
+    def _pull_average(self, f_xy: np.ndarray) -> np.ndarray:
+        """The partner's horizontal pull averaged over one step period [N].
+
+        The robot's own sway makes the measured force oscillate at the stepping
+        rate (about +-1.5 N while walking in place with a stretcher); decisions on a
+        1 N threshold need that component gone. A moving average over exactly one
+        step cycle removes it with half a step of lag.
+        """
+        self._pull_window.append(np.asarray(f_xy, dtype=float))
+        self._pull_sum += self._pull_window[-1]
+        if len(self._pull_window) > self._pull_ticks:
+            self._pull_sum -= self._pull_window.pop(0)
+        self._pull_mean = self._pull_sum / len(self._pull_window)
+        return self._pull_mean
 
     def _grasp_contacts(self, out: FsmOutput | None) -> dict[str, float]:
         """Contact force per grasp frame [N]. While squeezing, a frame that touches the object
