@@ -386,8 +386,16 @@ def _leader_path_done(fsm: CarryFsm, s: SensedState) -> bool:
     return t is not None and t >= total
 
 
+RESTART_AFTER_STOP_S = 1.0
+"""Shortest stand between a stop and the next start of a carrying walk [s]."""
+
+
 def _start_walking(fsm: CarryFsm, s: SensedState) -> str | None:
     if fsm.pending("place"):
+        return None
+    if s.walking or (fsm.stops > 0 and s.time_s - fsm.state_entry_s < RESTART_AFTER_STOP_S):
+        # the walking generator is still finishing its stop, or has only just stood:
+        # restarting at once made a follower chatter around the trigger and fall
         return None
     if _leads(fsm):
         if _leader_path_left(fsm, s):
@@ -575,6 +583,7 @@ class CarryFsm:
         self._role_override: Role | None = None
         self._role = scenario.role.default
         self._held_when_safe = False
+        self.stops = 0
 
     # ---------------------------------------------------------------- inputs
     def request(self, event: str) -> None:
@@ -647,6 +656,8 @@ class CarryFsm:
             self._held_when_safe = STATE_SPECS[source].holding
         if source == CarryState.HOLD_LIFT and target == CarryState.HOLD_STAND:
             self.carry_start_s = t
+        if source == CarryState.HOLD_WALK_DOUBLE and target == CarryState.HOLD_STAND:
+            self.stops += 1
         if target == CarryState.WALK_DOUBLE and source == CarryState.START:
             self.approach_start_s = t
         self.state = target

@@ -35,7 +35,7 @@ Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
                 reach_tolerance_m? 0.01
     [grasp.pregrasp.FRAME], [grasp.squeeze.FRAME]   position_m [x,y,z], rpy_deg? [0,0,0]
     [role]      default (leader|follower|blend), leader_weight? 0.5, follower_trigger_force_n? 1,
-                follower_stop_force_n? 0.5, follower_stop_delay_s? 0.5, leader_max_force_n? 30
+                follower_stop_force_n? 1.0, follower_stop_delay_s? 0.5, leader_max_force_n? 30
     [[role.switch]]    time_s, role
     [human]     position_m [x,y], heading_deg, weight_share? 0.5, admittance_mass_kg? 5,
                 admittance_damping_n_s_per_m? 60
@@ -794,7 +794,7 @@ def _role(t: _Table) -> RoleSpec:
         leader_weight=t.number("leader_weight", 0.5, minimum=0.0, maximum=1.0),
         switches=tuple(switches),
         follower_trigger_force_n=t.number("follower_trigger_force_n", 1.0, positive=True),
-        follower_stop_force_n=t.number("follower_stop_force_n", 0.5, positive=True),
+        follower_stop_force_n=t.number("follower_stop_force_n", 1.0, positive=True),
         follower_stop_delay_s=t.number("follower_stop_delay_s", 0.5, minimum=0.0),
         leader_max_force_n=t.number("leader_max_force_n", 30.0, positive=True),
     )

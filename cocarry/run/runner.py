@@ -16,7 +16,8 @@ A control tick reads top to bottom (every 5 ms):
 The robot moves only through its actuators and the object only through
 contacts and the grasp welds; the human partner is the environment. The only
 interventions on the world are the ones a person would make: the trestle the
-object starts on is taken away once the object is lifted.
+object starts on is taken away once the object is lifted, and brought back
+under it where the carriers stop to put it down.
 """
 
 from __future__ import annotations
@@ -253,11 +254,13 @@ class CarryRun:
         self._trajectories: dict[str, list[PoseTrajectory]] = {}
         self._latched: dict[str, float] = {}
         self._held_object: pin.SE3 | None = None
+        self._placed_object: pin.SE3 | None = None
         timing = self.wpg.params.timing
-        self._pull_ticks = round((timing.single_support_s + timing.transition_s) / self.dt)
+        self._pull_ticks = round(2 * (timing.single_support_s + timing.transition_s) / self.dt)
         self._pull_window: list[np.ndarray] = []
         self._pull_sum = np.zeros(2)
         self._pull_mean = np.zeros(2)
+        self._pull_tare = np.zeros(2)
 
     # ----------------------------------------------------------------- run
     def run(self, progress: Callable[[float, float], None] | None = None) -> RunResult:
@@ -278,7 +281,7 @@ class CarryRun:
             sensors = self._noisy(self.world.read())
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
-            h[:2] = self._pull_average(h[:2])
+            h[:2] = self._pull_average(h[:2] - self._pull_tare)
             ref = self._walking_step(h, out)
             wpg_ms.append(ref.qp.solve_ms)
             qp_failures += int(not ref.qp.ok)
@@ -413,12 +416,12 @@ class CarryRun:
         )
 
     def _pull_average(self, f_xy: np.ndarray) -> np.ndarray:
-        """The partner's horizontal pull averaged over one step period [N].
+        """The partner's horizontal pull averaged over one gait cycle (two steps) [N].
 
         The robot's own sway makes the measured force oscillate at the stepping
-        rate (about +-1.5 N while walking in place with a stretcher); decisions on a
-        1 N threshold need that component gone. A moving average over exactly one
-        step cycle removes it with half a step of lag.
+        rate, forward at each step and sideways at every second one (about +-1.5 N
+        with a stretcher); decisions on a 1 N threshold need that component gone. A
+        moving average over exactly one gait cycle removes it, with one step of lag.
         """
         self._pull_window.append(np.asarray(f_xy, dtype=float))
         self._pull_sum += self._pull_window[-1]
@@ -449,7 +452,17 @@ class CarryRun:
         which = out.grasp_targets if out is not None else None
         if which is None:
             which = "pregrasp"
-        return self.scenario.grasp_targets(which)
+        return self._targets_on_object(which)
+
+    def _targets_on_object(self, which: str) -> dict[str, pin.SE3]:
+        """World poses of the grasp frames for ``which`` (pregrasp, squeeze) on the object
+        where the controller believes it is: as planned until it is held, then where the
+        robot put it down (the release opens the hands around the placed object)."""
+        T_object = self._placed_object or self.T_world_object_plan
+        poses = {"pregrasp": self.scenario.grasp.pregrasp, "squeeze": self.scenario.grasp.squeeze}[
+            which
+        ]
+        return {frame: T_object * poses[frame].se3() for frame in self.frames}
 
     # ------------------------------------------------------------ walking
     def _walking_step(self, h: np.ndarray, out: FsmOutput | None) -> WalkingReference:
@@ -458,16 +471,24 @@ class CarryRun:
             self._start_carry()
         if out is not None and self._carry_started:
             self._update_role(out)
-        walking_allowed = out is not None and (
-            out.wpg.mode == WpgMode.WALKING or out.state == CarryState.HOLD_STAND
-        )
+        # the FSM decides when to walk (a pull above the trigger in hold_stand); while
+        # it stands, the generator must not start stepping on its own
+        walking_allowed = out is not None and out.wpg.mode == WpgMode.WALKING
         h_used = h.copy()
         if not (self._carry_started and walking_allowed):
             h_used[:2] = 0.0
         return self.wpg.update(h_used)
 
     def _start_carry(self) -> None:
+        """The carry starts: the partner's intention starts, the pull estimate is tared
+        (the hand model's calibration leaves a bias of about 1 N once the arms have moved
+        the hands into their holding orientation; the partner is still at this moment)."""
         self._carry_started = True
+        self._pull_tare = self._pull_tare + self._pull_mean
+        self._pull_window.clear()
+        self._pull_sum = np.zeros(2)
+        self._pull_mean = np.zeros(2)
+        self._pull_tare = np.zeros(2)
         self._com_at_carry = self.wpg.state[0].copy()
         self.wpg.set_equilibrium(self.wpg.state[0].copy())
         if self.world.human is not None:
@@ -530,7 +551,7 @@ class CarryRun:
         t = sensors.time_s
         frames: dict[str, PoseReference] = {}
         if out.grasp_targets is not None:
-            for f, T in self.scenario.grasp_targets(out.grasp_targets).items():
+            for f, T in self._targets_on_object(out.grasp_targets).items():
                 frames[f] = self._smooth(f, T, t, self._commanded_pose(f), rise_first=True)
         obj_target = None
         if out.holding:
@@ -634,6 +655,10 @@ class CarryRun:
                 for frame in self.frames:
                     self.world.grasp(frame, require_contact=False)
                 self.world.remove_supports()
+            if entry.target == CarryState.HOLD_PLACE:
+                self.world.bring_supports(self.world.object_pose().translation[:2])
+            if entry.target == CarryState.RELEASE:
+                self._placed_object = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
             if entry.target == CarryState.RELEASE or (
                 entry.target == CarryState.SAFE and entry.source == CarryState.SQUEEZE
             ):
@@ -680,6 +705,7 @@ class CarryRun:
             zmp=cop,
             zmp_in_support=float(self._cop_in_support(sensors, cop)),
             h=wrench.at_com if wrench is not None else np.zeros(6),
+            pull=self._pull_mean,
             wrist_left=_reading(wrench, "left"),
             wrist_right=_reading(wrench, "right"),
             hand_left_world=wrench.hands_world["left"] if wrench is not None else np.zeros(6),

@@ -354,6 +354,18 @@ class World:
         return int(sid)
 
     # ------------------------------------------------------------- queries
+    def bring_supports(self, p_world_xy_m: np.ndarray) -> None:
+        """Put the supports back, centred under ``p_world_xy_m`` [m] (the trestle brought
+        back where the carriers stopped, to put the object down on)."""
+        if not self._support_geoms:
+            return
+        centre = np.mean([self.model.geom_pos[g][:2] for g in self._support_geoms], axis=0)
+        for g in self._support_geoms:
+            self.model.geom_pos[g][:2] += np.asarray(p_world_xy_m) - centre
+            self.model.geom_contype[g] = rs.FLOOR_BIT
+            self.model.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
+            self.model.geom_rgba[g, 3] = 1.0
+
     def remove_supports(self) -> None:
         """Take the supports away (a helper removes the trestles once the object is lifted):
         they stop colliding and turn transparent."""
