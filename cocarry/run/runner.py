@@ -55,7 +55,7 @@ from cocarry.wbc.controller import (
     WholeBodyController,
 )
 from cocarry.wbc.states import FrameServo, Phase, ServoMode, StateProblem
-from cocarry.wbc.tasks import PointReference, PoseReference
+from cocarry.wbc.tasks import PointReference, PoseReference, TaskGains
 from cocarry.wpg.generator import WalkingPatternGenerator, WalkingReference
 from cocarry.wpg.params import RobotParams, WalkingParams
 from cocarry.wpg.roles import LeaderPath, VelocitySegment
@@ -67,6 +67,9 @@ FALL_DROP_M = 0.25
 RISK_DIVERGENCE_DEG = 8.0
 """Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
 CALIBRATION_S = 0.4
+POSTURE_WEIGHT = 0.3
+"""Posture-task weight of the carrying runs [-]: at the controller's default (0.1) the
+integrated posture drifts into a crouch over a carry; at 1.0 the grasp tasks lose."""
 
 
 @dataclass(frozen=True)
@@ -89,7 +92,7 @@ class RunOptions:
     video: Path | None = None
     seed: int = 0
     wrist_noise_n: float = 0.2
-    dcm_gain: float = 1.0
+    dcm_gain: float = 1.5
 
 
 @dataclass
@@ -229,7 +232,10 @@ class CarryRun:
         self.world = World(self.config, self.object, T_obj, human, supports=(support,))
         self.dt = self.config.control_period_s
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
-        self.wbc = WholeBodyController(self.robot, WbcParams(dt_s=self.dt))
+        self.wbc = WholeBodyController(
+            self.robot,
+            WbcParams(dt_s=self.dt, posture=TaskGains(stiffness=10.0, weight=POSTURE_WEIGHT)),
+        )
         self.wbc.reset(self.robot.q_reference)
         rp = _robot_params(self.robot)
         self.stabilizer = DcmStabilizer(rp.com_height_m, gain=self.options.dcm_gain)
