@@ -1,0 +1,67 @@
+"""Closed-loop carrying runs (issue 4): short versions of the shipped scenarios in MuJoCo.
+
+Each test runs a whole scenario (grasp, lift, carry, place, release) and asserts
+on its summary: physics and outcomes, not "it ran".
+"""
+
+import numpy as np
+import pytest
+
+from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
+from cocarry.carry.fsm import CarryState
+from cocarry.carry.scenario import load_scenario
+from cocarry.run.report import summarize
+from cocarry.run.runner import CarryRun, RunOptions, RunResult
+
+
+@pytest.fixture(scope="module")
+def stretcher() -> tuple[RunResult, dict]:
+    result = CarryRun(load_scenario("stretcher", short=True), RunOptions()).run()
+    return result, summarize(result)
+
+
+def test_stretcher_follower_completes_without_falling(stretcher: tuple[RunResult, dict]) -> None:
+    _, summary = stretcher
+    assert summary["completed"] is True
+    assert summary["fell"] is False
+    assert summary["object_dropped"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    assert summary["fsm_states"][:5] == ["start", "pregrasp", "squeeze", "hold_lift", "hold_stand"]
+    assert summary["fsm_states"][-3:] == ["hold_place", "release", "done"]
+    assert summary["steps"] >= 4
+
+
+def test_stretcher_follower_walks_only_when_pulled(stretcher: tuple[RunResult, dict]) -> None:
+    result, _ = stretcher
+    starts = [
+        e
+        for e in result.fsm_log
+        if e["target"] == str(CarryState.HOLD_WALK_DOUBLE)
+        and e["source"] == str(CarryState.HOLD_STAND)
+    ]
+    assert starts and all("partner pulls" in str(e["cause"]) for e in starts)
+    s = result.signals
+    pull = np.linalg.norm(s.array("pull"), axis=1)
+    state = s.array("state")
+    first_walk = int(np.argmax(state == list(CarryState).index(CarryState.HOLD_WALK_DOUBLE)))
+    # the paper's trigger: walking starts once the pull exceeds 1 N
+    assert pull[first_walk - 1] > 1.0 or pull[first_walk] > 1.0
+    # and the robot stood, not stepping, before the carry started
+    assert not np.any(s.array("walking")[: first_walk - 10])
+
+
+def test_stretcher_load_is_shared_and_follows_the_human(stretcher: tuple[RunResult, dict]) -> None:
+    result, summary = stretcher
+    # the paper measured about half of the weight on the robot (Sec. VI-B)
+    assert 0.3 <= summary["load_share_robot"] <= 0.7
+    # the robot ended up where the human led it: forward, as far as the object moved
+    s = result.signals
+    carried = s.array("object")[-1, 0] - s.array("object")[0, 0]
+    assert carried > 0.1
+    assert summary["distance_walked_m"] > 0.5 * carried
+
+
+def test_side_carry_is_refused_before_the_run() -> None:
+    with pytest.raises(InfeasibleGraspError) as err:
+        require_feasible(load_scenario("side-carry"))
+    assert "side-carry" in str(err.value)
