@@ -54,9 +54,8 @@ def summarize(result: RunResult) -> dict[str, object]:
     walking = np.isin(state, WALKING_STATES)
     carrying = np.isin(state, CARRY_STATES)
     base = s.array("base")
-    distance = (
-        float(np.sum(np.linalg.norm(np.diff(base[:, :2], axis=0), axis=1))) if len(t) > 1 else 0.0
-    )
+    # net horizontal displacement of the base (the sway of each step does not count)
+    distance = float(np.linalg.norm(base[-1, :2] - base[0, :2])) if len(t) > 1 else 0.0
     com_err = s.array("com")[:, :2] - s.array("com_ref")[:, :2]
     wrist_z = s.array("hand_left_world")[:, 2] + s.array("hand_right_world")[:, 2]
     share = (
