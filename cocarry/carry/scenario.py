@@ -107,7 +107,7 @@ OBJECT_KINDS: Mapping[str, ObjectKind] = MappingProxyType(
             ObjectKind("box", 15.0 / GRAVITY_MPS2, "carton box, 15 N as in the paper"),
             ObjectKind("stretcher", 13.0 / GRAVITY_MPS2, "stretcher, 13 N as in the paper"),
             ObjectKind("bucket", 8.0 / GRAVITY_MPS2, "bucket, 8 N as in the paper"),
-            ObjectKind("table", 8.0, "light table carried by its short edges"),
+            ObjectKind("table", 2.5, "light table carried by its short edges"),
             ObjectKind("pipe", 2.0, "long pipe"),
         )
     }

@@ -198,7 +198,8 @@ def bucket() -> ObjectSpec:
 
 
 def table() -> ObjectSpec:
-    """A light table (8 kg) carried by its short edges."""
+    """A light table carried by its short edges (2.5 kg: with half of 4 kg, Talos's arms
+    stretched forward saturate its 17.9 N m elbows)."""
     length, width, top, leg = 1.20, 0.70, 0.03, 0.55
     legs = tuple(
         Part(
@@ -209,7 +210,7 @@ def table() -> ObjectSpec:
     )
     return ObjectSpec(
         name="table",
-        mass_kg=8.0,
+        mass_kg=2.5,
         parts=(Part("box", (length, width, top)), *legs),
         handles={
             "robot_left": (-length / 2, 0.20, 0.0),

@@ -9,6 +9,8 @@ MuJoCo elements of a world spec:
 * self-collisions on, except the SRDF ``disable_collisions`` pairs;
 * wrist force/torque sensors: a site on the link beyond each sensor, at the
   sensor frame, with MuJoCo ``force`` and ``torque`` sensors on it;
+* each hand (the links beyond its sensor) touches the world through one sphere
+  on its grasp frame (:data:`HAND_CONTACT_RADIUS_M`), its meshes kept as visuals;
 * one position actuator per joint (``tau = kp (ctrl - q) - kv qdot``, force
   limited to the URDF effort), or, as an option, torque actuators.
 
@@ -42,6 +44,11 @@ ActuatorMode = Literal["position", "torque"]
 ACTUATOR_MODES = ("position", "torque")
 FREE_JOINT = "robot_root"
 TINY_INERTIA_KG_M2 = 1e-6
+HAND_CONTACT_RADIUS_M = 0.03
+"""Radius of the sphere that stands for a hand in contacts, centred on its grasp frame [m].
+The convex hulls of a gripper's meshes are solid blobs much larger than the hand's
+grip (about 9 cm around the Talos grasp frame): a squeeze would touch an object long
+before the grasp frame reaches it."""
 
 
 @dataclass(frozen=True)
@@ -98,6 +105,14 @@ def _placement_in_link(robot: RobotModel, frame_name: str, link: str) -> pin.SE3
             "a wrist F/T sensor frame must be rigidly attached to the link beyond it"
         )
     return link_frame.placement.actInv(frame.placement)
+
+
+def _subtree_names(body: mujoco.MjsBody) -> set[str]:
+    """Names of a spec body and of every body below it."""
+    names = {str(body.name)}
+    for child in body.bodies:
+        names |= _subtree_names(child)
+    return names
 
 
 def _srdf_pairs(robot: RobotModel) -> list[tuple[str, str]]:
@@ -178,6 +193,18 @@ def robot_spec(
         grasp_link, grasp_placement = joint_link(robot, f"{side}_grasp")
         grasp_site = spec.body(grasp_link).add_site(name=f"{side}_grasp")
         _set_pose(grasp_site, grasp_placement)
+        hand_links = _subtree_names(body)
+        for geom in spec.geoms:
+            if geom.parent.name in hand_links:
+                geom.contype = 0
+                geom.conaffinity = 0
+        # the sphere lives on the link beyond the sensor, so its contact forces load the sensor
+        palm = body.add_geom(name=f"{side}_hand", type=mujoco.mjtGeom.mjGEOM_SPHERE)
+        palm.size = np.array([HAND_CONTACT_RADIUS_M, 0.0, 0.0])
+        _set_pose(palm, _placement_in_link(robot, f"{side}_grasp", link))
+        palm.rgba = np.array([0.9, 0.5, 0.1, 0.5])
+        palm.mass = 0.0
+        palm.density = 0.0
         elements["ft_sites"][side] = site.name
         elements["fts_f"][side] = force.name
         elements["fts_t"][side] = torque.name
