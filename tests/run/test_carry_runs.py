@@ -65,3 +65,45 @@ def test_side_carry_is_refused_before_the_run() -> None:
     with pytest.raises(InfeasibleGraspError) as err:
         require_feasible(load_scenario("side-carry"))
     assert "side-carry" in str(err.value)
+
+
+def _run(name: str) -> tuple[RunResult, dict]:
+    result = CarryRun(load_scenario(name, short=True), RunOptions()).run()
+    return result, summarize(result)
+
+
+def test_table_follower_completes() -> None:
+    _, summary = _run("table")
+    assert summary["completed"] is True and summary["fell"] is False
+    assert summary["object_dropped"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    assert 0.3 <= summary["load_share_robot"] <= 0.7
+    assert summary["qp_failures"] == 0
+
+
+def test_role_switch_mid_walk_then_leads_backwards() -> None:
+    result, summary = _run("role-switch")
+    assert summary["completed"] is True and summary["fell"] is False
+    switch = next(e for e in result.fsm_log if e["kind"] == "role" and e["target"] == "leader")
+    s = result.signals
+    t, state = s.array("t"), s.array("state")
+    k = int(np.searchsorted(t, float(switch["time_s"])))
+    walking = [
+        list(CarryState).index(c)
+        for c in (
+            CarryState.HOLD_WALK_DOUBLE,
+            CarryState.HOLD_WALK_LEFT,
+            CarryState.HOLD_WALK_RIGHT,
+        )
+    ]
+    assert state[k] in walking  # the switch happens mid-walk
+    com_ref = s.array("com_ref")[:, :2]
+    jumps = np.linalg.norm(np.diff(com_ref, axis=0), axis=1)
+    # continuous CoM reference: no step larger than a 0.2 m/s motion covers in one tick
+    assert np.max(jumps[k - 40 : k + 40]) < 0.2 * 0.005
+    # after the switch the robot leads backwards (the short path: 0.02 m/s for 3 s)
+    x_switch = com_ref[k, 0]
+    x_min_after = float(np.min(com_ref[k:, 0]))
+    forward_peak = float(np.max(com_ref[k:, 0]))
+    assert x_min_after < forward_peak - 0.03
+    assert x_switch - 0.15 < x_min_after
