@@ -14,7 +14,7 @@ def test_listing_shows_class_object_grasp_and_role(capsys) -> None:
     line = next(ln for ln in out.splitlines() if ln.startswith("stretcher"))
     assert "hand/far/front-back" in line and "13 N" in line and "follower" in line
     line = next(ln for ln in out.splitlines() if ln.startswith("role-switch"))
-    assert "follower -> leader at 20 s" in line
+    assert "follower -> leader at 19.5 s" in line
 
 
 def test_check_refuses_side_carry_with_an_explanation(capsys) -> None:

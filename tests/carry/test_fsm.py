@@ -314,8 +314,10 @@ def test_role_switch_is_logged_and_the_robot_then_leads() -> None:
     assert (role_entry.source, role_entry.target) == ("follower", "leader")
     switch_carry = fsm.carry_time(role_entry.time_s)
     assert switch_carry == pytest.approx(scenario.role.switches[0].time_s, abs=2 * DT)
-    lead = [e for e in fsm.log if "leading (leader)" in e.cause and e.target == "hold_walk_double"]
-    assert lead and lead[0].time_s >= role_entry.time_s
+    # the switch comes mid-walk: the robot walks on as the leader and stops when its
+    # own reference path is done
+    stops = [e for e in fsm.log if e.target == "hold_stand" and e.time_s > role_entry.time_s]
+    assert stops and "leading (leader)" in stops[0].cause
     roles = [o.wpg.role for o in outputs if o.wpg.carry_time_s is not None]
     assert roles[0] == Role.FOLLOWER and roles[-1] == Role.LEADER
 
