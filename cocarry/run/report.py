@@ -120,36 +120,50 @@ def _phase_shading(ax: plt.Axes, t: np.ndarray, state: np.ndarray) -> None:
         ax.axvspan(t[start], t[min(end, len(t) - 1)], color="0.92", lw=0)
 
 
-def plot_com_zmp(signals: Signals, path: Path, title: str) -> None:
-    """Fig. 6: CoM and ZMP, reference (WPG) and achieved, along x and y."""
-    t, state = signals.array("t"), signals.array("state")
-    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    for i, (ax, axis) in enumerate(zip(axes, "xy", strict=True)):
-        _phase_shading(ax, t, state)
-        ax.plot(t, signals.array("com_ref")[:, i], "C0--", label="CoM reference")
-        ax.plot(t, signals.array("com")[:, i], "C0", label="CoM measured")
-        ax.plot(t, signals.array("zmp_ref")[:, i], "C3--", label="ZMP reference (model)")
-        ax.plot(t, signals.array("zmp")[:, i], "C3", lw=0.7, alpha=0.7, label="ZMP measured (CoP)")
-        ax.set_ylabel(f"{axis} [m]")
+def _com_zmp_axis(ax: plt.Axes, signals: Signals, i: int, zmp: bool = True) -> None:
+    """CoM (and ZMP) along world axis ``i``: WPG reference dashed, measured solid."""
+    name = "xy"[i]
+    _phase_shading(ax, signals.array("t"), signals.array("state"))
+    t = signals.array("t")
+    ax.plot(t, signals.array("com_ref")[:, i], "C0--", label=f"CoM {name} reference")
+    ax.plot(t, signals.array("com")[:, i], "C0", label=f"CoM {name} measured")
+    if zmp:
+        ax.plot(t, signals.array("zmp_ref")[:, i], "C3--", label=f"ZMP {name} reference (model)")
+        ax.plot(
+            t,
+            signals.array("zmp")[:, i],
+            "C3",
+            lw=0.7,
+            alpha=0.7,
+            label=f"ZMP {name} measured (CoP)",
+        )
+    ax.set_ylabel(f"{name} [m]")
+
+
+def _finish(fig: plt.Figure, axes: np.ndarray, path: Path) -> None:
+    for ax in axes:
         ax.grid(alpha=0.3)
-    axes[0].legend(loc="best", fontsize=8)
-    axes[0].set_title(title + " (shaded: walking while holding)")
     axes[-1].set_xlabel("time [s]")
     fig.tight_layout()
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
 
+def plot_com_zmp(signals: Signals, path: Path, title: str) -> None:
+    """Fig. 6: CoM and ZMP, reference (WPG) and achieved, along x and y."""
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for i, ax in enumerate(axes):
+        _com_zmp_axis(ax, signals, i)
+    axes[0].legend(loc="best", fontsize=8)
+    axes[0].set_title(title + " (shaded: walking while holding)")
+    _finish(fig, axes, path)
+
+
 def plot_follower(signals: Signals, path: Path, title: str) -> None:
     """Fig. 10: forward CoM / ZMP and the pulling force at the CoM."""
     t, state = signals.array("t"), signals.array("state")
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
-    _phase_shading(axes[0], t, state)
-    axes[0].plot(t, signals.array("com_ref")[:, 0], "C0--", label="CoM x reference")
-    axes[0].plot(t, signals.array("com")[:, 0], "C0", label="CoM x measured")
-    axes[0].plot(t, signals.array("zmp_ref")[:, 0], "C3--", label="ZMP x reference")
-    axes[0].plot(t, signals.array("zmp")[:, 0], "C3", lw=0.7, alpha=0.7, label="ZMP x measured")
-    axes[0].set_ylabel("x [m]")
+    _com_zmp_axis(axes[0], signals, 0)
     axes[0].legend(fontsize=8)
     axes[0].set_title(title)
     _phase_shading(axes[1], t, state)
@@ -159,13 +173,8 @@ def plot_follower(signals: Signals, path: Path, title: str) -> None:
     )
     axes[1].axhline(1.0, color="k", ls=":", lw=0.8, label="walking trigger 1 N")
     axes[1].set_ylabel("force [N]")
-    axes[1].set_xlabel("time [s]")
     axes[1].legend(fontsize=8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, axes, path)
 
 
 def plot_wrists(signals: Signals, path: Path, title: str) -> None:
@@ -177,36 +186,24 @@ def plot_wrists(signals: Signals, path: Path, title: str) -> None:
         for i, axis in enumerate("xyz"):
             ax.plot(t, w[:, i], f"C{i}", label=f"f_{axis}")
         ax.set_ylabel(f"{side} wrist [N]")
-        ax.grid(alpha=0.3)
         ax.legend(fontsize=8, loc="upper right")
     axes[0].set_title(title + ": filtered F/T readings, sensor frames")
-    axes[-1].set_xlabel("time [s]")
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, axes, path)
 
 
 def plot_roles(signals: Signals, path: Path, title: str) -> None:
     """Fig. 12: the role, the CoM reference and the interaction force."""
-    t, state = signals.array("t"), signals.array("state")
+    t = signals.array("t")
     fig, axes = plt.subplots(3, 1, figsize=(9, 7), sharex=True)
     axes[0].plot(t, signals.array("leader"), "k", drawstyle="steps-post")
     axes[0].set_yticks([0, 1], ["follower", "leader"])
     axes[0].set_title(title + ": role switching")
-    _phase_shading(axes[1], t, state)
-    axes[1].plot(t, signals.array("com_ref")[:, 0], "C0--", label="CoM x reference")
-    axes[1].plot(t, signals.array("com")[:, 0], "C0", label="CoM x measured")
-    axes[1].set_ylabel("x [m]")
+    _com_zmp_axis(axes[1], signals, 0, zmp=False)
     axes[1].legend(fontsize=8)
     axes[2].plot(t, signals.array("h")[:, 0], "C2", label="f_x at the CoM")
     axes[2].set_ylabel("force [N]")
-    axes[2].set_xlabel("time [s]")
     axes[2].legend(fontsize=8)
-    for ax in axes:
-        ax.grid(alpha=0.3)
-    fig.tight_layout()
-    fig.savefig(path, dpi=110)
-    plt.close(fig)
+    _finish(fig, axes, path)
 
 
 def write_report(result: RunResult, out: Path) -> dict[str, object]:
