@@ -230,8 +230,8 @@ def solve_qp(problem: QpProblem, fast: FastPath | None = None) -> QpSolution:
     if fast is not None:
         try:
             sol = fast.solve(problem)
-        except Exception:
-            log.exception("fast whole-body QP path raised; plain path")
+        except Exception as exc:  # e.g. a singular elimination: the plain path decides
+            log.debug("fast whole-body QP path raised %r; plain path", exc)
             sol = None
         if sol is not None and sol.ok:
             return sol

@@ -107,3 +107,12 @@ def test_role_switch_mid_walk_then_leads_backwards() -> None:
     forward_peak = float(np.max(com_ref[k:, 0]))
     assert x_min_after < forward_peak - 0.03
     assert x_switch - 0.15 < x_min_after
+
+
+def test_sustained_pushes_and_pulls_are_balanced() -> None:
+    result, summary = _run("sustained-force")
+    assert summary["completed"] is True and summary["fell"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    # the partner pulled and pushed up to 40 N, and the wrist sensors saw it at the CoM
+    h_x = result.signals.array("h")[:, 0]
+    assert np.max(h_x) > 35.0 and np.min(h_x) < -35.0
