@@ -87,9 +87,9 @@ def test_role_switch_leads_two_decimetres_backwards_in_ten_seconds() -> None:
     assert dx == pytest.approx(-0.2) and moving_time == pytest.approx(10.0)
 
 
-def test_sustained_force_ramps_both_ways_to_150_newtons() -> None:
+def test_sustained_force_ramps_both_ways_to_40_newtons() -> None:
     forces = [seg.force_n for seg in load_scenario("sustained-force").human.force_profile]
-    assert max(forces) == pytest.approx(150.0) and min(forces) == pytest.approx(-150.0)
+    assert max(forces) == pytest.approx(40.0) and min(forces) == pytest.approx(-40.0)
     assert forces[-1] == 0.0
 
 
@@ -257,10 +257,10 @@ def test_sample_force_ramps_between_segments() -> None:
     from cocarry.carry.scenario import sample_force
 
     profile = load_scenario("sustained-force").human.force_profile
-    assert sample_force(profile, 0.5)[0] == pytest.approx(12.5)  # half of the 0 -> 25 N ramp
-    assert sample_force(profile, 2.0)[0] == pytest.approx(25.0)  # held
-    assert sample_force(profile, 3.5)[0] == pytest.approx(37.5)  # half of 25 -> 50 N
+    assert sample_force(profile, 0.5)[0] == pytest.approx(5.0)  # half of the 0 -> 10 N ramp
+    assert sample_force(profile, 2.0)[0] == pytest.approx(10.0)  # held
+    assert sample_force(profile, 3.5)[0] == pytest.approx(15.0)  # half of 10 -> 20 N
     total = sum(seg.duration_s for seg in profile)
     assert sample_force(profile, total + 1.0) == (0.0, 0.0)
     peak = max(abs(sample_force(profile, 0.01 * k)[0]) for k in range(int(total * 100)))
-    assert peak == pytest.approx(150.0, abs=1.0)
+    assert peak == pytest.approx(40.0, abs=1.0)
