@@ -566,12 +566,18 @@ class CarryRun:
                 walk_shift[:2] = ref.p_world_com[:2] - self._com_at_carry[:2]
             held = self._object_at_hold()
             lifted = self._lifted(held, out.object_lift_m)
-            obj_target = _shifted(self._smooth("object", lifted, t, held), walk_shift)
+            # where the object is now in the controller's model, without the walk's shift
+            now = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
+            now.translation = now.translation - walk_shift
+            obj_target = _shifted(self._smooth("object", lifted, t, now), walk_shift)
             if len(self.frames) == 1:
                 frame = self.frames[0]
-                start = held * self._object_in_grasp().inverse()
-                T_frame = self._lifted(held, out.object_lift_m) * self._object_in_grasp().inverse()
-                frames = {frame: _shifted(self._smooth(frame, T_frame, t, start), walk_shift)}
+                in_grasp = self._object_in_grasp().inverse()
+                frames = {
+                    frame: _shifted(
+                        self._smooth(frame, lifted * in_grasp, t, now * in_grasp), walk_shift
+                    )
+                }
         wrenches = {}
         if wrench is not None:
             wrenches = _net_hand_wrenches(wrench)
@@ -592,13 +598,19 @@ class CarryRun:
     def _smooth(
         self, key: str, T_goal: pin.SE3, t_s: float, T_from: pin.SE3, rise_first: bool = False
     ) -> PoseReference:
-        """Reach a set-point along minimum-jerk paths; a new goal starts a new path from
-        where the previous one is now (or from ``T_from``). With ``rise_first`` a frame
-        below its goal first rises to the goal's height, then moves across (hands come
-        over an object, not through it)."""
+        """Reach a set-point along minimum-jerk paths.
+
+        A new goal starts a new path from where the previous one is now, or from
+        ``T_from`` once the previous one is over. With ``rise_first`` a frame below its
+        goal first rises to the goal's height, then moves across (hands come over an
+        object, not through it)."""
         legs = self._trajectories.get(key)
         if legs is None or not legs[-1].T_end.isApprox(T_goal, 1e-6):
-            start = _sample_legs(legs, t_s)[0] if legs is not None else T_from
+            # from where the previous path is now if it is still under way; from the
+            # frame's present commanded pose otherwise (a path that ended long ago, before
+            # a walk, is stale)
+            ongoing = legs is not None and not legs[-1].done(t_s)
+            start = _sample_legs(legs, t_s)[0] if ongoing and legs is not None else T_from
             if rise_first and start.translation[2] < T_goal.translation[2] - 0.02:
                 via = pin.SE3(T_goal.rotation, np.r_[start.translation[:2], T_goal.translation[2]])
                 first = PoseTrajectory.between(start, via, t_s)

@@ -75,9 +75,9 @@ class FakeWorld:
         )
 
     def _advance(self, out: FsmOutput) -> None:
-        if out.grasp_targets != self.target:  # new targets: frames start 5 cm away
+        if out.grasp_targets != self.target:  # new targets: frames start 10 cm away
             self.target = out.grasp_targets
-            self.distance = dict.fromkeys(self.distance, 0.05)
+            self.distance = dict.fromkeys(self.distance, 0.10)
         if out.grasp_targets is not None:
             for f in self.distance:
                 self.distance[f] = max(0.0, self.distance[f] - self.reach_speed * DT)
