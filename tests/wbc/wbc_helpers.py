@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 
+from cocarry.control.trajectory import min_jerk
 from cocarry.robot import RobotModel
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
@@ -72,11 +73,4 @@ class ContactSim:
         return self.data.oMf[self.robot.frame_id(frame)].translation.copy()
 
 
-def quintic(s: float) -> tuple[float, float, float]:
-    """Minimum-jerk profile on [0, 1]: value, first and second derivative in s."""
-    s = min(max(s, 0.0), 1.0)
-    return (
-        10 * s**3 - 15 * s**4 + 6 * s**5,
-        30 * s**2 - 60 * s**3 + 30 * s**4,
-        60 * s - 180 * s**2 + 120 * s**3,
-    )
+quintic = min_jerk  # minimum-jerk profile on [0, 1]: value and two derivatives in s
