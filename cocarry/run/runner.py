@@ -256,7 +256,6 @@ class CarryRun:
         self._carry_started = False
         self._role: Role | None = None
         self._com_at_carry = np.zeros(3)
-        self._object_z0 = float(T_obj.translation[2])
         self._trajectories: dict[str, list[PoseTrajectory]] = {}
         self._latched: dict[str, float] = {}
         self._held_object: pin.SE3 | None = None
