@@ -334,12 +334,9 @@ class World:
             for side in SIDES
         }
         self._foot_geom = {side: m.geom(self.elements.foot_geoms[side]).id for side in SIDES}
-        self._foot_body = {side: m.geom_bodyid[self._foot_geom[side]] for side in SIDES}
         self._object_body = m.body(OBJECT_BODY).id if self.object_spec is not None else -1
         self._weld_ids = {name: m.equality(eq).id for name, eq in self._weld_names.items()}
-        self._robot_bodies = set(range(1, m.nbody)) - {self._object_body}
-        if self.object_spec is not None:
-            self._robot_bodies -= {b for b in range(m.nbody) if m.body_mocapid[b] >= 0}
+        self._robot_bodies = self._subtree(m.body(self.elements.base_body).id)
         self._support_geoms = [
             g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("support")
         ]
