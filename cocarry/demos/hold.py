@@ -15,13 +15,12 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import numpy as np
-import pinocchio as pin
 
 from cocarry.control.posture import PostureHoldController
 from cocarry.errors import CocarryError, InvalidValueError
 from cocarry.estimation.wrist_ft import HandLoad, WristWrenchEstimator
 from cocarry.robot.description import SIDES, Side
-from cocarry.robot.model import RobotModel, load_robot
+from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
 from cocarry.sim.human import HumanParams, PathSegment
 from cocarry.sim.objects import get_object
 from cocarry.sim.render import VideoRecorder
@@ -49,12 +48,6 @@ class HoldSummary:
     max_tilt_deg: float
     base_drift_m: float
     real_time_factor: float
-
-
-def tilt_deg(q: np.ndarray) -> float:
-    """Angle between the base z axis and the vertical [deg]."""
-    R = pin.Quaternion(q[3:7]).toRotationMatrix()
-    return float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
 
 
 def calibrate_hands(
@@ -121,7 +114,7 @@ def run_hold(
         world.step()
         if recorder is not None:
             recorder.capture()
-        tilts.append(tilt_deg(sensors.q))
+        tilts.append(base_tilt_deg(sensors.q))
         drift = max(drift, float(np.linalg.norm(sensors.q[:2] - base0[:2])))
         if i >= ticks - last:
             wrist_z.append(-sum(wrench.hands_world[s][2] for s in SIDES))

@@ -115,6 +115,12 @@ class RobotModel:
         return q
 
 
+def base_tilt_deg(q: np.ndarray) -> float:
+    """Angle between the floating base's z axis and the vertical at configuration ``q`` [deg]."""
+    R_world_base = pin.Quaternion(q[3:7]).toRotationMatrix()
+    return float(np.degrees(np.arccos(np.clip(R_world_base[2, 2], -1.0, 1.0))))
+
+
 @functools.cache
 def load_robot(name: str) -> RobotModel:
     """The :class:`RobotModel` of a registered robot (built once per process).

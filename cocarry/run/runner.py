@@ -40,7 +40,7 @@ from cocarry.errors import UnknownNameError
 from cocarry.estimation.wrist_ft import ExternalWrench, WristWrenchEstimator, shift_wrench
 from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
-from cocarry.robot.model import RobotModel, load_robot
+from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
 from cocarry.sim.human import ForceRamp, HumanParams
 from cocarry.sim.human import PathSegment as HumanSegment
 from cocarry.sim.objects import ObjectSpec, get_object
@@ -731,7 +731,7 @@ class CarryRun:
             human_body=human.p_world_body_m if human is not None else np.zeros(2),
             object=self.world.object_pose().translation,
             base=sensors.q[:3],
-            tilt_deg=_tilt_deg(sensors.q),
+            tilt_deg=base_tilt_deg(sensors.q),
             fallback=float(result.fallback),
             wpg_ok=float(ref.qp.ok),
             leader=float(ref.role != "follower"),
@@ -811,11 +811,6 @@ def _reading(wrench: ExternalWrench | None, side: str) -> np.ndarray:
         return np.zeros(6)
     r = wrench.filtered[side]  # type: ignore[index]
     return np.concatenate([r.force_n, r.torque_nm])
-
-
-def _tilt_deg(q: np.ndarray) -> float:
-    R = pin.Quaternion(q[3:7]).toRotationMatrix()
-    return float(np.degrees(np.arccos(np.clip(R[2, 2], -1.0, 1.0))))
 
 
 def _angle_deg(q_a: np.ndarray, q_b: np.ndarray) -> float:

@@ -4,8 +4,8 @@ import numpy as np
 import pytest
 
 from cocarry.control.posture import PostureHoldController
-from cocarry.demos.hold import tilt_deg
 from cocarry.robot import SIDES, load_robot, robot_names
+from cocarry.robot.model import base_tilt_deg
 from cocarry.sim.world import World, WorldConfig
 
 
@@ -20,7 +20,7 @@ def test_stands_ten_seconds(name: str) -> None:
         world.send(controller.command())
         world.step()
         q = world.read().q
-        max_tilt = max(max_tilt, tilt_deg(q))
+        max_tilt = max(max_tilt, base_tilt_deg(q))
         max_drift = max(max_drift, float(np.linalg.norm(q[:2] - p0[:2])))
     sensors = world.read()
     assert max_tilt < 2.0
