@@ -26,11 +26,17 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from cocarry.carry.posture_ik import FrameResidual, IkParameters, IkResult, solve_posture_ik
+from cocarry.carry.posture_ik import (
+    FrameResidual,
+    IkParameters,
+    IkResult,
+    solve_posture_ik,
+    upper_body_joints,
+)
 from cocarry.carry.scenario import Scenario
 from cocarry.carry.self_collision import CollisionPair, self_collision_checker
 from cocarry.errors import CocarryError
-from cocarry.robot import SIDES, RobotModel, load_robot
+from cocarry.robot import RobotModel, load_robot
 
 POSTURES: tuple[str, ...] = ("pregrasp", "squeeze", "lifted")
 """Postures checked, in order."""
@@ -68,6 +74,8 @@ class PostureCheck:
         joints_at_limits: Joints at a limit (the hand's gripper joints excluded).
         com_margin_m: Distance of the CoM ground projection inside the support box [m].
         self_collisions: Link pairs in collision at ``q``.
+        overloaded_joints: ``(joint, static torque / effort limit)`` of the upper-body
+            joints that cannot hold the posture against gravity (ratio above 1).
         q: The IK configuration (Pinocchio convention) [m, rad].
     """
 
@@ -78,6 +86,7 @@ class PostureCheck:
     com_margin_m: float
     self_collisions: tuple[CollisionPair, ...]
     q: np.ndarray
+    overloaded_joints: tuple[tuple[str, float], ...] = ()
 
     def worst(self) -> FrameResidual:
         """The residual with the largest position error."""
@@ -117,11 +126,19 @@ class InfeasibleGraspError(CocarryError):
         super().__init__(report.explanation)
 
 
+def _overloaded(result: IkResult) -> tuple[tuple[str, float], ...]:
+    return tuple((j, r) for j, r in result.static_torque_ratio.items() if r > 1.0)
+
+
 def _reached(result: IkResult, tol: FeasibilityTolerances) -> bool:
-    """Residuals within tolerance and the CoM over the feet."""
-    return result.com_margin_m >= 0.0 and all(
-        r.position_error_m <= tol.position_m and r.orientation_error_deg <= tol.orientation_deg
-        for r in result.residuals
+    """Residuals within tolerance, the CoM over the feet, the posture holdable."""
+    return (
+        result.com_margin_m >= 0.0
+        and not _overloaded(result)
+        and all(
+            r.position_error_m <= tol.position_m and r.orientation_error_deg <= tol.orientation_deg
+            for r in result.residuals
+        )
     )
 
 
@@ -147,7 +164,7 @@ def check_feasibility(
     checks = []
     q_prev = robot.q_reference
     rng = np.random.default_rng(tol.seed)
-    free = _upper_body_q_indices(robot)
+    free = upper_body_q_indices(robot)
     collider = self_collision_checker(robot_name)
     for posture in POSTURES:
         which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
@@ -175,6 +192,7 @@ def check_feasibility(
                 com_margin_m=result.com_margin_m,
                 self_collisions=collisions,
                 q=result.q,
+                overloaded_joints=_overloaded(result),
             )
         )
         q_prev = result.q
@@ -189,18 +207,9 @@ def check_feasibility(
     )
 
 
-def _upper_body_q_indices(robot: RobotModel) -> np.ndarray:
+def upper_body_q_indices(robot: RobotModel) -> np.ndarray:
     """Indices in ``q`` of the one-dof joints that do not carry a sole (arms, torso, head)."""
-    model = robot.model
-    legs: set[int] = set()
-    for side in SIDES:
-        joint = model.frames[robot.frame_id(f"{side}_sole")].parentJoint
-        while joint > 1:
-            legs.add(joint)
-            joint = model.parents[joint]
-    return np.array(
-        [model.joints[j].idx_q for j in range(2, model.njoints) if j not in legs], dtype=int
-    )
+    return np.array([robot.idx_q(j) for j in upper_body_joints(robot)], dtype=int)
 
 
 def _random_start(
@@ -225,7 +234,7 @@ def _explain(name: str, robot: str, checks: list[PostureCheck], tol: Feasibility
     lines = [
         f"scenario {name!r} is kinematically infeasible on {robot} "
         f"(tolerance {tol.position_m * 1000:.0f} mm / {tol.orientation_deg:.0f} deg, feet fixed, "
-        "CoM over the feet, joint limits):"
+        "CoM over the feet, joint position and static torque limits):"
     ]
     for c in bad:
         missed = [
@@ -236,6 +245,8 @@ def _explain(name: str, robot: str, checks: list[PostureCheck], tol: Feasibility
         ]
         if c.com_margin_m < 0:
             missed.append(f"the CoM leaves the support box by {-c.com_margin_m * 100:.1f} cm")
+        for joint, ratio in c.overloaded_joints:
+            missed.append(f"{joint} needs {ratio * 100:.0f} % of its torque limit against gravity")
         if c.self_collisions:
             shown = ", ".join(str(p) for p in c.self_collisions[:6])
             more = f" and {len(c.self_collisions) - 6} more" if len(c.self_collisions) > 6 else ""

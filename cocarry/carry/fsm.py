@@ -165,6 +165,8 @@ class SensedState:
         support: Support phase reported by the walking generator.
         walking: Whether the walking generator is stepping.
         object_height_m: Height of the object above its start [m].
+        support_force_n: Normal force between the object and the support it is put
+            down on (a load cell in the trestle, or the carriers' feel) [N].
         wbc_ok: False when the whole-body QP failed or returned its fallback.
         fall_risk: True when a balance monitor flags a fall risk.
     """
@@ -177,6 +179,7 @@ class SensedState:
     support: SupportPhase = "double"
     walking: bool = False
     object_height_m: float = 0.0
+    support_force_n: float = 0.0
     wbc_ok: bool = True
     fall_risk: bool = False
 
@@ -355,7 +358,8 @@ def _squeezed(fsm: CarryFsm, s: SensedState) -> str | None:
 
 def _lifted(fsm: CarryFsm, s: SensedState) -> str | None:
     target = fsm.scenario.lift_height_m
-    tol = fsm.scenario.grasp.reach_tolerance_m
+    # at least half the lift, whatever the reach tolerance (a loose one would end it at once)
+    tol = min(fsm.scenario.grasp.reach_tolerance_m, 0.5 * target)
     if s.object_height_m >= target - tol:
         return f"object lifted {s.object_height_m * 100:.1f} cm (target {target * 100:.1f} cm)"
     return None
@@ -443,10 +447,21 @@ def _place(fsm: CarryFsm, s: SensedState) -> str | None:
     return None
 
 
+PLACED_LOAD_FRACTION = 0.3
+"""Placing ends when the support under the object carries this fraction of its weight [-]."""
+
+
 def _placed(fsm: CarryFsm, s: SensedState) -> str | None:
-    tol = fsm.scenario.grasp.reach_tolerance_m
+    # within half the lift of its start, whatever the reach tolerance
+    tol = min(fsm.scenario.grasp.reach_tolerance_m, 0.5 * fsm.scenario.lift_height_m)
     if s.object_height_m <= tol:
         return f"object back down ({s.object_height_m * 1000:.1f} mm above its start)"
+    weight = fsm.scenario.object.weight_n
+    if s.support_force_n >= PLACED_LOAD_FRACTION * weight:
+        return (
+            f"the support carries {s.support_force_n:.1f} N of the object's {weight:.1f} N "
+            f"(object {s.object_height_m * 1000:.1f} mm above its start)"
+        )
     return None
 
 

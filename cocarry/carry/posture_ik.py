@@ -11,11 +11,30 @@ Pinocchio model. Each iteration linearises the frame errors around the current
 configuration ``q`` and solves for a tangent step ``dq`` [rad, m]::
 
     min_dq   sum_i w_i |J_i dq - e_i|^2 + w_post |S (dq - (q_post - q))|^2
-             + w_com |J_com_xy dq - (c_centre - c_xy)|^2 + mu |dq|^2
+             + w_com |J_com_xy dq - (c_centre - c_xy)|^2
+             + w_up sum_{base, torso} |J_xy,ang dq - tilt_xy|^2
+             + w_z |J_base,z dq - (z_ref - z_base)|^2 + mu |dq|^2
     s.t.     J_foot dq = e_foot                      (each foot stays at its reference)
              c_lo - c_xy <= J_com_xy dq <= c_hi - c_xy   (CoM over the support box)
              q_lo - q <= dq_joints <= q_hi - q          (joint limits)
+             |g_u(q) + dg_u/dq dq| <= r tau_max_u       (static torques of the upper body)
              |dq| <= step_max                           (trust region)
+
+The static torque rows keep the arms, torso and head joints able to hold the
+posture against gravity with a margin (``r = IkParameters.torque_ratio``): a
+stance that puts the arms out sideways may be reachable but not holdable (on
+Talos the shoulder roll joint holds only 22 N m). They would also block paths
+that pass through heavy intermediate configurations, so the IK first runs
+without them and adds them only if its answer cannot be held, starting from
+it. In double support the legs' torques depend on how the weight splits
+between the feet, so they are not constrained here; the object's load is not
+included either.
+
+The ``w_up`` terms keep the pelvis and the torso upright (their tilt from the
+vertical, as a world axis-angle, in x and y): the whole-body controller keeps the
+torso upright too, and a position-controlled humanoid bent 20 deg over a low
+handle stands badly. The ``w_z`` term keeps the pelvis near its reference height,
+at which the walking controller holds the CoM (straight knees cannot walk).
 
 Grasp targets are soft (a least-squares compromise), feet, CoM and limits hard,
 so an unreachable target shows up as a residual error, and the joints that stop
@@ -33,7 +52,7 @@ from __future__ import annotations
 
 import logging
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import daqp
 import numpy as np
@@ -73,12 +92,16 @@ class IkParameters:
         weight_posture: Weight pulling the joints toward the reference posture [1/rad^2].
         weight_com: Weight pulling the CoM's ground projection toward the centre
             of the support box, as the CoM set-point of (43) [1/m^2].
+        weight_upright: Weight keeping the pelvis and the torso upright [1/rad^2].
+        weight_base_height: Weight keeping the pelvis at its reference height [1/m^2].
         damping: Levenberg-Marquardt damping on ``|dq|^2`` [1/rad^2].
         com_margin_m: Margin kept between the CoM's ground projection and the
             edges of the box around both soles [m].
         converged_step: Stop when ``|dq|_inf`` falls below this [rad or m].
         limit_tolerance_rad: A joint within this distance of a limit is reported
             as at its limit [rad] (or [m] for a prismatic joint).
+        torque_ratio: Fraction of its effort limit an upper-body joint may use to
+            hold the posture against gravity [-]; None: no static torque rows.
     """
 
     max_iterations: int = 150
@@ -86,11 +109,14 @@ class IkParameters:
     weight_position: float = 1.0
     weight_orientation: float = 0.1
     weight_posture: float = 1e-5
-    weight_com: float = 1e-3
+    weight_com: float = 0.05
+    weight_upright: float = 0.05
+    weight_base_height: float = 0.05
     damping: float = 1e-6
     com_margin_m: float = 0.02
     converged_step: float = 1e-6
     limit_tolerance_rad: float = 1e-3
+    torque_ratio: float | None = 0.8
 
 
 @dataclass(frozen=True)
@@ -119,6 +145,8 @@ class IkResult:
         joints_at_limits: Actuated joints within the limit tolerance of a bound,
             as ``"name (lower)"`` or ``"name (upper)"``.
         p_world_com: Final centre of mass in the world frame [m].
+        static_torque_ratio: Upper-body joint -> its static gravity torque at ``q``
+            over its effort limit [-] (above 1: the posture cannot be held).
         com_margin_m: Smallest distance from the CoM's ground projection to the
             edge of the box around both soles [m] (negative: outside).
         iterations: Sequential-QP iterations used [-].
@@ -129,6 +157,7 @@ class IkResult:
     residuals: tuple[FrameResidual, ...]
     joints_at_limits: tuple[str, ...]
     p_world_com: np.ndarray
+    static_torque_ratio: Mapping[str, float]
     com_margin_m: float
     iterations: int
     qp_failures: int
@@ -180,6 +209,25 @@ def support_box(robot: RobotModel, q: np.ndarray) -> tuple[np.ndarray, np.ndarra
     return pts.min(axis=0), pts.max(axis=0)
 
 
+def _upright_bodies(model: pin.Model, data: pin.Data, torso_id: int):
+    """Angular Jacobian rows (world axes) and world rotation of the pelvis and the torso."""
+    frame_local = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    yield pin.getJointJacobian(model, data, 1, frame_local)[3:], data.oMi[1].rotation
+    yield pin.getFrameJacobian(model, data, torso_id, frame_local)[3:], data.oMf[torso_id].rotation
+
+
+def upper_body_joints(robot: RobotModel) -> tuple[str, ...]:
+    """The one-dof joints that do not carry a sole (arms, torso, head), by name."""
+    model = robot.model
+    legs: set[int] = set()
+    for side in SIDES:
+        joint = model.frames[robot.frame_id(f"{side}_sole")].parentJoint
+        while joint > 1:
+            legs.add(joint)
+            joint = model.parents[joint]
+    return tuple(model.names[j] for j in range(2, model.njoints) if j not in legs)
+
+
 def solve_posture_ik(
     robot: RobotModel,
     targets: Mapping[str, pin.SE3],
@@ -198,6 +246,22 @@ def solve_posture_ik(
         An :class:`IkResult` with the final configuration and per-frame residuals.
     """
     params = params or IkParameters()
+    if params.torque_ratio is not None:
+        free = solve_posture_ik(robot, targets, q_init, replace(params, torque_ratio=None))
+        if max(free.static_torque_ratio.values(), default=0.0) <= 1.0:
+            return free
+        return _solve(robot, targets, free.q, params, params.torque_ratio)
+    return _solve(robot, targets, q_init, params, None)
+
+
+def _solve(
+    robot: RobotModel,
+    targets: Mapping[str, pin.SE3],
+    q_init: np.ndarray | None,
+    params: IkParameters,
+    torque_ratio: float | None,
+) -> IkResult:
+    """The sequential QP, with static torque rows when ``torque_ratio`` is given."""
     model = robot.model
     data = model.createData()
     q_ref = robot.q_reference
@@ -205,6 +269,7 @@ def solve_posture_ik(
     nv = model.nv
     frame_ids = {name: robot.frame_id(name) for name in targets}
     foot_ids = {side: robot.frame_id(f"{side}_sole") for side in SIDES}
+    torso_id = robot.frame_id("torso")
     foot_refs = {side: robot.frame_pose(q_ref, f"{side}_sole") for side in SIDES}
     box_lo, box_hi = support_box(robot, q_ref)
     box_lo = box_lo + params.com_margin_m
@@ -216,6 +281,9 @@ def solve_posture_ik(
     q_hi = model.upperPositionLimit[iq]
     posture_sel = np.zeros(nv)
     posture_sel[6:] = 1.0
+    upper_joints = upper_body_joints(robot)
+    iv_upper = np.array([robot.idx_v(j) for j in upper_joints], dtype=int)
+    tau_hold = (torque_ratio or 0.0) * model.effortLimit[iv_upper]
     frame_local = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
     iterations = 0
     qp_failures = 0
@@ -236,6 +304,13 @@ def solve_posture_ik(
             f -= params.weight_position * J[:3].T @ e_lin
             H += params.weight_orientation * J_ang.T @ J_ang
             f -= params.weight_orientation * J_ang.T @ e_ang
+        for J_ang, R in _upright_bodies(model, data, torso_id):
+            tilt = np.cross(R[:, 2], np.array([0.0, 0.0, 1.0]))[:2]
+            H += params.weight_upright * J_ang[:2].T @ J_ang[:2]
+            f -= params.weight_upright * J_ang[:2].T @ tilt
+        J_base_z = pin.getJointJacobian(model, data, 1, frame_local)[2]
+        H += params.weight_base_height * np.outer(J_base_z, J_base_z)
+        f -= params.weight_base_height * J_base_z * (q_ref[2] - data.oMi[1].translation[2])
         rows = []
         upper = []
         lower = []
@@ -263,6 +338,15 @@ def solve_posture_ik(
         upper.append(box_hi - p_world_com[:2])
         lower.append(box_lo - p_world_com[:2])
         sense += [0, 0]
+        if torque_ratio is not None:
+            g = pin.computeGeneralizedGravity(model, data, q)[iv_upper]
+            dg = pin.computeGeneralizedGravityDerivatives(model, data, q)[iv_upper]
+            # a violated row asks for at most a tenth of the limit per iteration (feasible)
+            relax = 0.1 * tau_hold
+            rows.append(dg)
+            upper.append(np.maximum(tau_hold - g, -relax))
+            lower.append(np.minimum(-tau_hold - g, relax))
+            sense += [0] * iv_upper.size
         # simple bounds on dq first (daqp convention), then general rows
         b_hi = np.full(nv, params.step_max)
         b_lo = -b_hi
@@ -306,6 +390,10 @@ def solve_posture_ik(
         elif q_hi[i] - value < params.limit_tolerance_rad:
             at_limits.append(f"{joint} (upper)")
     p_world_com = np.array(pin.centerOfMass(model, data, q))
+    g = pin.computeGeneralizedGravity(model, data, q)[iv_upper]
+    static_ratio = {
+        j: float(abs(g[i]) / model.effortLimit[iv_upper[i]]) for i, j in enumerate(upper_joints)
+    }
     margin = float(
         min(
             np.min(p_world_com[:2] - (box_lo - params.com_margin_m)),
@@ -317,6 +405,7 @@ def solve_posture_ik(
         residuals=residuals,
         joints_at_limits=tuple(at_limits),
         p_world_com=p_world_com,
+        static_torque_ratio=static_ratio,
         com_margin_m=margin,
         iterations=iterations,
         qp_failures=qp_failures,

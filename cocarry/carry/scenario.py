@@ -30,9 +30,10 @@ Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
 
     name, description?, robot, lift_height_m
     [taxonomy]  grasp (hand|body), proximity (near|far), robot_view, human_view (front|side|back)
-    [object]    kind (box|stretcher|bucket|table|pipe), mass_kg?, position_m [x,y,z], yaw_deg? 0
+    [object]    kind (box|carton|tall_carton|stretcher|bucket|table|pipe), mass_kg?,
+                position_m [x,y,z], yaw_deg? 0, supports? (centre|ends) centre
     [grasp]     type (hand|body), frames [...], squeeze_force_n? 5, release_force_n? 1,
-                reach_tolerance_m? 0.01
+                reach_tolerance_m? 0.01, press_frames? []
     [grasp.pregrasp.FRAME], [grasp.squeeze.FRAME]   position_m [x,y,z], rpy_deg? [0,0,0]
     [role]      default (leader|follower|blend), leader_weight? 0.5, follower_trigger_force_n? 1,
                 follower_stop_force_n? 1.0, follower_stop_delay_s? 0.5, leader_max_force_n? 30
@@ -105,6 +106,8 @@ OBJECT_KINDS: Mapping[str, ObjectKind] = MappingProxyType(
         kind.name: kind
         for kind in (
             ObjectKind("box", 15.0 / GRAVITY_MPS2, "carton box, 15 N as in the paper"),
+            ObjectKind("carton", 15.0 / GRAVITY_MPS2, "the same box without handle bars"),
+            ObjectKind("tall_carton", 15.0 / GRAVITY_MPS2, "a tall carton box, 15 N"),
             ObjectKind("stretcher", 13.0 / GRAVITY_MPS2, "stretcher, 13 N as in the paper"),
             ObjectKind("bucket", 8.0 / GRAVITY_MPS2, "bucket, 8 N as in the paper"),
             ObjectKind("table", 2.5, "light table carried by its short edges"),
@@ -113,6 +116,9 @@ OBJECT_KINDS: Mapping[str, ObjectKind] = MappingProxyType(
     }
 )
 """Objects a scenario may carry (names shared with the simulation world)."""
+
+SUPPORT_LAYOUTS: tuple[str, ...] = ("centre", "ends")
+"""What the object rests on at the start (:attr:`ObjectSpec.supports`)."""
 
 
 class Role(enum.StrEnum):
@@ -176,12 +182,18 @@ class ObjectSpec:
         mass_kg: Mass [kg].
         position_m: Object frame origin in the world (robot start) frame [m].
         yaw_deg: Object frame yaw in the world frame [deg].
+        supports: What the object rests on at the start and is put down on:
+            ``"centre"`` (one pedestal from the floor under its centre) or ``"ends"``
+            (two small brackets under the ends of its x axis, as on a wall shelf,
+            leaving room below and between them, e.g. for the robot's arm under a box
+            it takes on its shoulder).
     """
 
     kind: str
     mass_kg: float
     position_m: tuple[float, float, float]
     yaw_deg: float
+    supports: str = "centre"
 
     @property
     def weight_n(self) -> float:
@@ -206,6 +218,10 @@ class GraspSpec:
         squeeze_force_n: Normal contact force at every frame that ends the squeeze [N].
         release_force_n: Normal contact force under which a frame counts as released [N].
         reach_tolerance_m: Distance to a target under which it counts as reached [m].
+        press_frames: Frames that only press on the object (by friction), without
+            holding it: a hand that steadies a box resting on the shoulder. Holding it
+            too would close a stiff loop through the arm, whose position errors then
+            show up as large internal forces at the wrist sensor.
     """
 
     type: GraspType
@@ -215,6 +231,7 @@ class GraspSpec:
     squeeze_force_n: float
     release_force_n: float
     reach_tolerance_m: float
+    press_frames: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -759,6 +776,12 @@ def _grasp(t: _Table, robot: str) -> GraspSpec:
         raise t.error(
             "frames", f"a body grasp needs a body-surface frame, got {list(frames)}", BODY_FRAMES
         )
+    press = t._get("press_frames", False)
+    press = [] if press is None else press
+    if not isinstance(press, list) or any(f not in frames for f in press):
+        raise t.error("press_frames", f"{press!r} is not a list of the grasp's frames", frames)
+    if len(press) == len(frames):
+        raise t.error("press_frames", "at least one frame must hold the object", frames)
     poses: dict[str, dict[str, Pose]] = {}
     for which in ("pregrasp", "squeeze"):
         sub = t.table(which)
@@ -772,6 +795,7 @@ def _grasp(t: _Table, robot: str) -> GraspSpec:
         squeeze_force_n=t.number("squeeze_force_n", 5.0, positive=True),
         release_force_n=t.number("release_force_n", 1.0, positive=True),
         reach_tolerance_m=t.number("reach_tolerance_m", 0.01, positive=True),
+        press_frames=tuple(press),
     )
     t.done()
     return spec
@@ -848,6 +872,7 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
         mass_kg=obj_t.number("mass_kg", OBJECT_KINDS[kind].default_mass_kg, positive=True),
         position_m=obj_t.vec3("position_m"),
         yaw_deg=obj_t.number("yaw_deg", 0.0),
+        supports=obj_t.choice("supports", SUPPORT_LAYOUTS, "centre"),
     )
     obj_t.done()
     grasp = _grasp(top.table("grasp"), robot)

@@ -77,3 +77,51 @@ class PoseTrajectory:
     def done(self, t_s: float) -> bool:
         """Whether the motion is over at ``t_s``."""
         return t_s >= self.t_start_s + self.duration_s
+
+
+@dataclass(frozen=True)
+class ConfigurationTrajectory:
+    """A minimum-jerk motion between two configurations, along ``pin.interpolate``.
+
+    Attributes:
+        model: The Pinocchio model the configurations belong to.
+        q_start: Configuration at ``t_start_s`` [m, -, rad].
+        q_end: Configuration at ``t_start_s + duration_s`` [m, -, rad].
+        t_start_s: Start time [s].
+        duration_s: Duration [s].
+    """
+
+    model: pin.Model
+    q_start: np.ndarray
+    q_end: np.ndarray
+    t_start_s: float
+    duration_s: float
+
+    def __post_init__(self) -> None:
+        require_positive("duration_s", self.duration_s)
+
+    @staticmethod
+    def between(
+        model: pin.Model,
+        q_start: np.ndarray,
+        q_end: np.ndarray,
+        t_start_s: float,
+        joint_speed_rad_s: float = 0.4,
+        min_duration_s: float = 1.0,
+    ) -> ConfigurationTrajectory:
+        """A motion whose duration follows from the largest joint's average speed [rad/s]."""
+        dq = pin.difference(model, q_start, q_end)
+        duration = max(min_duration_s, float(np.max(np.abs(dq[6:]))) / joint_speed_rad_s)
+        return ConfigurationTrajectory(model, q_start.copy(), q_end.copy(), t_start_s, duration)
+
+    def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
+        """Configuration [m, -, rad] and generalised velocity [m/s, rad/s] at ``t_s``."""
+        s, ds, _ = min_jerk((t_s - self.t_start_s) / self.duration_s)
+        if t_s - self.t_start_s >= self.duration_s:
+            ds = 0.0
+        dq = pin.difference(self.model, self.q_start, self.q_end)
+        return pin.interpolate(self.model, self.q_start, self.q_end, s), ds / self.duration_s * dq
+
+    def done(self, t_s: float) -> bool:
+        """Whether the motion is over at ``t_s``."""
+        return t_s >= self.t_start_s + self.duration_s

@@ -44,14 +44,21 @@ def talos() -> RobotDescription:
         for side in SIDES
     }
     surfaces: dict[str, FrameSpec] = {
-        "chest": FrameSpec("torso_2_link", xyz_m=(0.15, 0.0, 0.28), rpy_rad=(0.0, HALF_PI, 0.0)),
+        # on the front of the chest's collision hull (the visual shell stands 6 cm further out)
+        "chest": FrameSpec("torso_2_link", xyz_m=(0.09, 0.0, 0.28), rpy_rad=(0.0, HALF_PI, 0.0)),
     }
     for side in SIDES:
         sign = 1.0 if side == "left" else -1.0
-        surfaces[f"{side}_shoulder"] = FrameSpec(f"arm_{side}_2_link", xyz_m=(0.0, 0.0, 0.08))
+        # on top of the shoulder cap's collision hull (arm_*_1: the link that touches what
+        # rests on the shoulder), normal up
+        surfaces[f"{side}_shoulder"] = FrameSpec(
+            f"arm_{side}_1_link", xyz_m=(0.005, _mirror_y(side, 0.126), 0.106)
+        )
+        # on the forearm shell, which is the wrist-yaw link's geometry (arm_*_5), so that
+        # the frame's contacts and its grasp weld belong to the link that touches
         surfaces[f"{side}_forearm"] = FrameSpec(
-            f"arm_{side}_4_link",
-            xyz_m=(0.02, _mirror_y(side, -0.05), -0.13),
+            f"arm_{side}_5_link",
+            xyz_m=(0.04, _mirror_y(side, -0.05), 0.134),
             rpy_rad=(sign * HALF_PI, 0.0, 0.0),
         )
     return RobotDescription(

@@ -58,15 +58,24 @@ def summarize(result: RunResult) -> dict[str, object]:
     distance = float(np.linalg.norm(base[-1, :2] - base[0, :2])) if len(t) > 1 else 0.0
     com_err = s.array("com")[:, :2] - s.array("com_ref")[:, :2]
     wrist_z = s.array("hand_left_world")[:, 2] + s.array("hand_right_world")[:, 2]
-    share = (
-        float(np.mean(-wrist_z[walking]) / result.object_weight_n)
-        if walking.any()
-        else float("nan")
-    )
+    sc = result.scenario
+    # a body grasp loads the chest, forearms or shoulder, which have no force sensor (the
+    # paper's closing remark): the wrists cannot tell the robot's share
+    share: float | None = None
+    if sc.grasp.type != "body":
+        share = (
+            float(np.mean(-wrist_z[walking]) / result.object_weight_n)
+            if walking.any()
+            else float("nan")
+        )
+    com = s.array("com")
+    walk_idx = np.flatnonzero(walking)
+    speed = 0.0
+    if walk_idx.size > 1 and t[walk_idx[-1]] > t[walk_idx[0]]:
+        first, last = walk_idx[0], walk_idx[-1]
+        speed = float(np.linalg.norm(com[last, :2] - com[first, :2]) / (t[last] - t[first]))
     h = s.array("h")
     leader = s.array("leader")
-    moving_com = s.array("com_vel_ref")[:, :2]
-    sc = result.scenario
     return {
         "scenario": sc.name,
         "robot": result.robot,
@@ -93,9 +102,7 @@ def summarize(result: RunResult) -> dict[str, object]:
         "max_interaction_force_n": float(np.max(np.linalg.norm(h[carrying, :2], axis=1)))
         if carrying.any()
         else 0.0,
-        "mean_walking_speed_mps": float(np.mean(np.linalg.norm(moving_com[walking], axis=1)))
-        if walking.any()
-        else 0.0,
+        "mean_walking_speed_mps": speed,
         "leader_fraction": float(np.mean(leader[carrying])) if carrying.any() else 0.0,
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallbacks,

@@ -32,10 +32,12 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from cocarry.carry.feasibility import FeasibilityReport, check_feasibility
 from cocarry.carry.fsm import CarryFsm, CarryState, FsmOutput, SensedState, WpgMode
+from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
 from cocarry.control.stabilizer import DcmStabilizer
-from cocarry.control.trajectory import PoseTrajectory
+from cocarry.control.trajectory import ConfigurationTrajectory, PoseTrajectory, min_jerk
 from cocarry.errors import UnknownNameError
 from cocarry.estimation.wrist_ft import ExternalWrench, WristWrenchEstimator, shift_wrench
 from cocarry.interface import JointCommand, RobotSensors
@@ -68,6 +70,8 @@ RISK_DIVERGENCE_DEG = 8.0
 """Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
 CALIBRATION_S = 0.4
 POSTURE_WEIGHT = 0.3
+STANCE_HEIGHT_TIME_S = 1.0
+"""Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 """Posture-task weight of the carrying runs [-]: at the controller's default (0.1) the
 integrated posture drifts into a crouch over a carry; at 1.0 the grasp tasks lose."""
 
@@ -175,6 +179,15 @@ def _leader_path(segments: tuple) -> LeaderPath:
 
 
 SUPPORT_HALF_WIDTH_M = 0.12
+SUPPORT_CLEARANCE_M = 0.05
+PLACE_GAP_M = 0.01
+"""Gap left under the carried object when the trestle is brought back to put it down on [m]."""
+PLACE_LOWER_S = 1.0
+PLACE_SPEED_MPS = 0.02
+PLACE_DESCENT_MAX_M = 0.06
+"""Placing: after ``PLACE_LOWER_S`` [s] the object keeps going down at ``PLACE_SPEED_MPS``
+[m/s], at most ``PLACE_DESCENT_MAX_M`` [m] below its start height, until the support takes it."""
+"""Gap kept between a trestle put back under the object and the robot's soles [m]."""
 
 
 def _object_bottom_m(obj: ObjectSpec, within_m: float | None = None) -> float:
@@ -191,23 +204,66 @@ def _object_bottom_m(obj: ObjectSpec, within_m: float | None = None) -> float:
     return float(min(lows)) if lows else 0.0
 
 
-class CarryRun:
-    """Builds the world and the controllers of a scenario and runs the closed loop."""
+END_SUPPORT_SIZE_M = (0.06, 0.12, 0.10)
+"""Depth (along the object's x), width and height of each bracket of the ``"ends"`` layout
+[m]: small, to leave room for the robot's arm, which reaches under the object between and
+below them."""
 
-    def __init__(self, scenario: Scenario, options: RunOptions | None = None) -> None:
+
+def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Support, ...]:
+    """What the object rests on at the start.
+
+    ``"centre"``: one square pedestal from the floor to under the object's centre.
+    ``"ends"``: two small brackets under the ends of its x axis (its main part's
+    length), as on a shelf fixed to a wall, axis-aligned (use yaws that are multiples
+    of 90 deg)."""
+    x, y, z = (float(v) for v in T_world_object.translation)
+    width = 2 * SUPPORT_HALF_WIDTH_M
+    if layout == "centre":
+        top = z + _object_bottom_m(obj, SUPPORT_HALF_WIDTH_M)
+        return (Support((width, width, top), (x, y, top / 2)),)
+    top = z + _object_bottom_m(obj)
+    depth, across, height = END_SUPPORT_SIZE_M
+    half_length = obj.parts[0].size_m[0] / 2 - depth / 2
+    axis = T_world_object.rotation[:, 0]
+    size = (depth, across, height) if abs(axis[0]) >= abs(axis[1]) else (across, depth, height)
+    return tuple(
+        Support(
+            size,
+            (x + sign * half_length * axis[0], y + sign * half_length * axis[1], top - height / 2),
+        )
+        for sign in (1.0, -1.0)
+    )
+
+
+class CarryRun:
+    """Builds the world and the controllers of a scenario and runs the closed loop.
+
+    Args:
+        scenario: The scenario.
+        options: How to run it.
+        feasibility: The scenario's feasibility report on the run's robot, if already
+            computed (the grasp plan is made from it; computed here otherwise).
+    """
+
+    def __init__(
+        self,
+        scenario: Scenario,
+        options: RunOptions | None = None,
+        feasibility: FeasibilityReport | None = None,
+    ) -> None:
         self.options = options or RunOptions()
         self.scenario = scenario
         self.robot_name = self.options.robot or scenario.robot
         self.robot = load_robot(self.robot_name)
+        if feasibility is None:
+            feasibility = check_feasibility(scenario, self.robot_name)
+        self.grasp_plan: GraspPlan = plan_grasp(scenario, self.robot, feasibility)
         sc = scenario
         self.object = get_object(sc.object.kind, sc.object.mass_kg)
         T_obj = sc.object.T_world_object()
         self.T_world_object_plan = T_obj
-        top = T_obj.translation[2] + _object_bottom_m(self.object, SUPPORT_HALF_WIDTH_M)
-        width = 2 * SUPPORT_HALF_WIDTH_M
-        support = Support(
-            (width, width, top), (float(T_obj.translation[0]), float(T_obj.translation[1]), top / 2)
-        )
+        supports = _supports(self.object, T_obj, sc.object.supports)
         human = HumanSetup(
             params=HumanParams(
                 admittance_mass_kg=sc.human.admittance_mass_kg,
@@ -229,7 +285,7 @@ class CarryRun:
             ),
         )
         self.config = WorldConfig(robot=self.robot_name)
-        self.world = World(self.config, self.object, T_obj, human, supports=(support,))
+        self.world = World(self.config, self.object, T_obj, human, supports=supports)
         self.dt = self.config.control_period_s
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
         self.wbc = WholeBodyController(
@@ -257,6 +313,10 @@ class CarryRun:
         self._role: Role | None = None
         self._com_at_carry = np.zeros(3)
         self._trajectories: dict[str, list[PoseTrajectory]] = {}
+        self._approach_path: tuple[str, ConfigurationTrajectory] | None = None
+        self._com_height_path: tuple[float, float, float] | None = None
+        self._place_start_s: float | None = None
+        self._last_com_height: float | None = None
         self._latched: dict[str, float] = {}
         self._held_object: pin.SE3 | None = None
         self._placed_object: pin.SE3 | None = None
@@ -416,6 +476,7 @@ class CarryRun:
             support=_phase(ref.support),
             walking=ref.walking,
             object_height_m=self._robot_end_height(),
+            support_force_n=self.world.support_force_n(),
             wbc_ok=True,
             fall_risk=divergence > RISK_DIVERGENCE_DEG,
         )
@@ -438,13 +499,17 @@ class CarryRun:
     def _grasp_contacts(self, out: FsmOutput | None) -> dict[str, float]:
         """Contact force per grasp frame [N]. While squeezing, a frame that touches the object
         with the squeeze force closes its grip at once (its hold is made), as a gripper
-        closing on contact would; its force is then latched at the largest value felt."""
+        closing on contact would; its force is then latched at the largest value felt. A
+        frame that only presses (``grasp.press_frames``) reports its live contact force."""
         forces = {
             f: self.world.contact_force_with_object(self._grasp_links[f]) for f in self.frames
         }
         squeezing = out is not None and out.state == CarryState.SQUEEZE
         need = self.scenario.grasp.squeeze_force_n
+        press = self.scenario.grasp.press_frames
         for frame, force in forces.items():
+            if frame in press:  # presses only: its live contact force
+                continue
             if squeezing and force >= need and frame not in self._latched:
                 self.world.grasp(frame, require_contact=False)
                 self._latched[frame] = force
@@ -464,10 +529,16 @@ class CarryRun:
         where the controller believes it is: as planned until it is held, then where the
         robot put it down (the release opens the hands around the placed object)."""
         T_object = self._placed_object or self.T_world_object_plan
-        poses = {"pregrasp": self.scenario.grasp.pregrasp, "squeeze": self.scenario.grasp.squeeze}[
-            which
-        ]
-        return {frame: T_object * poses[frame].se3() for frame in self.frames}
+        return self.grasp_plan.frame_targets(which, T_object)
+
+    def _posture(self, out: FsmOutput) -> np.ndarray:
+        """The posture task's reference (33): the grasp plan's stance while grasping and
+        holding, the reference posture otherwise [rad]."""
+        if out.grasp_targets is not None:
+            return self.grasp_plan.posture(out.grasp_targets)
+        if out.holding:
+            return self.grasp_plan.posture("lifted")
+        return self.robot.q_reference
 
     # ------------------------------------------------------------ walking
     def _walking_step(self, h: np.ndarray, out: FsmOutput | None) -> WalkingReference:
@@ -525,8 +596,14 @@ class CarryRun:
             return walking
         if len(frames) >= 2:
             if name in ("hold_lift", "hold_place") or (name == "safe" and phase == "double"):
-                return states.hold_lift_place(frames)
-            return states.hold_walk(frames, phase)
+                held = states.hold_lift_place(frames)
+            else:
+                held = states.hold_walk(frames, phase)
+            # a body grasp's frames sit on arm links with too few joints to the chest for a
+            # 6D relative pose: hold their relative positions
+            if self.scenario.grasp.type == "body":
+                return dataclasses.replace(held, hold_axes="position")
+            return held
         # one grasp frame: no hold pair; the frame itself carries the object target
         servo = FrameServo(frames[0], "set_point", "grasp")
         com: ServoMode = "set_point" if name in ("hold_lift", "hold_place") else "tracking"
@@ -555,7 +632,16 @@ class CarryRun:
             )
         t = sensors.time_s
         frames: dict[str, PoseReference] = {}
-        if out.grasp_targets is not None:
+        posture = self._posture(out)
+        q_approach = self._approach(out, t)
+        height = self._stance_com_height(out, q_approach, t)
+        if height is not None:
+            c_target = c_target.copy()
+            c_target[2] = height
+        if q_approach is not None:
+            frames = {f: PoseReference(self.robot.frame_pose(q_approach, f)) for f in self.frames}
+            posture = q_approach
+        elif out.grasp_targets is not None:
             for f, T in self._targets_on_object(out.grasp_targets).items():
                 frames[f] = self._smooth(f, T, t, self._commanded_pose(f), rise_first=True)
         obj_target = None
@@ -564,7 +650,7 @@ class CarryRun:
             if self._carry_started:
                 walk_shift[:2] = ref.p_world_com[:2] - self._com_at_carry[:2]
             held = self._object_at_hold()
-            lifted = self._lifted(held, out.object_lift_m)
+            lifted = self._lifted(held, out.object_lift_m - self._place_descent_m(out, t))
             # where the object is now in the controller's model, without the walk's shift
             now = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
             now.translation = now.translation - walk_shift
@@ -579,16 +665,117 @@ class CarryRun:
                 }
         wrenches = {}
         if wrench is not None:
-            wrenches = _net_hand_wrenches(wrench)
+            press = self.scenario.grasp.press_frames
+            holding = tuple(
+                h for h in SIDES if f"{h}_grasp" in self.frames and f"{h}_grasp" not in press
+            )
+            wrenches = _net_hand_wrenches(wrench, holding)
+            # a hand that presses on an object another body part holds squeezes it against
+            # that part: an internal force, left out like the squeeze between two hands
+            for h in SIDES:
+                if f"{h}_grasp" in press:
+                    wrenches.pop(f"{h}_wrist_ft", None)
         targets = WbcTargets(
             com=PointReference(c_target, ref.v_world_com, ref.a_world_com),
             swing_foot=swing,
             frames=frames,
             object=obj_target,
             object_in_grasp=self._object_in_grasp() if out.holding else None,
+            posture=posture,
             wrenches=wrenches,
         )
         return self.wbc.step(problem, targets, MeasuredState(sensors.q, sensors.v))
+
+    def _approach(self, out: FsmOutput, t_s: float) -> np.ndarray | None:
+        """The reference configuration of the approach to the planned grasp, or None.
+
+        Reaching the pregrasp stance (and from it the squeeze stance) moves the arms
+        far, around the object: straight lines of the grasp frames would run the arms
+        into it or through unreachable regions. The approach follows a minimum-jerk
+        path in configuration space from the commanded configuration to the plan's
+        stance; the grasp frames' set-points are their poses along that path, so the
+        frame tasks and the posture task agree all the way (the paper's set-point
+        objectives (30) of eq. 43, with the planned stance as the path). Only for body
+        grasps, toward the object where it was planned, when the plan comes from the IK.
+        Hands come over the object along straight moves instead (they rise first, then
+        cross), which keeps them clear of an object below them; so does the release.
+        """
+        which = out.grasp_targets
+        body = self.scenario.grasp.type == "body"
+        if (
+            which is None
+            or not body
+            or self._placed_object is not None
+            or not self.grasp_plan.from_ik
+        ):
+            self._approach_path = None
+            return None
+        path = self._approach_path
+        if path is None or path[0] != which:
+            q_goal = self.grasp_plan.stances[which]
+            path = (
+                which,
+                ConfigurationTrajectory.between(self.robot.model, self.wbc.q_cmd, q_goal, t_s),
+            )
+            self._approach_path = path
+        q, v = path[1].sample(t_s)
+        # the stance's CoM, not the feet's centre, is where the body balances while it
+        # reaches: the walking controller's standing CoM follows the path's
+        pin.centerOfMass(self.robot.model, self._data, q, v)
+        self.wpg.move_standing_com(self._data.com[0][:2].copy(), self._data.vcom[0][:2].copy())
+        return q
+
+    def _place_descent_m(self, out: FsmOutput, t_s: float) -> float:
+        """How far below its start height the object is taken while placing [m].
+
+        Placing lowers the object to where it was picked up, then keeps going down
+        slowly (``PLACE_SPEED_MPS``, at most ``PLACE_DESCENT_MAX_M``) until the support
+        takes it (the FSM's ``placed`` transition on the support's load): the robot's
+        model of where the object is drifts by a centimetre or two over a carry, and a
+        person puts a box down the same way, until they feel the table."""
+        if out.state != CarryState.HOLD_PLACE:
+            self._place_start_s = None
+            return 0.0
+        if self._place_start_s is None:
+            self._place_start_s = t_s
+        lowered = PLACE_SPEED_MPS * max(0.0, t_s - self._place_start_s - PLACE_LOWER_S)
+        return min(lowered, PLACE_DESCENT_MAX_M)
+
+    def _stance_com_height(
+        self, out: FsmOutput, q_approach: np.ndarray | None, t_s: float
+    ) -> float | None:
+        """The CoM height of a body grasp's planned stances [m], or None (the walking
+        controller's). A box on the shoulder is lifted by standing up: the body rises
+        to the lifted stance and walks at that height (1 to 2 cm above the walking
+        controller's pendulum height, a 1 % change of its time constant), and comes
+        back down to the squeeze stance to put it down. Changes of
+        height follow minimum-jerk paths of ``STANCE_HEIGHT_TIME_S``."""
+        if self.scenario.grasp.type != "body" or not self.grasp_plan.from_ik:
+            goal = None
+        elif q_approach is not None:
+            goal = float(self.robot.com(q_approach)[2])
+        elif out.holding:
+            # lifted while it is up; the squeeze stance's height to put it down
+            stance = "lifted" if out.object_lift_m > 0.0 else "squeeze"
+            goal = float(self.robot.com(self.grasp_plan.stances[stance])[2])
+            goal -= self._place_descent_m(out, t_s)
+        else:
+            goal = None
+        if goal is None:
+            self._com_height_path = None
+            return None
+        path = self._com_height_path
+        if q_approach is not None:
+            self._com_height_path = None  # the approach path is smooth already
+            self._last_com_height = goal
+            return goal
+        if path is None or path[2] != goal:
+            start = self._last_com_height if self._last_com_height is not None else goal
+            path = (t_s, start, goal)
+            self._com_height_path = path
+        s, _, _ = min_jerk((t_s - path[0]) / STANCE_HEIGHT_TIME_S)
+        self._last_com_height = path[1] + s * (path[2] - path[1])
+        return self._last_com_height
 
     def _commanded_pose(self, frame: str) -> pin.SE3:
         """World pose of a frame in the controller's own (integrated) configuration."""
@@ -659,8 +846,7 @@ class CarryRun:
 
     def _object_in_grasp(self) -> pin.SE3:
         """The planned object frame in the first grasp frame (the controller's grasp model)."""
-        T_frame = self.scenario.grasp_targets("squeeze")[self.frames[0]]
-        return T_frame.actInv(self.T_world_object_plan)
+        return self.grasp_plan.T_object_frames["squeeze"][self.frames[0]].inverse()
 
     # ----------------------------------------------------------- the world
     def _world_events(self, out: FsmOutput) -> None:
@@ -670,10 +856,14 @@ class CarryRun:
                 continue
             if entry.target == CarryState.HOLD_LIFT:
                 for frame in self.frames:
-                    self.world.grasp(frame, require_contact=False)
+                    if frame not in self.scenario.grasp.press_frames:
+                        self.world.grasp(frame, require_contact=False)
                 self.world.remove_supports()
             if entry.target == CarryState.HOLD_PLACE:
-                self.world.bring_supports(self.world.object_pose().translation[:2])
+                # set to the carrying height, 1 cm under the object: whatever height the
+                # robot carries it at, putting it down is a short, gentle move
+                bottom = self.world.object_pose().translation[2] + _object_bottom_m(self.object)
+                self.world.bring_supports(self._support_place_xy(), bottom - PLACE_GAP_M)
             if entry.target == CarryState.RELEASE:
                 self._placed_object = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
             if entry.target == CarryState.RELEASE or (
@@ -683,6 +873,24 @@ class CarryRun:
                     self.world.release(frame)
                 self._latched.clear()
                 self._held_object = None
+
+    def _support_place_xy(self) -> np.ndarray:
+        """Where the trestle is put back [m]: under the object, but clear of the robot's
+        legs (a hand-held object swings in close to them): moved away from the feet
+        along the line from their midpoint to the object when it would be closer to a
+        sole than ``SUPPORT_CLEARANCE_M`` plus the pedestal's and the sole's half-sizes."""
+        p = self.world.object_pose().translation[:2].copy()
+        q = self.world.read().q
+        soles = [self.robot.frame_pose(q, f"{side}_sole").translation[:2] for side in SIDES]
+        foot = self.robot.description.feet["left"]
+        keep_out = SUPPORT_HALF_WIDTH_M + 0.5 * foot.length_m + SUPPORT_CLEARANCE_M
+        away = p - np.mean(soles, axis=0)
+        away = away / max(float(np.linalg.norm(away)), 1e-9)
+        for _ in range(50):
+            if all(np.max(np.abs(p - sole)) >= keep_out for sole in soles):
+                break
+            p = p + 0.01 * away
+        return p
 
     def _object_dropped(self) -> bool:
         """The object touches the floor while the robot is meant to hold it, or fell off."""
@@ -772,23 +980,29 @@ def _phase(support: str) -> Phase:
     return "double"
 
 
-def _net_hand_wrenches(wrench: ExternalWrench) -> dict[str, np.ndarray]:
+def _net_hand_wrenches(wrench: ExternalWrench, holding: tuple[Side, ...]) -> dict[str, np.ndarray]:
     """The measured hand wrenches for the whole-body dynamics, internal forces removed.
 
     When both hands hold one rigid object, part of what they measure is the squeeze
     between them (equal and opposite). Compensating it in the torques would make
     each arm push back against the other and the squeeze grow (a positive feedback
     through the closed chain). Only the net wrench, which moves the robot, is kept:
-    shared equally by the hands, about the midpoint of the sensors (their total
-    force and moment equal the measured net wrench).
+    shared equally by the hands that hold, about the midpoint of their sensors (their
+    total force and moment equal the measured net wrench). A hand that does not hold
+    the object (one-hand and body grasps) keeps its own measured wrench.
     """
-    points = np.array([wrench.p_world_sensor_m[s] for s in SIDES])
+    wrenches = {f"{s}_wrist_ft": wrench.hands_world[s].copy() for s in SIDES if s not in holding}
+    if not holding:
+        return wrenches
+    points = np.array([wrench.p_world_sensor_m[s] for s in holding])
     mid = points.mean(axis=0)
     net = np.zeros(6)
-    for s in SIDES:
+    for s in holding:
         net += shift_wrench(wrench.hands_world[s], wrench.p_world_sensor_m[s], mid)
-    n = len(SIDES)
-    return {f"{s}_wrist_ft": np.concatenate([net[:3] / n, net[3:] / n]) for s in SIDES}
+    n = len(holding)
+    for s in holding:
+        wrenches[f"{s}_wrist_ft"] = np.concatenate([net[:3] / n, net[3:] / n])
+    return wrenches
 
 
 def _sample_legs(legs: list[PoseTrajectory], t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:

@@ -161,6 +161,34 @@ def box() -> ObjectSpec:
     )
 
 
+def carton() -> ObjectSpec:
+    """The paper's 15 N carton box without handle bars (0.60 x 0.34 x 0.22 m), for a body
+    grasp on the shoulder: the bars of :func:`box` would hit the robot's head."""
+    return _plain_box("carton", 0.60, 0.34, 0.22)
+
+
+def tall_carton() -> ObjectSpec:
+    """A 15 N carton box without handle bars (0.40 x 0.54 x 0.30 m), for the front-wrap body
+    grasp: tall enough to span from the chest down to the forearms of arms whose upper arms
+    hang (the shoulder roll joints are weak), as wide as the forearms of hanging upper arms
+    are apart (those joints cannot bring the elbows closer to the body)."""
+    return _plain_box("tall_carton", 0.40, 0.54, 0.30)
+
+
+def _plain_box(name: str, length_m: float, width_m: float, height_m: float) -> ObjectSpec:
+    """A 15 N box of the given size [m]; the human holds the far end (object +x)."""
+    return ObjectSpec(
+        name=name,
+        mass_kg=15.0 / GRAVITY_M_S2,
+        parts=(Part("box", (length_m, width_m, height_m)),),
+        handles={
+            "robot_chest": (-length_m / 2, 0.0, 0.0),
+            "robot_shoulder": (0.0, 0.0, -height_m / 2),
+            "human": (length_m / 2, 0.0, 0.0),
+        },
+    )
+
+
 def stretcher() -> ObjectSpec:
     """The paper's 13 N stretcher: two poles and a canvas, one agent at each end."""
     length, gap, pole_r = 1.60, 0.50, 0.016
@@ -239,6 +267,8 @@ def pipe() -> ObjectSpec:
 
 _CATALOGUE: dict[str, Callable[[], ObjectSpec]] = {
     "box": box,
+    "carton": carton,
+    "tall_carton": tall_carton,
     "stretcher": stretcher,
     "bucket": bucket,
     "table": table,

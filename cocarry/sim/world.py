@@ -17,6 +17,7 @@ transmits any wrench, so slipping out of a weak grasp is not modelled.
 from __future__ import annotations
 
 import logging
+from collections.abc import Callable
 from dataclasses import dataclass, field
 
 import mujoco
@@ -351,17 +352,28 @@ class World:
         return int(sid)
 
     # ------------------------------------------------------------- queries
-    def bring_supports(self, p_world_xy_m: np.ndarray) -> None:
+    def bring_supports(self, p_world_xy_m: np.ndarray, top_m: float | None = None) -> None:
         """Put the supports back, centred under ``p_world_xy_m`` [m] (the trestle brought
-        back where the carriers stopped, to put the object down on)."""
+        back where the carriers stopped, to put the object down on); with ``top_m``, at
+        that height [m] (a trestle set to the height at which the object is carried: a
+        pedestal from the floor is resized, a bracket moved)."""
         if not self._support_geoms:
             return
-        centre = np.mean([self.model.geom_pos[g][:2] for g in self._support_geoms], axis=0)
+        m = self.model
+        centre = np.mean([m.geom_pos[g][:2] for g in self._support_geoms], axis=0)
+        top = max(m.geom_pos[g][2] + m.geom_size[g][2] for g in self._support_geoms)
         for g in self._support_geoms:
-            self.model.geom_pos[g][:2] += np.asarray(p_world_xy_m) - centre
-            self.model.geom_contype[g] = rs.FLOOR_BIT
-            self.model.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
-            self.model.geom_rgba[g, 3] = 1.0
+            m.geom_pos[g][:2] += np.asarray(p_world_xy_m) - centre
+            if top_m is not None:
+                if m.geom_pos[g][2] - m.geom_size[g][2] <= 1e-6:  # stands on the floor
+                    m.geom_size[g][2] = m.geom_pos[g][2] = 0.5 * top_m
+                    m.geom_aabb[g][3:] = m.geom_size[g]  # the broad phase's box
+                    m.geom_rbound[g] = float(np.linalg.norm(m.geom_size[g]))
+                else:
+                    m.geom_pos[g][2] += top_m - top
+            m.geom_contype[g] = rs.FLOOR_BIT
+            m.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
+            m.geom_rgba[g, 3] = 1.0
 
     def remove_supports(self) -> None:
         """Take the supports away (a helper removes the trestles once the object is lifted):
@@ -402,18 +414,34 @@ class World:
         return pin.SE3(self.data.xmat[b].reshape(3, 3).copy(), self.data.xpos[b].copy())
 
     def contact_force_with_object(self, link: str) -> float:
-        """Sum of normal contact forces between the object and a robot link with the
-        bodies it carries (a hand and its fingers) [N]."""
+        """Sum of normal contact forces between the object and a robot link [N]: a hand
+        with the bodies it carries (its fingers), a body surface (chest, forearm) alone."""
         if self._object_body < 0:
             return 0.0
-        bodies = self._subtree(self.model.body(link).id)
+        root = self.model.body(link).id
+        bodies = self._subtree(root) if self._is_hand(root) else {root}
+        return self._object_contact_force(lambda g: self.model.geom_bodyid[g] in bodies)
+
+    def support_force_n(self) -> float:
+        """Sum of normal contact forces between the object and the supports (trestles) [N]."""
+        if self._object_body < 0 or not self._support_geoms:
+            return 0.0
+        supports = set(self._support_geoms)
+        return self._object_contact_force(lambda g: g in supports)
+
+    def _is_hand(self, body: int) -> bool:
+        return body in {self.model.body(b).id for b in self.elements.hand_bodies.values()}
+
+    def _object_contact_force(self, touches: Callable[[int], bool]) -> float:
+        """Sum of normal contact forces between the object and the geoms ``touches`` accepts [N]."""
         total = 0.0
         wrench = np.zeros(6)
+        geom_body = self.model.geom_bodyid
         for i in range(self.data.ncon):
             c = self.data.contact[i]
-            b1, b2 = self.model.geom_bodyid[c.geom1], self.model.geom_bodyid[c.geom2]
-            if (b1 == self._object_body and b2 in bodies) or (
-                b2 == self._object_body and b1 in bodies
+            g1, g2 = int(c.geom1), int(c.geom2)
+            if (geom_body[g1] == self._object_body and touches(g2)) or (
+                geom_body[g2] == self._object_body and touches(g1)
             ):
                 mujoco.mj_contactForce(self.model, self.data, i, wrench)
                 total += abs(wrench[0])
@@ -557,19 +585,22 @@ class World:
         log.info("t=%.3f s: hold of %s released", self.data.time, grasp)
 
     def _holding_geoms(self, link: str) -> list[int]:
-        """Geoms of a holding link's subtree and of its parent link (the wrist of a hand)."""
+        """Geoms that hold with a link: a hand's whole subtree (fingers) and its parent
+        (the wrist); a body surface's own link only (the chest's subtree holds the arms,
+        whose forearms must still press on the object)."""
         m = self.model
         root = m.body(link).id
+        hand = root in {m.body(b).id for b in self.elements.hand_bodies.values()}
         parent = m.body_parentid[root]
         geoms = []
         for g in range(m.ngeom):
             b = m.geom_bodyid[g]
-            if b == parent:
+            if b == root or (hand and b == parent):
                 geoms.append(g)
                 continue
-            while b > root:
+            while hand and b > root:
                 b = m.body_parentid[b]
-            if b == root:
+            if hand and b == root:
                 geoms.append(g)
         return [
             g for g in geoms if m.geom_contype[g] or m.geom_conaffinity[g] or g in self._geom_saved

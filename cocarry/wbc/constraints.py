@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 import pinocchio as pin
 
+from cocarry.errors import require_choice
 from cocarry.wbc.contacts import SurfaceContact
 from cocarry.wbc.kinematics import KinematicState, cross, skew
 from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
@@ -108,13 +109,23 @@ class HoldConstraint(Constraint):
     is switched on (``T_a_b_ref``), so numerical drift does not open the grasp:
 
         a_rel = -K e_rel - B v_rel,   e_rel = relative pose error [m, rad].
+
+    With ``axes="position"`` only the three translation rows are kept (the frames
+    may turn relative to each other).
     """
 
     def __init__(
-        self, frame_a: str, frame_b: str, stiffness: float = 100.0, damping: float | None = None
+        self,
+        frame_a: str,
+        frame_b: str,
+        stiffness: float = 100.0,
+        damping: float | None = None,
+        axes: str = "pose",
     ) -> None:
+        require_choice("hold axes", axes, ("pose", "position"))
         self.frame_a = frame_a
         self.frame_b = frame_b
+        self.rows = slice(0, 6 if axes == "pose" else 3)
         self.name = f"hold:{frame_a}-{frame_b}"
         self.K = float(stiffness)
         self.B = 2.0 * np.sqrt(self.K) if damping is None else float(damping)
@@ -157,8 +168,8 @@ class HoldConstraint(Constraint):
         v_rel[:3] -= cross(omega_a, r)
         drift = b.drift - a.drift
         drift[:3] += cross(r, a.drift[3:]) - cross(omega_a, dv[:3])
-        rhs = -self.K * self.relative_error(kin) - self.B * v_rel - drift
-        return [ConstraintBlock(self.name, J, rhs, rhs, equality=True)]
+        rhs = (-self.K * self.relative_error(kin) - self.B * v_rel - drift)[self.rows]
+        return [ConstraintBlock(self.name, J[self.rows], rhs, rhs, equality=True)]
 
 
 class DynamicsConstraint(Constraint):

@@ -303,10 +303,14 @@ class WholeBodyController:
             self._frame_tasks[key] = task
         return task
 
-    def _start_hold(self, frames: tuple[str, ...], targets: WbcTargets) -> None:
+    def _start_hold(self, problem: StateProblem, targets: WbcTargets) -> None:
         """Record the grasp's relative poses and attach the object frame (start of a hold)."""
+        frames = problem.holds
         for pair in itertools.pairwise(frames):
-            hold = self._holds.setdefault(pair, HoldConstraint(*pair, self.params.hold_stiffness))
+            hold = self._holds.get(pair)
+            if hold is None or hold.rows.stop != (6 if problem.hold_axes == "pose" else 3):
+                hold = HoldConstraint(*pair, self.params.hold_stiffness, axes=problem.hold_axes)
+                self._holds[pair] = hold
             hold.T_a_b_ref = targets.hold_references.get(pair)
         T_first = self.kin.frame(frames[0]).T_world_frame
         T_in_grasp = targets.object_in_grasp
@@ -358,7 +362,7 @@ class WholeBodyController:
                 raise UnknownNameError("contact", name, self.contacts)
         if problem.holds != self._active_holds:
             if problem.holds:
-                self._start_hold(problem.holds, targets)
+                self._start_hold(problem, targets)
             else:
                 self._active_holds, self._object_task = (), None
         layout = self._layouts.get(problem.contacts)

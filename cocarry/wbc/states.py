@@ -66,6 +66,9 @@ class StateProblem:
         holds: Grasp frames held together: n-1 hold constraints between
             consecutive frames (44-46); empty when nothing is held.
         object_task: Whether the held object's frame is servoed (set-point).
+        hold_axes: What the holds keep between consecutive frames: the full relative
+            pose, or the relative position only (a body grasp: between the chest and a
+            forearm the arm has 5 joints, too few to hold a 6D relative pose).
     """
 
     name: str
@@ -74,6 +77,7 @@ class StateProblem:
     frames: tuple[FrameServo, ...] = ()
     holds: tuple[str, ...] = ()
     object_task: bool = False
+    hold_axes: Literal["pose", "position"] = "pose"
 
     def hold_pairs(self) -> list[tuple[str, str]]:
         """Consecutive grasp-frame pairs ``(i, i + 1)`` constrained together."""

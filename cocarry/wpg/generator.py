@@ -208,6 +208,33 @@ class WalkingPatternGenerator:
             raise InvalidValueError("p_world_equilibrium", value.tolist(), "two finite numbers [m]")
         self._equilibrium = value.copy()
 
+    def move_standing_com(self, p_world_com: FloatArray, v_world_com: FloatArray) -> None:
+        """While standing, put the CoM state at ``p_world_com`` (2,) [m] with velocity
+        ``v_world_com`` (2,) [m/s] and no acceleration.
+
+        For a quasi-static motion the caller plans itself, such as reaching a planned
+        grasp stance whose CoM is not over the feet's centre: the MPC then holds the
+        CoM where the stance puts it instead of pulling it back. The point must lie
+        over the support (checked).
+
+        Raises:
+            InvalidValueError: while walking, or a point outside the feet's bounding box.
+        """
+        if self.machine.mode != "standing":
+            raise InvalidValueError("walking mode", self.machine.mode, "'standing'")
+        p = np.asarray(p_world_com, dtype=float)
+        feet = [self.machine.feet[s].p_world_foot for s in SIDES]
+        half = 0.5 * np.array([self.params.robot.sole_length_m, self.params.robot.sole_width_m])
+        lo, hi = np.min(feet, axis=0) - half, np.max(feet, axis=0) + half
+        if p.shape != (2,) or not np.all(np.isfinite(p)) or np.any(p < lo) or np.any(p > hi):
+            raise InvalidValueError(
+                "p_world_com", np.asarray(p).tolist(), f"a point in the support box {lo} - {hi}"
+            )
+        self._state[0] = p
+        self._state[1] = np.asarray(v_world_com, dtype=float)
+        self._state[2] = 0.0
+        self._equilibrium = p.copy()
+
     def anchor_foot(self, side: Side, pose: FootPose) -> None:
         """Re-anchor the plan on a measured foot pose (walking-facts warning 1).
 

@@ -113,9 +113,10 @@ def test_body_frames_ignore_rotation_about_their_normal() -> None:
 
 
 def test_check_on_another_robot(reports) -> None:
-    report = check_feasibility(load_scenario("bucket"), robot_name="g1")
+    # the table, placed for Talos, is also within the smaller G1's reach
+    report = check_feasibility(load_scenario("table"), robot_name="g1")
     assert report.robot == "g1" and len(report.postures) == 3
-    assert all(len(c.residuals) == 1 for c in report.postures)
+    assert all(len(c.residuals) == 2 for c in report.postures)
     # G1 has no SRDF: adjacent links are excluded from the collision pairs by the tree
     assert report.feasible, report.explanation
 
@@ -135,3 +136,30 @@ def test_reference_posture_is_collision_free_and_a_folded_arm_is_not(talos) -> N
     q[talos.idx_q("arm_right_4_joint")] = -2.3
     pairs = checker.colliding_pairs(q)
     assert pairs and all("right" in p.first or "right" in p.second for p in pairs)
+
+
+@pytest.mark.parametrize("name", FEASIBLE)
+def test_shipped_postures_can_be_held_against_gravity(name: str, reports) -> None:
+    for check in reports[name].postures:
+        assert check.overloaded_joints == ()
+
+
+def test_arms_held_out_sideways_overload_the_shoulders(talos) -> None:
+    # both hands 60 cm out to the sides at shoulder height: reachable, but the shoulder
+    # roll joints (22 N m on Talos) cannot hold the arms there
+    targets = {}
+    for side, sign in (("left", 1.0), ("right", -1.0)):
+        T = talos.frame_pose(talos.q_reference, f"{side}_grasp")
+        T.translation = np.array([0.0, sign * 0.85, 1.40])
+        targets[f"{side}_grasp"] = T
+    free = solve_posture_ik(talos, targets, params=IkParameters(torque_ratio=None))
+    assert max(free.static_torque_ratio.values()) > 1.0
+    held = solve_posture_ik(talos, targets)
+    worst = max(held.static_torque_ratio, key=held.static_torque_ratio.__getitem__)
+    assert "arm" in worst
+    # with the torque rows, the IK keeps every upper-body joint within its limit (with
+    # margin) and gives up reach instead
+    assert max(held.static_torque_ratio.values()) <= 1.0
+    assert max(r.position_error_m for r in held.residuals) > max(
+        r.position_error_m for r in free.residuals
+    )

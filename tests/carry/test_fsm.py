@@ -408,3 +408,33 @@ def test_every_shipped_scenario_completes_in_the_synthetic_world(name: str, shor
     assert fsm.visited[:5] == [S.START, S.PREGRASP, S.SQUEEZE, S.HOLD_LIFT, S.HOLD_STAND]
     walks = name != "sustained-force"
     assert (world.steps > 0) == walks
+
+
+class TrestleWorld(FakeWorld):
+    """The object comes down onto a trestle 3 cm above where it was picked up: it stops
+    there, and the trestle's load cell reads its weight."""
+
+    TOP_M = 0.03
+
+    def sense(self, out: FsmOutput | None, fsm: CarryFsm) -> SensedState:
+        sensed = super().sense(out, fsm)
+        on_it = fsm.state == S.HOLD_PLACE and self.height <= self.TOP_M
+        if fsm.state == S.HOLD_PLACE:
+            self.height = max(self.height, self.TOP_M)
+        return dataclasses.replace(
+            sensed,
+            object_height_m=self.height,
+            support_force_n=self.s.object.weight_n if on_it else 0.0,
+        )
+
+
+def test_placing_ends_when_the_support_takes_the_weight() -> None:
+    scenario = load_scenario("stretcher", short=True)
+    fsm = CarryFsm(scenario)
+    world = TrestleWorld(scenario, pull=_stretcher_pull(scenario))
+    run(fsm, world, t_max=60.0)
+    assert fsm.done
+    placed = next(e for e in fsm.log if e.target == "release")
+    assert "the support carries" in placed.cause
+    # not before the object reached the trestle: 3 cm above its start, not back down
+    assert "30.0 mm above its start" in placed.cause

@@ -264,3 +264,25 @@ def test_sample_force_ramps_between_segments() -> None:
     assert sample_force(profile, total + 1.0) == (0.0, 0.0)
     peak = max(abs(sample_force(profile, 0.01 * k)[0]) for k in range(int(total * 100)))
     assert peak == pytest.approx(40.0, abs=1.0)
+
+
+def test_press_frames_and_supports_are_validated() -> None:
+    sc = load_scenario("shoulder-box")
+    assert sc.grasp.press_frames == ("right_grasp",)
+    assert sc.object.supports == "ends"
+    assert load_scenario("stretcher").object.supports == "centre"
+    text = STRETCHER_TEXT.replace(
+        'frames = ["left_grasp", "right_grasp"]',
+        'frames = ["left_grasp", "right_grasp"]\npress_frames = ["chest"]',
+    )
+    err = _error(text)
+    assert err.key == "grasp.press_frames" and "left_grasp" in err.valid
+    text = STRETCHER_TEXT.replace(
+        'frames = ["left_grasp", "right_grasp"]',
+        'frames = ["left_grasp", "right_grasp"]\npress_frames = ["left_grasp", "right_grasp"]',
+    )
+    assert "at least one frame must hold" in _error(text).problem
+    err = _error(
+        STRETCHER_TEXT.replace('kind = "stretcher"', 'kind = "stretcher"\nsupports = "wall"')
+    )
+    assert err.key == "object.supports" and "ends" in err.valid

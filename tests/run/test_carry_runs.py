@@ -117,3 +117,16 @@ def test_sustained_pushes_and_pulls_are_balanced() -> None:
     # the partner pulled and pushed up to 40 N, and the wrist sensors saw it at the CoM
     h_x = result.signals.array("h")[:, 0]
     assert np.max(h_x) > 35.0 and np.min(h_x) < -35.0
+
+
+def test_bucket_one_hand_follower_completes_and_shares_the_load() -> None:
+    result, summary = _run("bucket")
+    assert summary["completed"] is True and summary["fell"] is False
+    assert summary["object_dropped"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    assert summary["steps"] >= 4
+    # one robot hand and one human hand on the bar: about half each
+    assert 0.3 <= summary["load_share_robot"] <= 0.7
+    # put down on the trestle, not let go in the air: the trestle took the weight
+    placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
+    assert "support carries" in str(placed["cause"]) or "back down" in str(placed["cause"])

@@ -115,3 +115,30 @@ def test_held_object_stays_with_the_hands() -> None:
         world.send(controller.command())
         world.step()
     assert world.object_pose().translation[2] < 0.3  # released, it fell to the floor
+
+
+def test_support_force_and_trestle_brought_back_at_a_height() -> None:
+    obj = get_object("carton")
+    p_object = (0.6, 0.0, 0.80)
+    top = p_object[2] - obj.parts[0].size_m[2] / 2
+    pedestal = Support((0.24, 0.24, top), (p_object[0], 0.0, top / 2))
+    T = pin.SE3(np.eye(3), np.array(p_object))
+    world = World(WorldConfig(), obj, T, supports=(pedestal,))
+    controller = PostureHoldController(load_robot("talos"), load_robot("talos").q_reference)
+    for _ in range(100):
+        world.send(controller.command())
+        world.step()
+    # the pedestal carries the box's weight
+    assert world.support_force_n() == pytest.approx(obj.weight_n, rel=0.05)
+    # taken away, the box falls; brought back 5 cm lower (resized from the floor), it
+    # catches the box there
+    world.remove_supports()
+    world.step()
+    assert world.support_force_n() == 0.0
+    world.bring_supports(np.array([p_object[0], 0.0]), top_m=top - 0.05)
+    for _ in range(400):
+        world.send(controller.command())
+        world.step()
+    z = world.object_pose().translation[2]
+    assert z == pytest.approx(p_object[2] - 0.05, abs=0.005)
+    assert world.support_force_n() == pytest.approx(obj.weight_n, rel=0.05)

@@ -99,3 +99,21 @@ def gen_jerk(refs, i: int) -> np.ndarray:
     dt = PARAMS.timing.control_period_s
     before = refs[i - 1].a_world_com[:2] if i else np.zeros(2)
     return (refs[i].a_world_com[:2] - before) / dt
+
+
+def test_standing_com_can_be_moved_over_the_support_only_while_standing() -> None:
+    from cocarry.errors import InvalidValueError
+
+    gen = WalkingPatternGenerator(PARAMS, role="follower")
+    gen.move_standing_com(np.array([0.04, 0.0]), np.zeros(2))
+    refs = [gen.update(np.zeros(6)) for _ in range(200)]
+    # the reference continues from where the CoM was put, at rest, and stays standing
+    assert refs[0].p_world_com[0] == pytest.approx(0.04, abs=1e-3)
+    assert all(not r.walking for r in refs)
+    with pytest.raises(InvalidValueError, match="support box"):
+        gen.move_standing_com(np.array([0.5, 0.0]), np.zeros(2))
+    for _ in range(400):
+        ref = gen.update(PULL)
+    assert ref.walking
+    with pytest.raises(InvalidValueError, match="standing"):
+        gen.move_standing_com(np.array([0.04, 0.0]), np.zeros(2))
