@@ -10,14 +10,15 @@ blocks for the tick. The name is what the infeasibility diagnostic reports:
 from __future__ import annotations
 
 import abc
-import functools
+from collections.abc import Mapping
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import pinocchio as pin
 
 from cocarry.wbc.contacts import SurfaceContact
-from cocarry.wbc.kinematics import KinematicState, cross, skew
+from cocarry.wbc.kinematics import KinematicState
 from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
 
 
@@ -31,18 +32,20 @@ class TickData:
         dt_s: Control period of eq. 34 [s].
         tau_ext: Generalised force of the known external wrenches (carried object
             and partner) on the robot, ``sum_e J_e^T w_e`` (nv,) [N, N m].
-        JtG: Contact name -> ``J_frame^T G`` (nv x 4m): generalised force per unit
-            generator weight (eq. 38's ``J_con^T K_fc``).
         G: Contact name -> wrench at the contact frame per unit generator weight
             (6 x 4m, world axes).
+        dynamics_matrix: The rows of eq. 38 over ``x``, ``[H, -J_con^T K_fc]`` (nv x n_x),
+            built once per tick: ``tau = dynamics_matrix @ x + dynamics_offset``.
+        dynamics_offset: ``C qd + tau_g - tau_ext`` (nv,) [N, N m].
     """
 
     kin: KinematicState
     layout: QpLayout
     dt_s: float
     tau_ext: np.ndarray
-    JtG: dict[str, np.ndarray]
     G: dict[str, np.ndarray]
+    dynamics_matrix: np.ndarray
+    dynamics_offset: np.ndarray
 
     @classmethod
     def build(
@@ -50,25 +53,92 @@ class TickData:
         kin: KinematicState,
         layout: QpLayout,
         dt_s: float,
-        wrenches: dict[str, np.ndarray],
+        wrenches: Mapping[str, np.ndarray],
     ) -> TickData:
-        """Compute the contact terms and the external generalised force."""
-        G, JtG = {}, {}
+        """Compute the contact terms, the rows of eq. 38 and the external generalised force."""
+        G, Js = {}, []
         for contact in layout.contacts:
             frame = kin.frame(contact.frame)
             G[contact.name] = contact.wrench_matrix(frame.R_world_frame)
-            JtG[contact.name] = frame.J.T @ G[contact.name]
+            Js.append(frame.J)
+        # J_con^T K_fc = J_frame^T G per contact (contacts.py), in layout order.
+        if Js:
+            A = _dynamics_matrix(kin.H, tuple(Js), tuple(G.values()), layout.n_x)
+        else:
+            A = kin.H.copy()
         tau_ext = np.zeros(layout.nv)
         for name, wrench in wrenches.items():
             tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
-        return cls(kin, layout, dt_s, tau_ext, JtG, G)
+        return cls(kin, layout, dt_s, tau_ext, G, A, kin.nle - tau_ext)
 
-    @functools.cached_property
+    @property
     def contact_torque_matrix(self) -> np.ndarray:
         """``J_con^T K_fc`` of eq. 38 over all contacts (nv x n_lambda)."""
-        if not self.JtG:
-            return np.zeros((self.layout.nv, 0))
-        return np.hstack([self.JtG[c.name] for c in self.layout.contacts])
+        return -self.dynamics_matrix[:, self.layout.nv :]
+
+
+@numba.njit(cache=True)
+def _dynamics_matrix(H, Js, Gs, n_x):  # pragma: no cover
+    """``[H, -J_1^T G_1, -J_2^T G_2, ...]`` (nv x n_x): the rows of eq. 38 over ``x``."""
+    nv = H.shape[0]
+    A = np.empty((nv, n_x))
+    A[:, :nv] = H
+    start = nv
+    for t in range(len(Js)):
+        J, G = Js[t], Gs[t]
+        width = G.shape[1]
+        for i in range(nv):
+            for c in range(width):
+                acc = 0.0
+                for k in range(6):
+                    acc += J[k, i] * G[k, c]
+                A[i, start + c] = -acc
+        start += width
+    return A
+
+
+@numba.njit(cache=True)
+def _relative_rows(Ja, Jb, pa, pb, va, vb, da, db, err, K, B):  # pragma: no cover
+    """Rows and right-hand side of a hold (44-46) from the two frames' kinematics.
+
+    ``J = J_b - J_a + [r x omega-rows of J_a; 0]`` (``r = p_b - p_a``) maps ``qd`` to
+    the relative velocity ``v_rel = dv - [omega_a x r; 0]`` (``dv = v_b - v_a``);
+    ``rhs = -K err - B v_rel - drift`` with the relative drift
+    ``drift = d_b - d_a + [r x alpha_a - omega_a x dv_lin; 0]``.
+    """
+    nv = Ja.shape[1]
+    r0, r1, r2 = pb[0] - pa[0], pb[1] - pa[1], pb[2] - pa[2]
+    J = Jb - Ja
+    for c in range(nv):
+        wx, wy, wz = Ja[3, c], Ja[4, c], Ja[5, c]
+        J[0, c] += r1 * wz - r2 * wy
+        J[1, c] += r2 * wx - r0 * wz
+        J[2, c] += r0 * wy - r1 * wx
+    rhs = np.empty(6)
+    for i in range(6):
+        rhs[i] = -K * err[i] - B * (vb[i] - va[i]) - db[i] + da[i]
+    ox, oy, oz = va[3], va[4], va[5]
+    ax, ay, az = da[3], da[4], da[5]
+    dx, dy, dz = vb[0] - va[0], vb[1] - va[1], vb[2] - va[2]
+    # + B (omega_a x r) - (r x alpha_a) + omega_a x dv_lin
+    rhs[0] += B * (oy * r2 - oz * r1) - (r1 * az - r2 * ay) + (oy * dz - oz * dy)
+    rhs[1] += B * (oz * r0 - ox * r2) - (r2 * ax - r0 * az) + (oz * dx - ox * dz)
+    rhs[2] += B * (ox * r1 - oy * r0) - (r0 * ay - r1 * ax) + (ox * dy - oy * dx)
+    return J, rhs
+
+
+@numba.njit(cache=True)
+def _position_bounds(q, v, q_min, q_max, dt, h):  # pragma: no cover
+    """Bounds of (40b) on ``qdd``: ``2 / t^2 (lim - q - v t)``, the tighter of ``t = dt, h``."""
+    n = q.size
+    lb = np.empty(n)
+    ub = np.empty(n)
+    c_dt, c_h = 2.0 / (dt * dt), 2.0 / (h * h)
+    for i in range(n):
+        lo, hi = q_min[i] - q[i], q_max[i] - q[i]
+        lb[i] = max(c_dt * (lo - v[i] * dt), c_h * (lo - v[i] * h))
+        ub[i] = min(c_dt * (hi - v[i] * dt), c_h * (hi - v[i] * h))
+    return lb, ub
 
 
 class Constraint(abc.ABC):
@@ -95,7 +165,9 @@ class ContactConstraint(Constraint):
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         frame = tick.kin.frame(self.contact.frame)
-        rhs = -frame.drift - self.velocity_gain * frame.velocity
+        rhs = -frame.drift
+        if self.velocity_gain:
+            rhs -= self.velocity_gain * frame.velocity
         return [ConstraintBlock(self.name, frame.J, rhs, rhs, equality=True)]
 
 
@@ -123,13 +195,13 @@ class HoldConstraint(Constraint):
 
     def relative_error(self, kin: KinematicState) -> np.ndarray:
         """``[p_err; rot_err]`` of the relative pose, world axes [m, rad] (zero when held)."""
-        a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
         if self.T_a_b_ref is None:
             return np.zeros(6)
+        a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
         Ra = a.R_world_frame
         err = np.empty(6)
         err[:3] = b.p_world_frame - a.p_world_frame - Ra @ self._p_ref
-        err[3:] = pin.log3(b.R_world_frame @ (Ra @ self._R_ref).T)
+        err[3:] = pin.log3(b.R_world_frame @ self._R_ref.T @ Ra.T)
         return err
 
     @property
@@ -148,16 +220,19 @@ class HoldConstraint(Constraint):
         a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
         if self.T_a_b_ref is None:
             self.T_a_b_ref = a.T_world_frame.actInv(b.T_world_frame)
-        r = b.p_world_frame - a.p_world_frame
-        omega_a = a.velocity[3:]
-        J = b.J - a.J
-        J[:3] += skew(r) @ a.J[3:]
-        dv = b.velocity - a.velocity
-        v_rel = dv.copy()
-        v_rel[:3] -= cross(omega_a, r)
-        drift = b.drift - a.drift
-        drift[:3] += cross(r, a.drift[3:]) - cross(omega_a, dv[:3])
-        rhs = -self.K * self.relative_error(kin) - self.B * v_rel - drift
+        J, rhs = _relative_rows(
+            a.J,
+            b.J,
+            a.p_world_frame,
+            b.p_world_frame,
+            a.velocity,
+            b.velocity,
+            a.drift,
+            b.drift,
+            self.relative_error(kin),
+            self.K,
+            self.B,
+        )
         return [ConstraintBlock(self.name, J, rhs, rhs, equality=True)]
 
 
@@ -175,14 +250,12 @@ class DynamicsConstraint(Constraint):
         self.tau_max = np.asarray(tau_max, dtype=float)
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
-        kin = tick.kin
-        A = np.hstack([kin.H, -tick.contact_torque_matrix])
-        offset = kin.nle - tick.tau_ext
-        base = ConstraintBlock(
-            "dynamics:floating_base", A[:6], -offset[:6], -offset[:6], equality=True
-        )
+        A, offset = tick.dynamics_matrix, tick.dynamics_offset
+        rhs = -offset[:6]
+        base = ConstraintBlock("dynamics:floating_base", A[:6], rhs, rhs, equality=True)
+        tau_off = offset[6:]
         torque = ConstraintBlock(
-            "torque_limits", A[6:], -self.tau_max - offset[6:], self.tau_max - offset[6:]
+            "torque_limits", A[6:], -self.tau_max - tau_off, self.tau_max - tau_off
         )
         return [base, torque]
 
@@ -194,12 +267,12 @@ class JointVelocityLimit(Constraint):
 
     def __init__(self, v_max: np.ndarray) -> None:
         self.v_max = np.asarray(v_max, dtype=float)
+        self._idx = np.arange(6, 6 + self.v_max.size)
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         v = tick.kin.v[6:]
-        idx = np.arange(6, tick.layout.nv)
         dt = tick.dt_s
-        return [BoundBlock(self.name, idx, (-self.v_max - v) / dt, (self.v_max - v) / dt)]
+        return [BoundBlock(self.name, self._idx, (-self.v_max - v) / dt, (self.v_max - v) / dt)]
 
 
 class JointPositionLimit(Constraint):
@@ -223,9 +296,7 @@ class JointPositionLimit(Constraint):
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         q, v = tick.kin.q[7:], tick.kin.v[6:]
         dt, h = tick.dt_s, max(self.horizon_s, tick.dt_s)
-        lo, hi = self.q_min - q, self.q_max - q
-        lb = np.maximum(2.0 / dt**2 * (lo - v * dt), 2.0 / h**2 * (lo - v * h))
-        ub = np.minimum(2.0 / dt**2 * (hi - v * dt), 2.0 / h**2 * (hi - v * h))
+        lb, ub = _position_bounds(q, v, self.q_min, self.q_max, dt, h)
         return [BoundBlock(self.name, self._idx, lb, ub)]
 
 
@@ -234,7 +305,15 @@ class FrictionConeConstraint(Constraint):
 
     name = "friction_cone"
 
+    def __init__(self) -> None:
+        self._blocks: dict[tuple[int, int], list[ConstraintBlock | BoundBlock]] = {}
+
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         layout = tick.layout
-        idx = np.arange(layout.nv, layout.n_x)
-        return [BoundBlock(self.name, idx, np.zeros(idx.size), np.full(idx.size, np.inf))]
+        key = (layout.nv, layout.n_x)
+        blocks = self._blocks.get(key)
+        if blocks is None:  # depends on the sizes only: built once per layout
+            idx = np.arange(layout.nv, layout.n_x)
+            lb, ub = np.zeros(idx.size), np.full(idx.size, np.inf)
+            blocks = self._blocks[key] = [BoundBlock(self.name, idx, lb, ub)]
+        return blocks

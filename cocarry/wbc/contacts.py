@@ -92,11 +92,8 @@ class SurfaceContact:
         ``G = diag(R, R) G_local``: force and moment about the origin of each
         corner's generators, computed once in the contact frame.
         """
-        G_local = self._local_wrenches
-        G = np.empty_like(G_local)
-        G[:3] = R_world_frame @ G_local[:3]
-        G[3:] = R_world_frame @ G_local[3:]
-        return G
+        # (2, 3, 4m): force and moment rows rotated by one broadcast product.
+        return (R_world_frame @ self._local_wrenches_stacked).reshape(6, -1)
 
     @functools.cached_property
     def _local_point_forces(self) -> np.ndarray:
@@ -106,6 +103,10 @@ class SurfaceContact:
         for i in range(4):
             K[3 * i : 3 * i + 3, m * i : m * (i + 1)] = gens
         return K
+
+    @functools.cached_property
+    def _local_wrenches_stacked(self) -> np.ndarray:
+        return self._local_wrenches.reshape(2, 3, -1)
 
     @functools.cached_property
     def _local_wrenches(self) -> np.ndarray:

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import itertools
 import logging
+import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
@@ -58,7 +59,6 @@ from cocarry.wbc.qp import (
     CostTerm,
     QpLayout,
     QpProblem,
-    assemble_costs,
 )
 from cocarry.wbc.reduced import ReducedSolver
 from cocarry.wbc.solver import BlockResidual, QpSolution, SolveStatus, solve_qp
@@ -243,6 +243,7 @@ class WholeBodyController:
         model = robot.model
         self.kin = KinematicState(robot)
         self.contacts: dict[str, SurfaceContact] = {}
+        self._contact_constraints: dict[str, ContactConstraint] = {}
         self._layouts: dict[tuple[str, ...], QpLayout] = {}
         for side in SIDES:
             foot = robot.description.feet[side]
@@ -259,6 +260,7 @@ class WholeBodyController:
         self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
         self.force_task = ForceRegularisationTask(params.force_weight)
         self.torso_task = FrameTask("torso_upright", "torso", params.torso, mode="orientation")
+        self._torso_on = bool(np.any(np.asarray(params.torso.weight) > 0))
         self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
         self._holds: dict[tuple[str, str], HoldConstraint] = {}
@@ -328,11 +330,13 @@ class WholeBodyController:
             self.robot.q_reference if targets.posture is None else targets.posture
         )
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
-        if np.any(np.asarray(self.params.torso.weight) > 0):
-            T_torso = self.kin.frame("torso").T_world_frame
-            yaw = float(np.arctan2(T_torso.rotation[1, 0], T_torso.rotation[0, 0]))
-            upright = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), T_torso.translation)
-            self.torso_task.set_reference(PoseReference(upright))
+        if self._torso_on:
+            torso = self.kin.frame("torso")
+            # Upright: the torso's own yaw, no roll or pitch.
+            yaw = math.atan2(torso.R_world_frame[1, 0], torso.R_world_frame[0, 0])
+            c, s = math.cos(yaw), math.sin(yaw)
+            upright = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            self.torso_task.set_reference(PoseReference(pin.SE3(upright, torso.p_world_frame)))
             tasks.append(self.torso_task)
         for servo in problem.frames:
             task = self._frame_task(servo)
@@ -366,20 +370,26 @@ class WholeBodyController:
             contacts = tuple(self.contacts[c] for c in problem.contacts)
             layout = self._layouts[problem.contacts] = QpLayout(self.robot.model.nv, contacts)
         costs: list[CostTerm] = [t.cost(self.kin, layout) for t in self._tasks(problem, targets)]
-        tick = TickData.build(self.kin, layout, self.params.dt_s, dict(targets.wrenches))
-        constraints: list[Constraint] = [
-            ContactConstraint(self.contacts[c]) for c in problem.contacts
-        ]
+        tick = TickData.build(self.kin, layout, self.params.dt_s, targets.wrenches)
+        constraints: list[Constraint] = [self._contact_constraint(c) for c in problem.contacts]
         constraints += [self._holds[pair] for pair in problem.hold_pairs()]
         constraints += self._base_constraints
         blocks: list[ConstraintBlock] = []
         bounds: list[BoundBlock] = []
         for constraint in constraints:
             for block in constraint.blocks(tick):
-                (bounds if isinstance(block, BoundBlock) else blocks).append(block)  # type: ignore[arg-type]
-        P, g = assemble_costs(layout, costs, self.params.regularisation)
+                if isinstance(block, BoundBlock):
+                    bounds.append(block)
+                else:
+                    blocks.append(block)
         self._tick = tick
-        return QpProblem(layout, P, g, costs, blocks, bounds)
+        return QpProblem(layout, costs, blocks, bounds, self.params.regularisation)
+
+    def _contact_constraint(self, name: str) -> ContactConstraint:
+        constraint = self._contact_constraints.get(name)
+        if constraint is None or constraint.contact is not self.contacts[name]:
+            constraint = self._contact_constraints[name] = ContactConstraint(self.contacts[name])
+        return constraint
 
     # ------------------------------------------------------------ the tick
     def step(
@@ -411,9 +421,10 @@ class WholeBodyController:
     def _command(self, problem: StateProblem, qp: QpProblem, solution: QpSolution) -> WbcResult:
         kin, layout, dt = self.kin, qp.layout, self.params.dt_s
         x = solution.x
-        qdd, lam = x[: layout.nv], x[layout.nv :]
+        qdd = x[: layout.nv]
         tick = self._tick
-        tau_full = kin.H @ qdd + kin.nle - tick.contact_torque_matrix @ lam - tick.tau_ext
+        tau_full = tick.dynamics_matrix @ x  # eq. 38
+        tau_full += tick.dynamics_offset
         wrenches, forces = {}, {}
         for contact in layout.contacts:
             lam_c = x[layout.lambda_slices[contact.name]]

@@ -15,7 +15,7 @@ the origin's world position [m/s^2] and the angular acceleration [rad/s^2]).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
@@ -38,31 +38,42 @@ def skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-@dataclass(frozen=True)
 class FrameKinematics:
     """Pose, velocity, Jacobian and drift of one operational frame at the current tick.
 
+    Read-only by convention (built once per tick and shared by every task and
+    constraint that reads the frame; a plain slotted class because it is built
+    several times per 5 ms tick).
+
     Attributes:
-        T_world_frame: Pose of the frame in the world [m, -].
+        p_world_frame: Origin of the frame in the world [m].
+        R_world_frame: Orientation of the frame in the world.
         velocity: Spatial velocity ``[v; omega]`` of the origin, world axes [m/s, rad/s].
         J: Jacobian (6 x nv), ``velocity = J @ qd`` (eq. 27), world axes.
         drift: Classical acceleration at ``qdd = 0``, ``Jd @ qd`` (eq. 28)
             [m/s^2, rad/s^2], world axes.
-        p_world_frame: Origin of the frame in the world [m].
-        R_world_frame: Orientation of the frame in the world.
     """
 
-    T_world_frame: pin.SE3
-    velocity: np.ndarray
-    J: np.ndarray
-    drift: np.ndarray
-    p_world_frame: np.ndarray = field(init=False)
-    R_world_frame: np.ndarray = field(init=False)
+    __slots__ = ("J", "R_world_frame", "drift", "p_world_frame", "velocity")
 
-    def __post_init__(self) -> None:
-        # Converted once: every SE3 attribute access copies.
-        object.__setattr__(self, "p_world_frame", self.T_world_frame.translation)
-        object.__setattr__(self, "R_world_frame", self.T_world_frame.rotation)
+    def __init__(
+        self,
+        p_world_frame: np.ndarray,
+        R_world_frame: np.ndarray,
+        velocity: np.ndarray,
+        J: np.ndarray,
+        drift: np.ndarray,
+    ) -> None:
+        self.p_world_frame = p_world_frame
+        self.R_world_frame = R_world_frame
+        self.velocity = velocity
+        self.J = J
+        self.drift = drift
+
+    @property
+    def T_world_frame(self) -> pin.SE3:
+        """Pose of the frame in the world [m, -] (a new SE3 at every access)."""
+        return pin.SE3(self.R_world_frame, self.p_world_frame)
 
     def offset(self, T_frame_point: pin.SE3) -> FrameKinematics:
         """Kinematics of a frame rigidly attached to this one (e.g. the held object's frame)."""
@@ -75,7 +86,9 @@ class FrameKinematics:
         velocity[:3] += cross(omega, r_world)
         drift = self.drift.copy()
         drift[:3] += cross(self.drift[3:], r_world) + cross(omega, cross(omega, r_world))
-        return FrameKinematics(self.T_world_frame * T_frame_point, velocity, J, drift)
+        return FrameKinematics(
+            self.p_world_frame + r_world, R @ T_frame_point.rotation, velocity, J, drift
+        )
 
 
 @dataclass(frozen=True)
@@ -151,11 +164,16 @@ class KinematicState:
             return cached
         model, data = self.model, self.data
         fid = self.frame_id(name)
-        J = pin.getFrameJacobian(model, data, fid, _LWA)
-        velocity = pin.getFrameVelocity(model, data, fid, _LWA).vector
-        drift = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        # J is a fresh array; the 6-vectors are views of temporaries and are copied.
-        kin = FrameKinematics(data.oMf[fid].copy(), velocity.copy(), J, drift.copy())
+        # J and the homogeneous matrix are fresh arrays; the 6-vectors are views of
+        # temporaries and are copied.
+        T = data.oMf[fid].homogeneous
+        kin = FrameKinematics(
+            T[:3, 3],
+            T[:3, :3],
+            pin.getFrameVelocity(model, data, fid, _LWA).vector.copy(),
+            pin.getFrameJacobian(model, data, fid, _LWA),
+            pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector.copy(),
+        )
         self._frames[name] = kin
         return kin
 

@@ -113,23 +113,39 @@ class BoundBlock:
 
 @dataclass
 class QpProblem:
-    """A fully assembled QP: ``min 0.5 x^T P x + g^T x`` subject to named blocks.
+    """The whole-body QP (eq. 25): ``min 0.5 x^T P x + g^T x`` subject to named blocks.
+
+    The cost is kept as its terms; ``P`` and ``g`` are summed from them on first
+    use (the plain path and the diagnostics need them, the reduced path reads
+    the terms directly).
 
     Attributes:
         layout: The layout of ``x``.
-        P: Hessian (n_x x n_x), symmetric positive definite.
-        g: Linear cost term (n_x,).
-        costs: The cost terms ``P`` and ``g`` were summed from (for inspection).
+        costs: The tasks' cost terms.
         blocks: Constraint blocks (equalities and inequalities).
         bounds: Bound blocks.
+        regularisation: Added to the Hessian's diagonal [-].
     """
 
     layout: QpLayout
-    P: np.ndarray
-    g: np.ndarray
     costs: list[CostTerm]
     blocks: list[ConstraintBlock]
     bounds: list[BoundBlock]
+    regularisation: float = 0.0
+
+    @functools.cached_property
+    def _cost(self) -> tuple[np.ndarray, np.ndarray]:
+        return assemble_costs(self.layout, self.costs, self.regularisation)
+
+    @property
+    def P(self) -> np.ndarray:
+        """Hessian (n_x x n_x), symmetric positive definite."""
+        return self._cost[0]
+
+    @property
+    def g(self) -> np.ndarray:
+        """Linear cost term (n_x,)."""
+        return self._cost[1]
 
     @functools.cached_property
     def _box(self) -> tuple[np.ndarray, np.ndarray]:

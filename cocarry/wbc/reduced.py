@@ -1,5 +1,11 @@
 """Fast path: the whole-body QP with its equalities eliminated, warm-started, KKT-checked.
 
+This is the one place where the fast path meets the problem: it reads the
+tasks' :class:`~cocarry.wbc.qp.CostTerm` s and the constraints' blocks of a
+:class:`~cocarry.wbc.qp.QpProblem` as they are (no dense ``P`` over all of
+``x``), and answers the same QP (eq. 25) as the plain formulation of
+:mod:`cocarry.wbc.solver`.
+
 The equality blocks (contacts 31-32, holds 44-46, zero floating-base torque of
 38) are linear in ``x = [qdd; lambda]``. As many ``qdd`` entries as there are
 equality rows (the floating base and, typically, the stance legs and some arm
@@ -10,20 +16,27 @@ from them:
 
 and the smaller QP in ``y`` keeps ``lambda >= 0`` and the other joints' bounds
 as simple bounds; the torque rows and the bounds of the eliminated joints
-become general rows. One numba-compiled kernel does the elimination.
+become general rows. The reduced cost is summed straight from the cost terms:
+a task row ``a`` (weight ``w``, target ``b``) becomes the row
+``a_N + a_B E`` with target ``b - a_B e``, a diagonal term (posture,
+``||lambda||^2``, regularisation) on an eliminated entry the row ``E_j``.
 
-The reduced QP is first solved on the previous tick's active set (one dense
-KKT solve, also compiled). That answer is accepted only if it passes the full
-optimality check: stationarity, primal feasibility of every bound and row,
-the sign of every active multiplier, and the original equalities. Otherwise
-daqp solves the reduced QP cold, and its active set is kept for the next tick;
-if daqp fails too, the caller falls back to the plain formulation.
+One compiled call (:func:`_fast_tick`) eliminates, sums the reduced cost,
+solves the reduced QP on the previous tick's active set (a Cholesky factor of
+the free block, a Schur complement for the active rows) and checks that answer
+in full: stationarity, primal feasibility of every bound and row (the rows
+evaluated on ``x``), the sign of every active multiplier, and the original
+equalities. Otherwise daqp solves the reduced QP cold (:func:`_reduced_qp`
+builds it with every row), its active set is re-checked the same way and kept
+for the next tick; if that fails too, the caller falls back to the plain
+formulation.
 """
 
 from __future__ import annotations
 
 import logging
 from dataclasses import dataclass, field
+from typing import Any
 
 import daqp
 import numba
@@ -36,16 +49,17 @@ from cocarry.wbc.solver import QpSolution, SolveStatus
 
 log = logging.getLogger(__name__)
 
+# ----------------------------------------------------------------- dense kernels
 
-@numba.njit(cache=True)
-def _lu_solve(A_in, B_in):  # pragma: no cover
-    """``A^{-1} B`` by LU with partial pivoting; raises on a singular ``A``.
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _lu_factor(A, piv):  # pragma: no cover
+    """In-place LU with partial pivoting (rows swapped whole, LAPACK style).
 
     Written out because LAPACK's call overhead dominates at these sizes (24 x 24).
+    Returns False when ``A`` is singular (a pivot below 1e-12 of its largest entry).
     """
-    A = A_in.copy()
-    X = B_in.copy()
-    n, m = A.shape[0], X.shape[1]
+    n = A.shape[0]
     scale = 0.0
     for i in range(n):
         for j in range(n):
@@ -56,301 +70,548 @@ def _lu_solve(A_in, B_in):  # pragma: no cover
             if abs(A[i, k]) > best:
                 best, p = abs(A[i, k]), i
         if best <= 1e-12 * scale:
-            raise ValueError("singular elimination matrix")
+            return False
+        piv[k] = p
         if p != k:
             for j in range(n):
                 A[k, j], A[p, j] = A[p, j], A[k, j]
-            for j in range(m):
-                X[k, j], X[p, j] = X[p, j], X[k, j]
+        inv = 1.0 / A[k, k]
         for i in range(k + 1, n):
-            factor = A[i, k] / A[k, k]
+            factor = A[i, k] * inv
+            A[i, k] = factor
             if factor != 0.0:
                 for j in range(k + 1, n):
                     A[i, j] -= factor * A[k, j]
-                for j in range(m):
-                    X[i, j] -= factor * X[k, j]
-    for k in range(n - 1, -1, -1):
-        for j in range(m):
-            acc = X[k, j]
-            for i in range(k + 1, n):
-                acc -= A[k, i] * X[i, j]
-            X[k, j] = acc / A[k, k]
-    return X
-
-
-@numba.njit(cache=True)
-def _all_finite(M):  # pragma: no cover
-    for i in range(M.shape[0]):
-        for j in range(M.shape[1]):
-            if not np.isfinite(M[i, j]):
-                return False
     return True
 
 
-@numba.njit(cache=True)
-def _any_nan(v):  # pragma: no cover
-    for i in range(v.size):  # noqa: SIM110 (explicit loop: no allocation in the kernel)
-        if np.isnan(v[i]):
-            return True
-    return False
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _lu_solve(LU, piv, X):  # pragma: no cover
+    """``X <- A^{-1} X`` in place from :func:`_lu_factor`'s output (``X``: n x r)."""
+    n, r = X.shape
+    for k in range(n):
+        p = piv[k]
+        if p != k:
+            for j in range(r):
+                X[k, j], X[p, j] = X[p, j], X[k, j]
+    for k in range(n):
+        for i in range(k + 1, n):
+            factor = LU[i, k]
+            if factor != 0.0:
+                for j in range(r):
+                    X[i, j] -= factor * X[k, j]
+    for k in range(n - 1, -1, -1):
+        inv = 1.0 / LU[k, k]
+        for j in range(r):
+            X[k, j] *= inv
+        for i in range(k):
+            factor = LU[i, k]
+            if factor != 0.0:
+                for j in range(r):
+                    X[i, j] -= factor * X[k, j]
 
 
-@numba.njit(cache=True)
-def _eliminate(P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N):  # pragma: no cover
-    """Reduced QP data for ``y = x_N``, read straight from the constraint blocks.
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _cholesky(A):  # pragma: no cover
+    """In-place lower Cholesky factor of a symmetric matrix; False when not positive definite."""
+    n = A.shape[0]
+    for j in range(n):
+        acc = A[j, j]
+        for p in range(j):
+            acc -= A[j, p] * A[j, p]
+        if not acc > 0.0:
+            return False
+        d = np.sqrt(acc)
+        A[j, j] = d
+        inv = 1.0 / d
+        for i in range(j + 1, n):
+            acc = A[i, j]
+            for p in range(j):
+                acc -= A[i, p] * A[j, p]
+            A[i, j] = acc * inv
+    return True
 
-    ``As`` / ``lbs`` / ``ubs`` are the blocks' matrices (over the first
-    ``A.shape[1]`` entries of ``x``) and bounds, ``eqs`` their equality flags;
-    ``b_idx`` / ``b_lb`` / ``b_ub`` the bound blocks. Returns ``ok`` False when
-    the data are not finite; raises when the eliminated block is singular.
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _forward(L, b):  # pragma: no cover
+    """``b <- L^{-1} b`` in place (lower triangular ``L``)."""
+    for i in range(b.size):
+        acc = b[i]
+        for p in range(i):
+            acc -= L[i, p] * b[p]
+        b[i] = acc / L[i, i]
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _backward(L, b):  # pragma: no cover
+    """``b <- L^{-T} b`` in place (lower triangular ``L``)."""
+    for i in range(b.size - 1, -1, -1):
+        acc = b[i]
+        for p in range(i + 1, b.size):
+            acc -= L[p, i] * b[p]
+        b[i] = acc / L[i, i]
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _add_square(H, f, row, w, c0):  # pragma: no cover
+    """One row of ``0.5 w (row y + c0)^2``: ``H += w row row^T`` (lower), ``f += w c0 row``."""
+    for i in range(row.size):
+        s = w * row[i]
+        if s == 0.0:
+            continue
+        f[i] += s * c0
+        for j in range(i + 1):
+            H[i, j] += s * row[j]
+
+
+# ----------------------------------------------------------------- the reduced QP
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _finite_data(cA, cb, cw, As, lbs, ubs, eqs, b_lb, b_ub):  # pragma: no cover
+    """True when no cost or row entry is NaN or infinite (bounds may be infinite, not NaN)."""
+    for t in range(len(cA)):
+        if not (np.all(np.isfinite(cA[t])) and np.all(np.isfinite(cb[t]))):
+            return False
+        if not np.all(np.isfinite(cw[t])):
+            return False
+    for t in range(len(As)):
+        if not np.all(np.isfinite(As[t])) or np.any(np.isnan(lbs[t])) or np.any(np.isnan(ubs[t])):
+            return False
+        if eqs[t] and not np.all(np.isfinite(lbs[t])):
+            return False
+    for t in range(len(b_lb)):
+        if np.any(np.isnan(b_lb[t])) or np.any(np.isnan(b_ub[t])):
+            return False
+    return True
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _prepare(
+    cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+):  # pragma: no cover
+    """Eliminate the equalities and sum the reduced cost.
+
+    Returns ``(ok, H, f, E, e, box_lb, box_ub)``: the reduced Hessian and
+    gradient over ``y = x_N`` (cost ``0.5 y^T H y + f^T y`` up to a constant),
+    ``x_B = E y + e``, and the intersection of the bound blocks on ``x``
+    (clipped to ``+-INF``). ``ok`` is False when the data are not finite or the
+    eliminated block is singular.
     """
-    n, k, m = P.shape[0], B.size, N.size
-    pos_B = np.full(n, -1)
-    pos_N = np.full(n, -1)
-    for j in range(k):
-        pos_B[B[j]] = j
-    for j in range(m):
-        pos_N[N[j]] = j
+    n, k = pos_b.size, B.size
+    m = n - k
+    H = np.zeros((m, m))
+    f = np.zeros(m)
+    E = np.zeros((k, m))
+    e = np.zeros(k)
     box_lb = np.full(n, -_INF)
     box_ub = np.full(n, _INF)
+    if not _finite_data(cA, cb, cw, As, lbs, ubs, eqs, b_lb, b_ub):
+        return False, H, f, E, e, box_lb, box_ub
     for t in range(len(b_idx)):
         idx, lo, hi = b_idx[t], b_lb[t], b_ub[t]
         for a in range(idx.size):
             box_lb[idx[a]] = max(box_lb[idx[a]], lo[a])
             box_ub[idx[a]] = min(box_ub[idx[a]], hi[a])
-    ok = _all_finite(P) and _all_finite(g.reshape(1, -1))
-    n_in = 0
-    n_eq = 0
-    for t in range(len(As)):
-        ok = ok and _all_finite(As[t]) and not _any_nan(lbs[t]) and not _any_nan(ubs[t])
-        if eqs[t]:
-            n_eq += As[t].shape[0]
-        else:
-            n_in += As[t].shape[0]
-    if not ok or n_eq != k:
-        z = np.zeros((0, 0))
-        v = np.zeros(0)
-        return False, z, v, z, v, v, v, v, z, v, box_lb, box_ub
-    # Equality rows -> [C_B | -C_N | d]; inequality rows -> their B and N parts.
+    # Equality rows C_B x_B + C_N x_N = d  ->  x_B = C_B^{-1} [-C_N | d] [y; 1].
     CB = np.zeros((k, k))
-    rhs = np.zeros((k, m + 1))
-    A_inB = np.zeros((n_in, k))
-    G = np.zeros((n_in + k, m))
-    gl = np.empty(n_in + k)
-    gu = np.empty(n_in + k)
-    re = 0
-    ri = 0
+    R = np.zeros((k, m + 1))
+    r = 0
     for t in range(len(As)):
-        A, lo, hi = As[t], lbs[t], ubs[t]
+        if not eqs[t]:
+            continue
+        A, lo = As[t], lbs[t]
         for a in range(A.shape[0]):
-            if eqs[t]:
-                for c in range(A.shape[1]):
-                    if pos_B[c] >= 0:
-                        CB[re, pos_B[c]] = A[a, c]
-                    else:
-                        rhs[re, pos_N[c]] = -A[a, c]
-                rhs[re, m] = min(max(lo[a], -_INF), _INF)
-                re += 1
-            else:
-                for c in range(A.shape[1]):
-                    if pos_B[c] >= 0:
-                        A_inB[ri, pos_B[c]] = A[a, c]
-                    else:
-                        G[ri, pos_N[c]] = A[a, c]
-                gl[ri] = min(max(lo[a], -_INF), _INF)
-                gu[ri] = min(max(hi[a], -_INF), _INF)
-                ri += 1
-    Ee = _lu_solve(CB, rhs)
-    E = np.ascontiguousarray(Ee[:, :m])
-    e = np.ascontiguousarray(Ee[:, m])
-    P_NB = np.empty((m, k))
-    P_BB = np.empty((k, k))
-    H = np.empty((m, m))
-    for a in range(m):
-        for c in range(k):
-            P_NB[a, c] = P[N[a], B[c]]
-        for c in range(m):
-            H[a, c] = P[N[a], N[c]]
-    for a in range(k):
-        for c in range(k):
-            P_BB[a, c] = P[B[a], B[c]]
-    gB = np.empty(k)
-    gN = np.empty(m)
-    for a in range(k):
-        gB[a] = g[B[a]]
-    for a in range(m):
-        gN[a] = g[N[a]]
-    PBB_E = P_BB @ E
-    H += P_NB @ E
-    H += E.T @ (P_NB.T + PBB_E)
-    f = gN + E.T @ gB + (P_NB + E.T @ P_BB) @ e
-    # Inequality rows, then the bounds of the eliminated (bounded) entries.
-    G[:n_in] += A_inB @ E
-    shift = np.zeros(n_in + k)
-    shift[:n_in] = A_inB @ e
-    r = n_in
-    for j in range(k):
-        if box_lb[B[j]] > -_INF or box_ub[B[j]] < _INF:
-            G[r] = E[j]
-            shift[r] = e[j]
-            gl[r] = box_lb[B[j]]
-            gu[r] = box_ub[B[j]]
+            if r == k:
+                return False, H, f, E, e, box_lb, box_ub
+            for c in range(A.shape[1]):
+                if pos_b[c] >= 0:
+                    CB[r, pos_b[c]] = A[a, c]
+                else:
+                    R[r, pos_n[c]] = -A[a, c]
+            R[r, m] = lo[a]
             r += 1
-    G = np.ascontiguousarray(G[:r])
-    gl = gl[:r] - shift[:r]
-    gu = gu[:r] - shift[:r]
+    piv = np.zeros(k, dtype=np.int64)
+    if r != k or not _lu_factor(CB, piv):
+        return False, H, f, E, e, box_lb, box_ub
+    _lu_solve(CB, piv, R)
+    for j in range(k):
+        for i in range(m):
+            E[j, i] = R[j, i]
+        e[j] = R[j, m]
+    # Reduced cost, lower triangle first. Diagonal terms are gathered per entry of x.
+    d = np.full(n, reg)
+    gd = np.zeros(n)
+    row = np.empty(m)
+    for t in range(len(cA)):
+        s0, b, w = cstart[t], cb[t], cw[t]
+        if cdiag[t]:
+            for i in range(b.size):
+                d[s0 + i] += w[i]
+                gd[s0 + i] -= w[i] * b[i]
+            continue
+        A = cA[t]
+        for a in range(A.shape[0]):
+            if w[a] == 0.0:
+                continue
+            row[:] = 0.0
+            c0 = -b[a]
+            for c in range(A.shape[1]):
+                val = A[a, c]
+                if val == 0.0:
+                    continue
+                col = s0 + c
+                if pos_n[col] >= 0:
+                    row[pos_n[col]] += val
+                else:
+                    j = pos_b[col]
+                    c0 += val * e[j]
+                    for i in range(m):
+                        row[i] += val * E[j, i]
+            _add_square(H, f, row, w[a], c0)
+    for col in range(n):
+        p = pos_n[col]
+        if p >= 0:
+            H[p, p] += d[col]
+            f[p] += gd[col]
+        else:
+            j = pos_b[col]
+            # 0.5 d x_j^2 + gd x_j with x_j = E_j y + e_j.
+            for i in range(m):
+                s = d[col] * E[j, i]
+                if s == 0.0:
+                    continue
+                f[i] += s * e[j] + gd[col] * E[j, i]
+                for c in range(i + 1):
+                    H[i, c] += s * E[j, c]
+    for i in range(m):
+        for c in range(i):
+            H[c, i] = H[i, c]
+    return True, H, f, E, e, box_lb, box_ub
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _reduce_row(A, a, pos_b, pos_n, E, e, out):  # pragma: no cover
+    """``out = A[a]_N + A[a]_B E``; returns ``A[a]_B e`` (the row's constant in ``y``)."""
+    out[:] = 0.0
+    shift = 0.0
+    for c in range(A.shape[1]):
+        val = A[a, c]
+        if val == 0.0:
+            continue
+        if pos_n[c] >= 0:
+            out[pos_n[c]] += val
+        else:
+            j = pos_b[c]
+            shift += val * e[j]
+            for i in range(out.size):
+                out[i] += val * E[j, i]
+    return shift
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _clip(v):  # pragma: no cover
+    return min(max(v, -_INF), _INF)
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _n_rows(As, eqs, B, box_lb, box_ub):  # pragma: no cover
+    """Number of general rows of the reduced QP (inequality rows, bounded eliminated entries)."""
+    n = 0
+    for t in range(len(As)):
+        if not eqs[t]:
+            n += As[t].shape[0]
+    for j in range(B.size):
+        if box_lb[B[j]] > -_INF or box_ub[B[j]] < _INF:
+            n += 1
+    return n
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _active_rows(
+    As, lbs, ubs, eqs, B, pos_b, pos_n, E, e, box_lb, box_ub, w_row
+):  # pragma: no cover
+    """The active general rows in ``y``: ``(G_a, targets, signs)``, in row order."""
+    m = pos_n.size - B.size
+    na = 0
+    for r in range(w_row.size):
+        if w_row[r] != 0:
+            na += 1
+    Ga = np.zeros((na, m))
+    ta = np.empty(na)
+    sa = np.empty(na, dtype=np.int64)
+    r = 0
+    q = 0
+    for t in range(len(As)):
+        if eqs[t]:
+            continue
+        A = As[t]
+        for a in range(A.shape[0]):
+            if w_row[r] != 0:
+                bound = ubs[t][a] if w_row[r] > 0 else lbs[t][a]
+                shift = _reduce_row(A, a, pos_b, pos_n, E, e, Ga[q])
+                ta[q] = _clip(bound) - shift
+                sa[q] = w_row[r]
+                q += 1
+            r += 1
+    for j in range(B.size):
+        if box_lb[B[j]] > -_INF or box_ub[B[j]] < _INF:
+            if w_row[r] != 0:
+                Ga[q, :] = E[j]
+                ta[q] = (box_ub[B[j]] if w_row[r] > 0 else box_lb[B[j]]) - e[j]
+                sa[q] = w_row[r]
+                q += 1
+            r += 1
+    return Ga, ta, sa
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _solve_on_active_set(H, f, bl, bu, w_bound, Ga, ta, y, mu):  # pragma: no cover
+    """The equality-constrained QP of an active set: bounds fixed, active rows as equalities.
+
+    ``H_ff y_f + G_f^T mu = -(f_f + H_fF y_F)``, ``G_f y_f = t - G_F y_F``, by a
+    Cholesky factor of ``H_ff`` and of the Schur complement ``G_f H_ff^{-1} G_f^T``.
+    Fills ``y`` and ``mu``; returns False when either factor does not exist.
+    """
+    m = H.shape[0]
+    nf = 0
+    for i in range(m):
+        if w_bound[i] == 0:
+            nf += 1
+        else:
+            y[i] = bu[i] if w_bound[i] > 0 else bl[i]
+    free = np.empty(nf, dtype=np.int64)
+    q = 0
+    for i in range(m):
+        if w_bound[i] == 0:
+            free[q] = i
+            q += 1
+    L = np.empty((nf, nf))
+    rhs = np.empty(nf)
+    for a in range(nf):
+        i = free[a]
+        for c in range(a + 1):
+            L[a, c] = H[i, free[c]]
+        acc = f[i]
+        for c in range(m):
+            if w_bound[c] != 0:
+                acc += H[i, c] * y[c]
+        rhs[a] = -acc
+    if not _cholesky(L):
+        return False
+    _forward(L, rhs)
+    na = Ga.shape[0]
+    if na > 0:
+        # Z = L^{-1} G_f^T (row q of Zt is column q of Z); S = Z^T Z.
+        Zt = np.empty((na, nf))
+        S = np.empty((na, na))
+        g_mu = np.empty(na)
+        for q in range(na):
+            acc = -ta[q]
+            for c in range(m):
+                if w_bound[c] != 0:
+                    acc += Ga[q, c] * y[c]
+            for a in range(nf):
+                Zt[q, a] = Ga[q, free[a]]
+            _forward(L, Zt[q])
+            # G_f y0 - t' with y0 = L^{-T} rhs, i.e. Z^T rhs.
+            for a in range(nf):
+                acc += Zt[q, a] * rhs[a]
+            g_mu[q] = acc
+        for q in range(na):
+            for p in range(q + 1):
+                acc = 0.0
+                for a in range(nf):
+                    acc += Zt[q, a] * Zt[p, a]
+                S[q, p] = acc
+        if not _cholesky(S):
+            return False
+        _forward(S, g_mu)
+        _backward(S, g_mu)
+        for q in range(na):
+            mu[q] = g_mu[q]
+            for a in range(nf):
+                rhs[a] -= Zt[q, a] * g_mu[q]
+    _backward(L, rhs)
+    for a in range(nf):
+        y[free[a]] = rhs[a]
+    return True
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _fast_tick(
+    cA,
+    cb,
+    cw,
+    cstart,
+    cdiag,
+    reg,
+    As,
+    lbs,
+    ubs,
+    eqs,
+    b_idx,
+    b_lb,
+    b_ub,
+    pos_b,
+    pos_n,
+    B,
+    N,
+    w_bound,
+    w_row,
+    tol,
+    x,
+):  # pragma: no cover
+    """Eliminate, solve on the given active set, check, map back: one compiled call.
+
+    Writes ``x`` and returns ``(status, residual)``: status -1 (data not finite
+    or singular elimination), 0 (answer accepted; residual of the original
+    equalities), 1 (the active set does not give the optimum: solve cold).
+    """
+    ok, H, f, E, e, box_lb, box_ub = _prepare(
+        cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+    )
+    if not ok:
+        return -1, 0.0
+    m = N.size
+    if w_bound.size != m or w_row.size != _n_rows(As, eqs, B, box_lb, box_ub):
+        return 1, 0.0
     bl = np.empty(m)
     bu = np.empty(m)
     for a in range(m):
         bl[a] = box_lb[N[a]]
         bu[a] = box_ub[N[a]]
-    return True, H, f, G, gl, gu, bl, bu, E, e, box_lb, box_ub
-
-
-@numba.njit(cache=True)
-def _cholesky_solve(A, b):  # pragma: no cover
-    """``A^{-1} b`` for a symmetric positive definite ``A``; raises when it is not."""
-    n = A.shape[0]
-    L = np.zeros((n, n))
-    for j in range(n):
-        acc = A[j, j]
-        for p in range(j):
-            acc -= L[j, p] * L[j, p]
-        if acc <= 0.0:
-            raise ValueError("matrix not positive definite")
-        L[j, j] = np.sqrt(acc)
-        for i in range(j + 1, n):
-            acc = A[i, j]
-            for p in range(j):
-                acc -= L[i, p] * L[j, p]
-            L[i, j] = acc / L[j, j]
-    z = b.copy()
-    for i in range(n):
-        for p in range(i):
-            z[i] -= L[i, p] * z[p]
-        z[i] /= L[i, i]
-    for i in range(n - 1, -1, -1):
-        for p in range(i + 1, n):
-            z[i] -= L[p, i] * z[p]
-        z[i] /= L[i, i]
-    return z
-
-
-@numba.njit(cache=True)
-def _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol):  # pragma: no cover
-    """Solve the reduced QP with a given active set and check its optimality.
-
-    ``w_bound[i]`` / ``w_row[k]`` are +1 (at the upper bound), -1 (lower), 0
-    (inactive). Returns ``(ok, y, lam_bound, lam_row)`` with daqp's multiplier
-    convention (``H y + f + lam_bound + G^T lam_row = 0``, positive at upper).
-    """
-    n = H.shape[0]
-    m = G.shape[0]
-    y = np.zeros(n)
-    free = np.flatnonzero(w_bound == 0)
-    fixed = np.flatnonzero(w_bound != 0)
-    for idx in fixed:
-        y[idx] = bu[idx] if w_bound[idx] > 0 else bl[idx]
-    act = np.flatnonzero(w_row != 0)
-    nf, na = free.size, act.size
-    K = np.zeros((nf + na, nf + na))
-    rhs = np.zeros(nf + na)
-    Hf = np.ascontiguousarray(H[free][:, free])
-    K[:nf, :nf] = Hf
-    Gaf = np.ascontiguousarray(G[act][:, free])
-    K[:nf, nf:] = Gaf.T
-    K[nf:, :nf] = Gaf
-    Hy_fixed = np.ascontiguousarray(H[:, fixed]) @ y[fixed]
-    rhs[:nf] = -(f[free] + Hy_fixed[free])
-    for k in range(na):
-        row = act[k]
-        target = gu[row] if w_row[row] > 0 else gl[row]
-        rhs[nf + k] = target - G[row, fixed] @ y[fixed]
-    # Usually only bounds are active: H_ff is positive definite, Cholesky suffices.
-    sol = _cholesky_solve(K, rhs) if na == 0 else _lu_solve(K, rhs.reshape(-1, 1))[:, 0]
-    y[free] = sol[:nf]
-    lam_row = np.zeros(m)
-    lam_row[act] = sol[nf:]
-    grad = H @ y + f + G.T @ lam_row
-    lam_bound = np.zeros(n)
-    lam_bound[fixed] = -grad[fixed]
-    scale = 1.0 + np.max(np.abs(f))
-    # Stationarity on the free entries (the fixed ones define their multipliers).
-    if nf > 0 and np.max(np.abs(grad[free])) > tol * scale:
-        return False, y, lam_bound, lam_row
-    # Primal feasibility.
-    for i in range(n):
+    Ga, ta, sa = _active_rows(As, lbs, ubs, eqs, B, pos_b, pos_n, E, e, box_lb, box_ub, w_row)
+    y = np.empty(m)
+    mu = np.zeros(ta.size)
+    if not _solve_on_active_set(H, f, bl, bu, w_bound, Ga, ta, y, mu):
+        return 1, 0.0
+    # Stationarity H y + f + G_a^T mu + lam_bound = 0 (daqp's sign convention:
+    # positive multipliers at upper bounds); lam_bound is zero on the free entries.
+    scale = 1.0
+    for i in range(m):
+        scale = max(scale, 1.0 + abs(f[i]))
+    grad = f.copy()
+    for i in range(m):
+        acc = 0.0
+        for c in range(m):
+            acc += H[i, c] * y[c]
+        grad[i] += acc
+    for q in range(mu.size):
+        for i in range(m):
+            grad[i] += Ga[q, i] * mu[q]
+    for i in range(m):
+        if w_bound[i] == 0:
+            if abs(grad[i]) > tol * scale:
+                return 1, 0.0
+        elif -w_bound[i] * grad[i] < -tol * scale:
+            return 1, 0.0
         if y[i] < bl[i] - tol * (1.0 + abs(bl[i])) or y[i] > bu[i] + tol * (1.0 + abs(bu[i])):
-            return False, y, lam_bound, lam_row
-    Gy = G @ y
-    for k in range(m):
-        if Gy[k] < gl[k] - tol * (1.0 + abs(gl[k])) or Gy[k] > gu[k] + tol * (1.0 + abs(gu[k])):
-            return False, y, lam_bound, lam_row
-    # Dual feasibility: multipliers push the right way.
-    for j in fixed:
-        if w_bound[j] * lam_bound[j] < -tol * scale:
-            return False, y, lam_bound, lam_row
-    for a in act:
-        if w_row[a] * lam_row[a] < -tol * scale:
-            return False, y, lam_bound, lam_row
-    return True, y, lam_bound, lam_row
-
-
-@numba.njit(cache=True)
-def _map_back(y, E, e, B, N, As, lbs, eqs):  # pragma: no cover
-    """``x`` from ``y`` and the largest residual of the original equality rows."""
-    x = np.empty(B.size + N.size)
-    for j in range(N.size):
+            return 1, 0.0
+    for q in range(mu.size):
+        if sa[q] * mu[q] < -tol * scale:
+            return 1, 0.0
+    # x, then every row of the original problem evaluated on it.
+    for j in range(m):
         x[N[j]] = y[j]
-    xB = E @ y + e
     for j in range(B.size):
-        x[B[j]] = xB[j]
+        acc = e[j]
+        for i in range(m):
+            acc += E[j, i] * y[i]
+        x[B[j]] = acc
+        lo, hi = box_lb[B[j]], box_ub[B[j]]
+        if acc < lo - tol * (1.0 + abs(lo)) or acc > hi + tol * (1.0 + abs(hi)):
+            return 1, 0.0
     res = 0.0
     for t in range(len(As)):
-        if eqs[t]:
-            A, lo = As[t], lbs[t]
-            for a in range(A.shape[0]):
-                acc = -lo[a]
-                for c in range(A.shape[1]):
-                    acc += A[a, c] * x[c]
-                res = max(res, abs(acc))
-    return x, res
+        A, lo, hi = As[t], lbs[t], ubs[t]
+        for a in range(A.shape[0]):
+            acc = 0.0
+            for c in range(A.shape[1]):
+                acc += A[a, c] * x[c]
+            if eqs[t]:
+                res = max(res, abs(acc - lo[a]))
+            else:
+                low, high = _clip(lo[a]), _clip(hi[a])
+                if acc < low - tol * (1.0 + abs(low)) or acc > high + tol * (1.0 + abs(high)):
+                    return 1, 0.0
+    return 0, res
 
 
-@numba.njit(cache=True)
-def _fast_tick(
-    P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N, w_bound, w_row, tol
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _reduced_qp(
+    cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B, N
 ):  # pragma: no cover
-    """Eliminate, solve on the given active set, check, map back: one compiled call.
+    """The reduced QP with every row, for a cold solve: ``(ok, H, f, G, gl, gu, bl, bu)``.
 
-    Returns ``(status, x, residual, reduced data...)`` with status -1 (data not
-    finite), 0 (warm answer accepted), 1 (needs a cold solve of the reduced QP).
+    Rows: the inequality blocks' rows in order, then the eliminated entries
+    with a finite bound (the order of the active set's ``w_row``).
     """
-    ok, H, f, G, gl, gu, bl, bu, E, e, _, _ = _eliminate(
-        P, g, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, B, N
+    ok, H, f, E, e, box_lb, box_ub = _prepare(
+        cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
     )
-    x = np.zeros(0)
+    m = N.size
+    n_rows = _n_rows(As, eqs, B, box_lb, box_ub)
+    G = np.zeros((n_rows, m))
+    gl = np.empty(n_rows)
+    gu = np.empty(n_rows)
+    bl = np.empty(m)
+    bu = np.empty(m)
     if not ok:
-        return -1, x, 0.0, H, f, G, gl, gu, bl, bu, E, e
-    if w_bound.size != H.shape[0] or w_row.size != G.shape[0]:
-        return 1, x, 0.0, H, f, G, gl, gu, bl, bu, E, e
-    warm_ok, y, _, _ = _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, tol)
-    if not warm_ok:
-        return 1, x, 0.0, H, f, G, gl, gu, bl, bu, E, e
-    x, res = _map_back(y, E, e, B, N, As, lbs, eqs)
-    return 0, x, res, H, f, G, gl, gu, bl, bu, E, e
+        return False, H, f, G, gl, gu, bl, bu
+    for a in range(m):
+        bl[a] = box_lb[N[a]]
+        bu[a] = box_ub[N[a]]
+    r = 0
+    for t in range(len(As)):
+        if eqs[t]:
+            continue
+        A = As[t]
+        for a in range(A.shape[0]):
+            shift = _reduce_row(A, a, pos_b, pos_n, E, e, G[r])
+            gl[r] = _clip(lbs[t][a]) - shift
+            gu[r] = _clip(ubs[t][a]) - shift
+            r += 1
+    for j in range(B.size):
+        if box_lb[B[j]] > -_INF or box_ub[B[j]] < _INF:
+            G[r, :] = E[j]
+            gl[r] = box_lb[B[j]] - e[j]
+            gu[r] = box_ub[B[j]] - e[j]
+            r += 1
+    return True, H, f, G, gl, gu, bl, bu
+
+
+# ----------------------------------------------------------------- the solver
 
 
 @dataclass
 class _Structure:
-    """Per problem structure: eliminated columns and the last active set."""
+    """Per problem structure: eliminated columns, constant flags, the last active set."""
 
     B: np.ndarray
     N: np.ndarray
+    pos_b: np.ndarray
+    pos_n: np.ndarray
+    eqs: np.ndarray
+    cstart: np.ndarray
+    cdiag: np.ndarray
     w_bound: np.ndarray | None = None
     w_row: np.ndarray | None = None
     warm_hits: int = 0
     cold_solves: int = 0
+
+
+def _structure_key(problem: QpProblem) -> tuple:
+    return (
+        problem.layout.n_x,
+        tuple([(b.name, b.equality, b.A.shape[0]) for b in problem.blocks]),
+        tuple([(c.name, c.columns_start, c.diagonal) for c in problem.costs]),
+        len(problem.bounds),
+    )
+
+
+def _f64(a: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(a, dtype=np.float64)
 
 
 @dataclass
@@ -366,20 +627,32 @@ class ReducedSolver:
     structures: dict[tuple, _Structure] = field(default_factory=dict)
 
     def _structure(self, problem: QpProblem) -> _Structure | None:
-        eq_blocks = tuple((b.name, b.A.shape[0]) for b in problem.blocks if b.equality)
-        key = (problem.layout.n_x, *eq_blocks)
+        key = _structure_key(problem)
         st = self.structures.get(key)
         if st is None:
-            nv = problem.layout.nv
+            nv, n = problem.layout.nv, problem.layout.n_x
             A, _, _, eq = problem.stacked()
             C_qdd = A[eq, :nv]
             if C_qdd.shape[0] == 0 or C_qdd.shape[0] >= nv:
                 return None
             _, _, perm = scipy.linalg.qr(C_qdd, pivoting=True, mode="economic")
             B = np.sort(perm[: C_qdd.shape[0]]).astype(np.int64)
-            mask = np.ones(problem.layout.n_x, dtype=bool)
+            mask = np.ones(n, dtype=bool)
             mask[B] = False
-            st = self.structures[key] = _Structure(B, np.flatnonzero(mask).astype(np.int64))
+            N = np.flatnonzero(mask).astype(np.int64)
+            pos_b = np.full(n, -1, dtype=np.int64)
+            pos_n = np.full(n, -1, dtype=np.int64)
+            pos_b[B] = np.arange(B.size)
+            pos_n[N] = np.arange(N.size)
+            st = self.structures[key] = _Structure(
+                B,
+                N,
+                pos_b,
+                pos_n,
+                np.array([b.equality for b in problem.blocks]),
+                np.array([c.columns_start for c in problem.costs], dtype=np.int64),
+                np.array([c.diagonal for c in problem.costs]),
+            )
         return st
 
     def solve(self, problem: QpProblem) -> QpSolution | None:
@@ -387,47 +660,56 @@ class ReducedSolver:
         st = self._structure(problem)
         if st is None:
             return None
-        blocks, bounds = problem.blocks, problem.bounds
-        As = tuple(np.ascontiguousarray(b.A) for b in blocks)
-        lbs = tuple(np.ascontiguousarray(b.lb) for b in blocks)
-        eqs = np.array([b.equality for b in blocks])
-        no_guess = np.zeros(0, dtype=np.int64)
+        costs, blocks, bounds = problem.costs, problem.blocks, problem.bounds
+        # Every array contiguous float64 (int64 indices): numba then sees uniform tuples.
+        data = (
+            tuple([_f64(c.A) for c in costs]),
+            tuple([_f64(c.b) for c in costs]),
+            tuple([_f64(c.weight) for c in costs]),
+            st.cstart,
+            st.cdiag,
+            float(problem.regularisation),
+            tuple([_f64(b.A) for b in blocks]),
+            tuple([_f64(b.lb) for b in blocks]),
+            tuple([_f64(b.ub) for b in blocks]),
+            st.eqs,
+            tuple([np.ascontiguousarray(b.indices, dtype=np.int64) for b in bounds]),
+            tuple([_f64(b.lb) for b in bounds]),
+            tuple([_f64(b.ub) for b in bounds]),
+            st.pos_b,
+            st.pos_n,
+            st.B,
+            st.N,
+        )
+        x = np.empty(problem.layout.n_x)
         try:
-            status, x, res, H, f, G, gl, gu, bl, bu, E, e = _fast_tick(
-                problem.P,
-                problem.g,
-                As,
-                lbs,
-                tuple(np.ascontiguousarray(b.ub) for b in blocks),
-                eqs,
-                tuple(b.indices.astype(np.int64) for b in bounds),
-                tuple(np.ascontiguousarray(b.lb, dtype=float) for b in bounds),
-                tuple(np.ascontiguousarray(b.ub, dtype=float) for b in bounds),
-                st.B,
-                st.N,
-                no_guess if st.w_bound is None else st.w_bound,
-                no_guess if st.w_row is None else st.w_row,
-                self.tol,
-            )
-        except Exception:  # singular elimination: let the plain path answer
+            if st.w_bound is not None and st.w_row is not None:
+                status, res = _fast_tick(*data, st.w_bound, st.w_row, self.tol, x)
+                if status < 0:
+                    return None
+                if status == 0:
+                    st.warm_hits += 1
+                    return self._accept(x, res)
+            st.w_bound = st.w_row = None
+            return self._solve_cold(st, data, x)
+        except Exception:  # e.g. a numerical failure in a kernel: the plain path answers
             log.debug("fast path failed; plain path", exc_info=True)
             return None
-        if status < 0:
-            return None
-        if status == 0:
-            st.warm_hits += 1
-        else:
-            y = self._solve_cold(st, H, f, G, gl, gu, bl, bu)
-            if y is None:
-                return None
-            x, res = _map_back(y, E, e, st.B, st.N, As, lbs, eqs)
+
+    @staticmethod
+    def _accept(x: np.ndarray, res: float) -> QpSolution | None:
         # The original equalities hold (the elimination is exact up to round-off).
         if res > 1e-6:
             return None
         return QpSolution(SolveStatus.OPTIMAL, x, "reduced", 1, 0, float(res))
 
-    def _solve_cold(self, st: _Structure, H, f, G, gl, gu, bl, bu) -> np.ndarray | None:
+    def _solve_cold(
+        self, st: _Structure, data: tuple[Any, ...], x: np.ndarray
+    ) -> QpSolution | None:
         """daqp on the reduced QP, its answer re-checked on its own active set."""
+        ok, H, f, G, gl, gu, bl, bu = _reduced_qp(*data)
+        if not ok:
+            return None
         try:
             y_d, _, exitflag, info = daqp.solve(
                 H, f, G, np.concatenate([bu, gu]), np.concatenate([bl, gl])
@@ -435,15 +717,18 @@ class ReducedSolver:
         except Exception:
             log.exception("daqp raised on the reduced whole-body QP")
             return None
-        st.w_bound = st.w_row = None
         if exitflag not in (1, 2):
             return None
         w = np.sign(np.asarray(info["lam"])).astype(np.int64)
         w_bound, w_row = w[: H.shape[0]].copy(), w[H.shape[0] :].copy()
         st.cold_solves += 1
-        ok, y_chk, _, _ = _solve_on_active_set(H, f, G, gl, gu, bl, bu, w_bound, w_row, self.tol)
-        gap = float(np.max(np.abs(y_chk - np.asarray(y_d))))
-        if not ok or gap > 1e-6 * (1.0 + float(np.max(np.abs(y_chk)))):
+        args = (*data, w_bound, w_row, self.tol, x)
+        status, res = _fast_tick(*args)
+        if status != 0:
+            return None
+        y = x[st.N]
+        gap = float(np.max(np.abs(y - np.asarray(y_d))))
+        if gap > 1e-6 * (1.0 + float(np.max(np.abs(y)))):
             return None
         st.w_bound, st.w_row = w_bound, w_row
-        return y_chk
+        return self._accept(x, res)

@@ -13,7 +13,6 @@ per axis; ``B = 2 sqrt(K)`` (critical damping) unless given.
 from __future__ import annotations
 
 import abc
-import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
@@ -70,20 +69,18 @@ class PoseReference:
     T_world_target: pin.SE3
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(6))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    p_world_target: np.ndarray = field(init=False, repr=False, compare=False)
+    """Desired position [m] (converted once: every SE3 attribute access copies)."""
+    R_world_target: np.ndarray = field(init=False, repr=False, compare=False)
+    """Desired orientation (converted once)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "p_world_target", self.T_world_target.translation)
+        object.__setattr__(self, "R_world_target", self.T_world_target.rotation)
 
     def as_set_point(self) -> PoseReference:
         """The same pose with zero velocity and acceleration (eq. 30)."""
         return PoseReference(self.T_world_target)
-
-    @functools.cached_property
-    def p_world_target(self) -> np.ndarray:
-        """Desired position [m] (converted once)."""
-        return self.T_world_target.translation
-
-    @functools.cached_property
-    def R_world_target(self) -> np.ndarray:
-        """Desired orientation (converted once)."""
-        return self.T_world_target.rotation
 
 
 @dataclass(frozen=True)
@@ -119,14 +116,35 @@ class Task(abc.ABC):
         """The task's cost term at the current tick."""
 
 
+_ROWS: dict[FrameMode, slice] = {
+    "pose": slice(0, 6),
+    "position": slice(0, 3),
+    "orientation": slice(3, 6),
+}
+
+
 def _frame_residual(
-    kin_frame: FrameKinematics, ref: PoseReference, K: np.ndarray, B: np.ndarray
+    kin_frame: FrameKinematics, ref: PoseReference, K: np.ndarray, B: np.ndarray, mode: FrameMode
 ) -> np.ndarray:
-    """Desired minus drift acceleration of eq. 29 for a pose task, 6 rows [m/s^2, rad/s^2]."""
-    err = np.empty(6)
-    err[:3] = ref.p_world_target - kin_frame.p_world_frame
-    err[3:] = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
-    return K * err + B * (ref.velocity - kin_frame.velocity) + ref.acceleration - kin_frame.drift
+    """Desired minus drift acceleration of eq. 29 for a frame task [m/s^2, rad/s^2].
+
+    ``K`` and ``B`` hold the gains of the task's rows only (6, or 3 for the
+    position or orientation rows), and so does the result.
+    """
+    rows = _ROWS[mode]
+    if mode == "pose":
+        err = np.empty(6)
+        err[:3] = ref.p_world_target - kin_frame.p_world_frame
+        err[3:] = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
+    elif mode == "position":
+        err = ref.p_world_target - kin_frame.p_world_frame
+    else:
+        err = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
+    b = K * err
+    b += B * (ref.velocity[rows] - kin_frame.velocity[rows])
+    b += ref.acceleration[rows]
+    b -= kin_frame.drift[rows]
+    return b
 
 
 class FrameTask(Task):
@@ -152,8 +170,8 @@ class FrameTask(Task):
         self.K, self.B, self.w = gains.resolve(6)
         self.T_frame_point = T_frame_point
         self.reference: PoseReference | None = None
-        rows = {"pose": range(6), "position": range(3), "orientation": range(3, 6)}[self.mode]
-        self._rows = np.array(list(rows))
+        self._rows = _ROWS[self.mode]
+        self._K, self._B, self._w = self.K[self._rows], self.B[self._rows], self.w[self._rows]
 
     def kinematics(self, kin: KinematicState) -> FrameKinematics:
         """The task frame's kinematics (offset applied)."""
@@ -167,9 +185,8 @@ class FrameTask(Task):
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         frame = self.kinematics(kin)
         ref = self.reference or PoseReference(frame.T_world_frame)
-        b = _frame_residual(frame, ref, self.K, self.B)
-        r = self._rows
-        return CostTerm(self.name, frame.J[r], b[r], self.w[r])
+        b = _frame_residual(frame, ref, self._K, self._B, self.mode)
+        return CostTerm(self.name, frame.J[self._rows], b, self._w)
 
 
 class ComTask(Task):
@@ -187,12 +204,10 @@ class ComTask(Task):
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         com = kin.com()
         ref = self.reference or PointReference(com.p_world_com)
-        b = (
-            self.K * (ref.position - com.p_world_com)
-            + self.B * (ref.velocity - com.v_world_com)
-            + ref.acceleration
-            - com.drift
-        )
+        b = self.K * (ref.position - com.p_world_com)
+        b += self.B * (ref.velocity - com.v_world_com)
+        b += ref.acceleration
+        b -= com.drift
         return CostTerm(self.name, com.J, b, self.w)
 
 
@@ -214,8 +229,8 @@ class PostureTask(Task):
         self.q_des = np.array(q_des, dtype=float)
 
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
-        err = pin.difference(kin.model, kin.q, self.q_des)[6:]
-        b = self.K * err - self.B * kin.v[6:]
+        b = self.K * pin.difference(kin.model, kin.q, self.q_des)[6:]
+        b -= self.B * kin.v[6:]
         return CostTerm(self.name, self._A, b, self.w, columns_start=6, diagonal=True)
 
 
