@@ -431,8 +431,9 @@ class WholeBodyController:
             wrenches[contact.name] = tick.G[contact.name] @ lam_c
             R = kin.frame(contact.frame).R_world_frame
             forces[contact.name] = contact.corner_forces(R, lam_c)
+        # eq. 34: v + qdd dt, and q moved by v dt + qdd dt^2 / 2 = (v + v_next) dt / 2.
         v_next = kin.v + qdd * dt
-        q_next = pin.integrate(kin.model, kin.q, kin.v * dt + 0.5 * qdd * dt**2)
+        q_next = pin.integrate(kin.model, kin.q, (kin.v + v_next) * (0.5 * dt))
         self.q_cmd, self.v_cmd = q_next, v_next
         result = WbcResult(
             state=problem.name,

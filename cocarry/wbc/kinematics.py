@@ -17,12 +17,11 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 import pinocchio as pin
 
 from cocarry.robot import RobotModel
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -91,6 +90,55 @@ class FrameKinematics:
         )
 
 
+@numba.njit(cache=True)
+def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
+    """Jacobians (27), velocities and drifts (28) of frames at their origins, world axes.
+
+    ``J0`` and ``dJ0`` are Pinocchio's joint Jacobian of the whole model at the
+    world origin (world axes, ``data.J``) and its time derivative (``data.dJ``);
+    ``Ts`` the frames' homogeneous poses; ``masks[f]`` the columns of the joints
+    that support frame ``f``. On those columns ``J_lin = J0_lin + J0_ang x p``
+    (``p``: the frame origin), ``velocity = J v``; the spatial acceleration at
+    the world origin at ``qdd = 0`` is ``a0 = dJ0 v``, so the origin's classical
+    acceleration is ``a0_lin + alpha x p + omega x v_p`` and the drift
+    ``[a0_lin + alpha x p + omega x v_p; alpha]``.
+    Returns ``(J, velocity, drift)`` stacked over the frames (k x 6 x nv, k x 6, k x 6).
+    """
+    k, nv = len(Ts), v.size
+    J = np.zeros((k, 6, nv))
+    vel = np.zeros((k, 6))
+    drift = np.zeros((k, 6))
+    a0 = np.zeros(6)
+    for f in range(k):
+        T = Ts[f]
+        px, py, pz = T[0, 3], T[1, 3], T[2, 3]
+        a0[:] = 0.0
+        for c in range(nv):
+            if not masks[f, c]:
+                continue
+            wx, wy, wz = J0[3, c], J0[4, c], J0[5, c]
+            J[f, 0, c] = J0[0, c] + wy * pz - wz * py
+            J[f, 1, c] = J0[1, c] + wz * px - wx * pz
+            J[f, 2, c] = J0[2, c] + wx * py - wy * px
+            J[f, 3, c] = wx
+            J[f, 4, c] = wy
+            J[f, 5, c] = wz
+            vc = v[c]
+            for i in range(6):
+                vel[f, i] += J[f, i, c] * vc
+                a0[i] += dJ0[i, c] * vc
+        ax, ay, az = a0[3], a0[4], a0[5]
+        ox, oy, oz = vel[f, 3], vel[f, 4], vel[f, 5]
+        vx, vy, vz = vel[f, 0], vel[f, 1], vel[f, 2]
+        drift[f, 0] = a0[0] + (ay * pz - az * py) + (oy * vz - oz * vy)
+        drift[f, 1] = a0[1] + (az * px - ax * pz) + (oz * vx - ox * vz)
+        drift[f, 2] = a0[2] + (ax * py - ay * px) + (ox * vy - oy * vx)
+        drift[f, 3] = ax
+        drift[f, 4] = ay
+        drift[f, 5] = az
+    return J, vel, drift
+
+
 @dataclass(frozen=True)
 class ComKinematics:
     """Centre of mass at the current tick.
@@ -132,7 +180,10 @@ class KinematicState:
         self.nle = np.zeros(nv)
         self._zero = np.zeros(nv)
         self._frame_ids: dict[str, int] = {}
+        self._supports: dict[str, np.ndarray] = {}
         self._frames: dict[str, FrameKinematics] = {}
+        self._batch: tuple[str, ...] = ()
+        self._batch_masks = np.zeros((0, nv), dtype=bool)
         self._com: ComKinematics | None = None
 
     def frame_id(self, name: str) -> int:
@@ -142,8 +193,25 @@ class KinematicState:
             fid = self._frame_ids[name] = self.robot.frame_id(name)
         return fid
 
+    def _support(self, name: str) -> np.ndarray:
+        """Columns of ``qd`` that move a frame: its parent joint's supporting joints (nv,)."""
+        mask = self._supports.get(name)
+        if mask is None:
+            model = self.model
+            mask = np.zeros(model.nv, dtype=bool)
+            for j in model.supports[model.frames[self.frame_id(name)].parentJoint]:
+                joint = model.joints[j]
+                if joint.nv > 0:
+                    mask[joint.idx_v : joint.idx_v + joint.nv] = True
+            self._supports[name] = mask
+        return mask
+
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Run Pinocchio at ``(q, v)``: inertia, nonlinear effects, Jacobians, drifts."""
+        """Run Pinocchio at ``(q, v)``: inertia, nonlinear effects, Jacobians, drifts.
+
+        The frames read at the previous tick are computed here in one batch;
+        others on first use.
+        """
         model, data = self.model, self.data
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
@@ -151,29 +219,36 @@ class KinematicState:
         pin.computeAllTerms(model, data, self.q, self.v)
         self.H = data.M
         self.nle = data.nle
-        # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28.
+        # The joint Jacobian and its time derivative at the world origin, for the frames.
+        pin.computeJointJacobiansTimeVariation(model, data, self.q, self.v)
+        # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28 (CoM).
         pin.forwardKinematics(model, data, self.q, self.v, self._zero)
         pin.updateFramePlacements(model, data)
-        self._frames.clear()
         self._com = None
+        names = tuple(self._frames)
+        self._frames.clear()
+        if names:
+            if names != self._batch:
+                self._batch = names
+                self._batch_masks = np.array([self._support(n) for n in names])
+            for name, kin in zip(names, self._compute(names, self._batch_masks), strict=True):
+                self._frames[name] = kin
+
+    def _compute(self, names: tuple[str, ...], masks: np.ndarray) -> list[FrameKinematics]:
+        data = self.data
+        # Fresh homogeneous matrices; p and R are views of them.
+        Ts = tuple([data.oMf[self.frame_id(n)].homogeneous for n in names])
+        J, vel, drift = _frames_world(data.J, data.dJ, self.v, Ts, masks)
+        return [
+            FrameKinematics(T[:3, 3], T[:3, :3], vel[i], J[i], drift[i]) for i, T in enumerate(Ts)
+        ]
 
     def frame(self, name: str) -> FrameKinematics:
         """Kinematics of a frame at the current tick (computed on first use, then cached)."""
         cached = self._frames.get(name)
         if cached is not None:
             return cached
-        model, data = self.model, self.data
-        fid = self.frame_id(name)
-        # J and the homogeneous matrix are fresh arrays; the 6-vectors are views of
-        # temporaries and are copied.
-        T = data.oMf[fid].homogeneous
-        kin = FrameKinematics(
-            T[:3, 3],
-            T[:3, :3],
-            pin.getFrameVelocity(model, data, fid, _LWA).vector.copy(),
-            pin.getFrameJacobian(model, data, fid, _LWA),
-            pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector.copy(),
-        )
+        (kin,) = self._compute((name,), self._support(name)[None, :])
         self._frames[name] = kin
         return kin
 

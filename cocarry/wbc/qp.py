@@ -51,9 +51,12 @@ class QpLayout:
         return self.n_x - self.nv
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class CostTerm:
     """One task's least-squares contribution ``0.5 sum_i w_i ((A x)_i - b_i)^2``.
+
+    Built every tick and read-only by convention (slotted, not frozen: a frozen
+    dataclass costs about a microsecond per construction; likewise for the blocks).
 
     Attributes:
         name: Task name (``com``, ``posture``, ``frame:left_grasp``...).
@@ -74,7 +77,7 @@ class CostTerm:
     diagonal: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ConstraintBlock:
     """A named block of linear constraints ``lb <= A x <= ub`` (``lb == ub``: equality).
 
@@ -94,7 +97,7 @@ class ConstraintBlock:
     equality: bool = False
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class BoundBlock:
     """A named block of bounds ``lb <= x[indices] <= ub``.
 

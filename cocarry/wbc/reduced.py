@@ -157,8 +157,6 @@ def _add_square(H, f, row, w, c0):  # pragma: no cover
     """One row of ``0.5 w (row y + c0)^2``: ``H += w row row^T`` (lower), ``f += w c0 row``."""
     for i in range(row.size):
         s = w * row[i]
-        if s == 0.0:
-            continue
         f[i] += s * c0
         for j in range(i + 1):
             H[i, j] += s * row[j]
@@ -168,27 +166,55 @@ def _add_square(H, f, row, w, c0):  # pragma: no cover
 
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
-def _finite_data(cA, cb, cw, As, lbs, ubs, eqs, b_lb, b_ub):  # pragma: no cover
+def _sum(a):  # pragma: no cover
+    """Sum of all entries of a vector: finite exactly when every entry is (short of overflow)."""
+    acc = 0.0
+    for i in range(a.size):
+        acc += a[i]
+    return acc
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _sum2(a):  # pragma: no cover
+    """:func:`_sum` of a matrix."""
+    acc = 0.0
+    for i in range(a.shape[0]):
+        for j in range(a.shape[1]):
+            acc += a[i, j]
+    return acc
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _has_nan(a):  # pragma: no cover
+    found = False
+    for i in range(a.size):
+        found |= a[i] != a[i]
+    return found
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub):  # pragma: no cover
     """True when no cost or row entry is NaN or infinite (bounds may be infinite, not NaN)."""
+    acc = 0.0
     for t in range(len(cA)):
-        if not (np.all(np.isfinite(cA[t])) and np.all(np.isfinite(cb[t]))):
-            return False
-        if not np.all(np.isfinite(cw[t])):
-            return False
+        acc += _sum(cb[t]) + _sum(cw[t])
+        if not cdiag[t]:  # a diagonal term's matrix is the identity and is not read
+            acc += _sum2(cA[t])
     for t in range(len(As)):
-        if not np.all(np.isfinite(As[t])) or np.any(np.isnan(lbs[t])) or np.any(np.isnan(ubs[t])):
-            return False
-        if eqs[t] and not np.all(np.isfinite(lbs[t])):
+        acc += _sum2(As[t])
+        if eqs[t]:
+            acc += _sum(lbs[t])
+        elif _has_nan(lbs[t]) or _has_nan(ubs[t]):
             return False
     for t in range(len(b_lb)):
-        if np.any(np.isnan(b_lb[t])) or np.any(np.isnan(b_ub[t])):
+        if _has_nan(b_lb[t]) or _has_nan(b_ub[t]):
             return False
-    return True
+    return np.isfinite(acc)
 
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
 def _prepare(
-    cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+    cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
 ):  # pragma: no cover
     """Eliminate the equalities and sum the reduced cost.
 
@@ -197,25 +223,36 @@ def _prepare(
     ``x_B = E y + e``, and the intersection of the bound blocks on ``x``
     (clipped to ``+-INF``). ``ok`` is False when the data are not finite or the
     eliminated block is singular.
+
+    ``y = [y_q; lambda]``: the eliminated entries are accelerations, so every
+    generator weight stays in ``y``. Generator weights enter the equalities only
+    through a few rows ``S`` (the floating-base rows of eq. 38), so their columns
+    of ``E`` are ``W V`` with ``W = C_B^{-1}`` restricted to ``S`` (k x |S|) and
+    ``V`` those rows of ``-C_lambda`` (|S| x n_lambda): the reduced cost's
+    lambda blocks are summed through ``W`` and multiplied by ``V`` once.
     """
     n, k = pos_b.size, B.size
     m = n - k
+    mq = nv - k
+    nl = n - nv
     H = np.zeros((m, m))
     f = np.zeros(m)
     E = np.zeros((k, m))
     e = np.zeros(k)
     box_lb = np.full(n, -_INF)
     box_ub = np.full(n, _INF)
-    if not _finite_data(cA, cb, cw, As, lbs, ubs, eqs, b_lb, b_ub):
+    if mq < 0 or not _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub):
         return False, H, f, E, e, box_lb, box_ub
     for t in range(len(b_idx)):
         idx, lo, hi = b_idx[t], b_lb[t], b_ub[t]
         for a in range(idx.size):
             box_lb[idx[a]] = max(box_lb[idx[a]], lo[a])
             box_ub[idx[a]] = min(box_ub[idx[a]], hi[a])
-    # Equality rows C_B x_B + C_N x_N = d  ->  x_B = C_B^{-1} [-C_N | d] [y; 1].
+    # Equality rows C_B x_B + C_q y_q + C_l lambda = d.
     CB = np.zeros((k, k))
-    R = np.zeros((k, m + 1))
+    Rq = np.zeros((k, mq + 1))
+    L = np.zeros((k, nl))
+    in_s = np.zeros(k, dtype=np.bool_)
     r = 0
     for t in range(len(As)):
         if not eqs[t]:
@@ -225,24 +262,53 @@ def _prepare(
             if r == k:
                 return False, H, f, E, e, box_lb, box_ub
             for c in range(A.shape[1]):
+                val = A[a, c]
                 if pos_b[c] >= 0:
-                    CB[r, pos_b[c]] = A[a, c]
-                else:
-                    R[r, pos_n[c]] = -A[a, c]
-            R[r, m] = lo[a]
+                    CB[r, pos_b[c]] = val
+                elif c < nv:
+                    Rq[r, pos_n[c]] = -val
+                elif val != 0.0:
+                    L[r, c - nv] = -val
+                    in_s[r] = True
+            Rq[r, mq] = lo[a]
             r += 1
     piv = np.zeros(k, dtype=np.int64)
     if r != k or not _lu_factor(CB, piv):
         return False, H, f, E, e, box_lb, box_ub
-    _lu_solve(CB, piv, R)
+    ns = 0
+    for i in range(k):
+        ns += in_s[i]
+    # X = C_B^{-1} [-C_q | d | I_S] = [E_q | e | W].
+    X = np.zeros((k, mq + 1 + ns))
+    V = np.empty((ns, nl))
+    q = 0
+    for i in range(k):
+        for c in range(mq + 1):
+            X[i, c] = Rq[i, c]
+        if in_s[i]:
+            X[i, mq + 1 + q] = 1.0
+            V[q] = L[i]
+            q += 1
+    _lu_solve(CB, piv, X)
+    W = X[:, mq + 1 :]
     for j in range(k):
-        for i in range(m):
-            E[j, i] = R[j, i]
-        e[j] = R[j, m]
-    # Reduced cost, lower triangle first. Diagonal terms are gathered per entry of x.
+        for i in range(mq):
+            E[j, i] = X[j, i]
+        e[j] = X[j, mq]
+        for s in range(ns):
+            w_js = W[j, s]
+            for i in range(nl):
+                E[j, mq + i] += w_js * V[s, i]
+    # Reduced cost. qq block (lower) in H; the lambda blocks through W:
+    # P1t (|S| x mq) for H_lq = V^T P1t, M (|S| x |S|) for H_ll = V^T M V, fs for f_l = V^T fs.
+    P1t = np.zeros((ns, mq))
+    M = np.zeros((ns, ns))
+    fs = np.zeros(ns)
     d = np.full(n, reg)
     gd = np.zeros(n)
-    row = np.empty(m)
+    rq = np.empty(mq)
+    u = np.empty(ns)
+    full = np.empty(m)
     for t in range(len(cA)):
         s0, b, w = cstart[t], cb[t], cw[t]
         if cdiag[t]:
@@ -252,42 +318,87 @@ def _prepare(
             continue
         A = cA[t]
         for a in range(A.shape[0]):
-            if w[a] == 0.0:
+            wa = w[a]
+            if wa == 0.0:
                 continue
-            row[:] = 0.0
+            rq[:] = 0.0
+            u[:] = 0.0
+            full[mq:] = 0.0
+            on_lambda = False
             c0 = -b[a]
             for c in range(A.shape[1]):
                 val = A[a, c]
                 if val == 0.0:
                     continue
                 col = s0 + c
-                if pos_n[col] >= 0:
-                    row[pos_n[col]] += val
+                p = pos_n[col]
+                if p >= mq:
+                    full[p] += val
+                    on_lambda = True
+                elif p >= 0:
+                    rq[p] += val
                 else:
                     j = pos_b[col]
                     c0 += val * e[j]
-                    for i in range(m):
-                        row[i] += val * E[j, i]
-            _add_square(H, f, row, w[a], c0)
+                    for i in range(mq):
+                        rq[i] += val * E[j, i]
+                    for i in range(ns):
+                        u[i] += val * W[j, i]
+            if on_lambda:  # a task row on the generator weights: summed in full
+                full[:mq] = rq
+                for i in range(nl):
+                    for s in range(ns):
+                        full[mq + i] += u[s] * V[s, i]
+                _add_square(H, f, full, wa, c0)
+            else:
+                _add_factored(H, f, P1t, M, fs, rq, u, wa, c0)
     for col in range(n):
         p = pos_n[col]
         if p >= 0:
             H[p, p] += d[col]
             f[p] += gd[col]
         else:
+            # 0.5 d x_j^2 + gd x_j with x_j = E_qj y_q + W_j V lambda + e_j.
             j = pos_b[col]
-            # 0.5 d x_j^2 + gd x_j with x_j = E_j y + e_j.
-            for i in range(m):
-                s = d[col] * E[j, i]
-                if s == 0.0:
-                    continue
-                f[i] += s * e[j] + gd[col] * E[j, i]
-                for c in range(i + 1):
-                    H[i, c] += s * E[j, c]
+            if d[col] != 0.0:  # (d == 0 means no term on x_j: gd is 0 too)
+                _add_factored(H, f, P1t, M, fs, E[j, :mq], W[j], d[col], e[j] + gd[col] / d[col])
+    # H_lq = V^T P1t, H_ll += V^T M V (lower), f_l += V^T fs (rows of V in turn).
+    MV = np.zeros((ns, nl))
+    for s in range(ns):
+        for t in range(ns):
+            m_st = M[s, t]
+            for c in range(nl):
+                MV[s, c] += m_st * V[t, c]
+    for s in range(ns):
+        for i in range(nl):
+            v = V[s, i]
+            f[mq + i] += v * fs[s]
+            for p in range(mq):
+                H[mq + i, p] += v * P1t[s, p]
+            for c in range(i + 1):
+                H[mq + i, mq + c] += v * MV[s, c]
     for i in range(m):
         for c in range(i):
             H[c, i] = H[i, c]
     return True, H, f, E, e, box_lb, box_ub
+
+
+@numba.njit(cache=True, fastmath={"reassoc", "contract"})
+def _add_factored(H, f, P1t, M, fs, rq, u, w, c0):  # pragma: no cover
+    """``0.5 w (rq y_q + u V lambda + c0)^2``: qq block into H (lower), the rest into P1t, M, fs."""
+    mq, ns = rq.size, u.size
+    for i in range(mq):
+        s = w * rq[i]
+        f[i] += s * c0
+        for c in range(i + 1):
+            H[i, c] += s * rq[c]
+    for i in range(ns):
+        s = w * u[i]
+        fs[i] += s * c0
+        for c in range(ns):
+            M[i, c] += s * u[c]
+        for c in range(mq):
+            P1t[i, c] += s * rq[c]
 
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
@@ -446,6 +557,7 @@ def _fast_tick(
     cstart,
     cdiag,
     reg,
+    nv,
     As,
     lbs,
     ubs,
@@ -469,7 +581,7 @@ def _fast_tick(
     equalities), 1 (the active set does not give the optimum: solve cold).
     """
     ok, H, f, E, e, box_lb, box_ub = _prepare(
-        cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+        cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
     )
     if not ok:
         return -1, 0.0
@@ -540,7 +652,7 @@ def _fast_tick(
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
 def _reduced_qp(
-    cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B, N
+    cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B, N
 ):  # pragma: no cover
     """The reduced QP with every row, for a cold solve: ``(ok, H, f, G, gl, gu, bl, bu)``.
 
@@ -548,7 +660,7 @@ def _reduced_qp(
     with a finite bound (the order of the active set's ``w_row``).
     """
     ok, H, f, E, e, box_lb, box_ub = _prepare(
-        cA, cb, cw, cstart, cdiag, reg, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+        cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
     )
     m = N.size
     n_rows = _n_rows(As, eqs, B, box_lb, box_ub)
@@ -597,6 +709,7 @@ class _Structure:
     cdiag: np.ndarray
     w_bound: np.ndarray | None = None
     w_row: np.ndarray | None = None
+    convert: bool = False
     warm_hits: int = 0
     cold_solves: int = 0
 
@@ -612,6 +725,52 @@ def _structure_key(problem: QpProblem) -> tuple:
 
 def _f64(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
+
+
+def _pack(problem: QpProblem, st: _Structure, convert: bool) -> tuple[Any, ...]:
+    """The kernels' arguments: the cost terms, the blocks and the bounds, as tuples."""
+    costs, blocks, bounds = problem.costs, problem.blocks, problem.bounds
+    if not convert:
+        return (
+            tuple([c.A for c in costs]),
+            tuple([c.b for c in costs]),
+            tuple([c.weight for c in costs]),
+            st.cstart,
+            st.cdiag,
+            float(problem.regularisation),
+            problem.layout.nv,
+            tuple([b.A for b in blocks]),
+            tuple([b.lb for b in blocks]),
+            tuple([b.ub for b in blocks]),
+            st.eqs,
+            tuple([b.indices for b in bounds]),
+            tuple([b.lb for b in bounds]),
+            tuple([b.ub for b in bounds]),
+            st.pos_b,
+            st.pos_n,
+            st.B,
+            st.N,
+        )
+    return (
+        tuple([_f64(c.A) for c in costs]),
+        tuple([_f64(c.b) for c in costs]),
+        tuple([_f64(c.weight) for c in costs]),
+        st.cstart,
+        st.cdiag,
+        float(problem.regularisation),
+        problem.layout.nv,
+        tuple([_f64(b.A) for b in blocks]),
+        tuple([_f64(b.lb) for b in blocks]),
+        tuple([_f64(b.ub) for b in blocks]),
+        st.eqs,
+        tuple([np.ascontiguousarray(b.indices, dtype=np.int64) for b in bounds]),
+        tuple([_f64(b.lb) for b in bounds]),
+        tuple([_f64(b.ub) for b in bounds]),
+        st.pos_b,
+        st.pos_n,
+        st.B,
+        st.N,
+    )
 
 
 @dataclass
@@ -660,41 +819,32 @@ class ReducedSolver:
         st = self._structure(problem)
         if st is None:
             return None
-        costs, blocks, bounds = problem.costs, problem.blocks, problem.bounds
-        # Every array contiguous float64 (int64 indices): numba then sees uniform tuples.
-        data = (
-            tuple([_f64(c.A) for c in costs]),
-            tuple([_f64(c.b) for c in costs]),
-            tuple([_f64(c.weight) for c in costs]),
-            st.cstart,
-            st.cdiag,
-            float(problem.regularisation),
-            tuple([_f64(b.A) for b in blocks]),
-            tuple([_f64(b.lb) for b in blocks]),
-            tuple([_f64(b.ub) for b in blocks]),
-            st.eqs,
-            tuple([np.ascontiguousarray(b.indices, dtype=np.int64) for b in bounds]),
-            tuple([_f64(b.lb) for b in bounds]),
-            tuple([_f64(b.ub) for b in bounds]),
-            st.pos_b,
-            st.pos_n,
-            st.B,
-            st.N,
-        )
         x = np.empty(problem.layout.n_x)
         try:
-            if st.w_bound is not None and st.w_row is not None:
-                status, res = _fast_tick(*data, st.w_bound, st.w_row, self.tol, x)
-                if status < 0:
-                    return None
-                if status == 0:
-                    st.warm_hits += 1
-                    return self._accept(x, res)
-            st.w_bound = st.w_row = None
-            return self._solve_cold(st, data, x)
+            try:
+                return self._solve(st, _pack(problem, st, st.convert), x)
+            except numba.core.errors.TypingError:
+                # The tasks and constraints make contiguous float64 arrays; when one is
+                # not, numba cannot type the tuples: convert them from then on.
+                if st.convert:
+                    raise
+                log.warning("fast path: cost or block data not contiguous float64; converted")
+                st.convert = True
+                return self._solve(st, _pack(problem, st, True), x)
         except Exception:  # e.g. a numerical failure in a kernel: the plain path answers
             log.debug("fast path failed; plain path", exc_info=True)
             return None
+
+    def _solve(self, st: _Structure, data: tuple[Any, ...], x: np.ndarray) -> QpSolution | None:
+        if st.w_bound is not None and st.w_row is not None:
+            status, res = _fast_tick(*data, st.w_bound, st.w_row, self.tol, x)
+            if status < 0:
+                return None
+            if status == 0:
+                st.warm_hits += 1
+                return self._accept(x, res)
+        st.w_bound = st.w_row = None
+        return self._solve_cold(st, data, x)
 
     @staticmethod
     def _accept(x: np.ndarray, res: float) -> QpSolution | None:
