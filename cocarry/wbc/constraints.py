@@ -18,7 +18,7 @@ import numpy as np
 import pinocchio as pin
 
 from cocarry.wbc.contacts import SurfaceContact
-from cocarry.wbc.kinematics import KinematicState
+from cocarry.wbc.kinematics import KinematicState, log3
 from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
 
 
@@ -37,6 +37,8 @@ class TickData:
         dynamics_matrix: The rows of eq. 38 over ``x``, ``[H, -J_con^T K_fc]`` (nv x n_x),
             built once per tick: ``tau = dynamics_matrix @ x + dynamics_offset``.
         dynamics_offset: ``C qd + tau_g - tau_ext`` (nv,) [N, N m].
+        contact_data: Per contact ``(G, local K_fc, R_world_frame, first lambda)``
+            for the output stage (eq. 24, 38).
     """
 
     kin: KinematicState
@@ -46,6 +48,7 @@ class TickData:
     G: dict[str, np.ndarray]
     dynamics_matrix: np.ndarray
     dynamics_offset: np.ndarray
+    contact_data: tuple = ()
 
     @classmethod
     def build(
@@ -56,11 +59,14 @@ class TickData:
         wrenches: Mapping[str, np.ndarray],
     ) -> TickData:
         """Compute the contact terms, the rows of eq. 38 and the external generalised force."""
-        G, Js = {}, []
+        G, Js, contact_data = {}, [], []
         for contact in layout.contacts:
             frame = kin.frame(contact.frame)
-            G[contact.name] = contact.wrench_matrix(frame.R_world_frame)
+            R = np.ascontiguousarray(frame.R_world_frame)
+            G_c = G[contact.name] = contact.wrench_matrix(R)
             Js.append(frame.J)
+            start = layout.lambda_slices[contact.name].start
+            contact_data.append((G_c, contact.local_point_forces, R, start))
         # J_con^T K_fc = J_frame^T G per contact (contacts.py), in layout order.
         if Js:
             A = _dynamics_matrix(kin.H, tuple(Js), tuple(G.values()), layout.n_x)
@@ -69,7 +75,9 @@ class TickData:
         tau_ext = np.zeros(layout.nv)
         for name, wrench in wrenches.items():
             tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
-        return cls(kin, layout, dt_s, tau_ext, G, A, kin.nle - tau_ext)
+        if not contact_data:  # one empty entry: the output kernel's tuple is never empty
+            contact_data.append((np.zeros((6, 0)), np.zeros((12, 0)), np.eye(3), 0))
+        return cls(kin, layout, dt_s, tau_ext, G, A, kin.nle - tau_ext, tuple(contact_data))
 
     @property
     def contact_torque_matrix(self) -> np.ndarray:
@@ -98,12 +106,30 @@ def _dynamics_matrix(H, Js, Gs, n_x):  # pragma: no cover
 
 
 @numba.njit(cache=True)
-def _relative_rows(Ja, Jb, pa, pb, va, vb, da, db, err, K, B):  # pragma: no cover
+def _relative_error(pa, pb, Ra, Rb, p_ref, R_ref):  # pragma: no cover
+    """Relative pose error ``[p_b - p_a - R_a p_ref; log3(R_b (R_a R_ref)^T)]`` [m, rad]."""
+    err = np.empty(6)
+    Rt = np.empty((3, 3))  # R_a R_ref, the pose frame b should have
+    for i in range(3):
+        err[i] = pb[i] - pa[i] - (Ra[i, 0] * p_ref[0] + Ra[i, 1] * p_ref[1] + Ra[i, 2] * p_ref[2])
+        for j in range(3):
+            Rt[i, j] = Ra[i, 0] * R_ref[0, j] + Ra[i, 1] * R_ref[1, j] + Ra[i, 2] * R_ref[2, j]
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = Rb[i, 0] * Rt[j, 0] + Rb[i, 1] * Rt[j, 1] + Rb[i, 2] * Rt[j, 2]
+    err[3:] = log3(E)
+    return err
+
+
+@numba.njit(cache=True)
+def _relative_rows(Ja, Jb, pa, pb, Ra, Rb, va, vb, da, db, p_ref, R_ref, K, B):  # pragma: no cover
     """Rows and right-hand side of a hold (44-46) from the two frames' kinematics.
 
     ``J = J_b - J_a + [r x omega-rows of J_a; 0]`` (``r = p_b - p_a``) maps ``qd`` to
     the relative velocity ``v_rel = dv - [omega_a x r; 0]`` (``dv = v_b - v_a``);
-    ``rhs = -K err - B v_rel - drift`` with the relative drift
+    ``rhs = -K err - B v_rel - drift`` with the relative pose error
+    (:func:`_relative_error`) and the relative drift
     ``drift = d_b - d_a + [r x alpha_a - omega_a x dv_lin; 0]``.
     """
     nv = Ja.shape[1]
@@ -114,6 +140,7 @@ def _relative_rows(Ja, Jb, pa, pb, va, vb, da, db, err, K, B):  # pragma: no cov
         J[0, c] += r1 * wz - r2 * wy
         J[1, c] += r2 * wx - r0 * wz
         J[2, c] += r0 * wy - r1 * wx
+    err = _relative_error(pa, pb, Ra, Rb, p_ref, R_ref)
     rhs = np.empty(6)
     for i in range(6):
         rhs[i] = -K * err[i] - B * (vb[i] - va[i]) - db[i] + da[i]
@@ -198,11 +225,14 @@ class HoldConstraint(Constraint):
         if self.T_a_b_ref is None:
             return np.zeros(6)
         a, b = kin.frame(self.frame_a), kin.frame(self.frame_b)
-        Ra = a.R_world_frame
-        err = np.empty(6)
-        err[:3] = b.p_world_frame - a.p_world_frame - Ra @ self._p_ref
-        err[3:] = pin.log3(b.R_world_frame @ self._R_ref.T @ Ra.T)
-        return err
+        return _relative_error(
+            a.p_world_frame,
+            b.p_world_frame,
+            a.R_world_frame,
+            b.R_world_frame,
+            self._p_ref,
+            self._R_ref,
+        )
 
     @property
     def T_a_b_ref(self) -> pin.SE3 | None:
@@ -225,11 +255,14 @@ class HoldConstraint(Constraint):
             b.J,
             a.p_world_frame,
             b.p_world_frame,
+            a.R_world_frame,
+            b.R_world_frame,
             a.velocity,
             b.velocity,
             a.drift,
             b.drift,
-            self.relative_error(kin),
+            self._p_ref,
+            self._R_ref,
             self.K,
             self.B,
         )

@@ -95,6 +95,11 @@ class SurfaceContact:
         # (2, 3, 4m): force and moment rows rotated by one broadcast product.
         return (R_world_frame @ self._local_wrenches_stacked).reshape(6, -1)
 
+    @property
+    def local_point_forces(self) -> np.ndarray:
+        """``K_fc`` of eq. 24 in the contact frame (12 x 4m) [N per unit weight]."""
+        return self._local_point_forces
+
     @functools.cached_property
     def _local_point_forces(self) -> np.ndarray:
         m = self.friction.n_generators

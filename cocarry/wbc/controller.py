@@ -30,11 +30,11 @@ from __future__ import annotations
 
 import itertools
 import logging
-import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -220,6 +220,47 @@ class WbcResult:
     message: str = ""
 
 
+@numba.njit(cache=True)
+def _outputs(A, offset, x, v, dt, contacts):  # pragma: no cover
+    """The output stage's numbers from the QP's ``x = [qdd; lambda]``.
+
+    Returns the torques of eq. 38 ``A x + offset`` (nv) [N, N m], the velocity
+    ``v + qdd dt`` and the configuration step ``v dt + qdd dt^2 / 2`` of eq. 34,
+    and per contact (``contacts``: ``(G, K_fc local, R, first lambda)``) the wrench
+    ``G lambda_c`` (6) [N, N m] and the corner forces ``K_fc lambda_c`` (4 x 3) [N].
+    """
+    nv = v.size
+    tau = offset.copy()
+    for i in range(nv):
+        acc = 0.0
+        for c in range(x.size):
+            acc += A[i, c] * x[c]
+        tau[i] += acc
+    v_next = np.empty(nv)
+    dq = np.empty(nv)
+    for i in range(nv):
+        v_next[i] = v[i] + x[i] * dt
+        dq[i] = (v[i] + 0.5 * x[i] * dt) * dt
+    nc = len(contacts)
+    wrenches = np.zeros((nc, 6))
+    forces = np.zeros((nc, 4, 3))
+    for k in range(nc):
+        G, K_local, R, start = contacts[k]
+        local = np.zeros(12)
+        for c in range(G.shape[1]):
+            lam = x[start + c]
+            for i in range(6):
+                wrenches[k, i] += G[i, c] * lam
+            for i in range(12):
+                local[i] += K_local[i, c] * lam
+        for p in range(4):
+            for i in range(3):
+                forces[k, p, i] = (
+                    R[i, 0] * local[3 * p] + R[i, 1] * local[3 * p + 1] + R[i, 2] * local[3 * p + 2]
+                )
+    return tau, v_next, dq, wrenches, forces
+
+
 class WholeBodyController:
     """Weighted whole-body QP over ``[qdd; lambda]`` for one robot (paper Sec. V).
 
@@ -257,9 +298,13 @@ class WholeBodyController:
                 )
             )
         self.com_task = ComTask(params.com)
+        self._com_source: PointReference | None = None  # the last set-point's source
+        self._com_set_point = PointReference(np.zeros(3))
         self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
         self.force_task = ForceRegularisationTask(params.force_weight)
-        self.torso_task = FrameTask("torso_upright", "torso", params.torso, mode="orientation")
+        self.torso_task = FrameTask(
+            "torso_upright", "torso", params.torso, mode="orientation", upright=True
+        )
         self._torso_on = bool(np.any(np.asarray(params.torso.weight) > 0))
         self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
@@ -323,7 +368,9 @@ class WholeBodyController:
     def _tasks(self, problem: StateProblem, targets: WbcTargets) -> list[Task]:
         com = targets.com
         if com is not None:
-            self.com_task.set_reference(com if problem.com == "tracking" else com.as_set_point())
+            if problem.com == "set_point" and com is not self._com_source:
+                self._com_source, self._com_set_point = com, com.as_set_point()
+            self.com_task.set_reference(com if problem.com == "tracking" else self._com_set_point)
         elif self.com_task.reference is None:
             self.com_task.set_reference(PointReference(self.kin.com().p_world_com))
         self.posture_task.set_reference(
@@ -331,12 +378,6 @@ class WholeBodyController:
         )
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
         if self._torso_on:
-            torso = self.kin.frame("torso")
-            # Upright: the torso's own yaw, no roll or pitch.
-            yaw = math.atan2(torso.R_world_frame[1, 0], torso.R_world_frame[0, 0])
-            c, s = math.cos(yaw), math.sin(yaw)
-            upright = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-            self.torso_task.set_reference(PoseReference(pin.SE3(upright, torso.p_world_frame)))
             tasks.append(self.torso_task)
         for servo in problem.frames:
             task = self._frame_task(servo)
@@ -423,17 +464,14 @@ class WholeBodyController:
         x = solution.x
         qdd = x[: layout.nv]
         tick = self._tick
-        tau_full = tick.dynamics_matrix @ x  # eq. 38
-        tau_full += tick.dynamics_offset
+        tau_full, v_next, dq, wrenches_c, forces_c = _outputs(
+            tick.dynamics_matrix, tick.dynamics_offset, x, kin.v, dt, tick.contact_data
+        )
         wrenches, forces = {}, {}
-        for contact in layout.contacts:
-            lam_c = x[layout.lambda_slices[contact.name]]
-            wrenches[contact.name] = tick.G[contact.name] @ lam_c
-            R = kin.frame(contact.frame).R_world_frame
-            forces[contact.name] = contact.corner_forces(R, lam_c)
-        # eq. 34: v + qdd dt, and q moved by v dt + qdd dt^2 / 2 = (v + v_next) dt / 2.
-        v_next = kin.v + qdd * dt
-        q_next = pin.integrate(kin.model, kin.q, (kin.v + v_next) * (0.5 * dt))
+        for i, contact in enumerate(layout.contacts):
+            wrenches[contact.name] = wrenches_c[i]
+            forces[contact.name] = forces_c[i]
+        q_next = pin.integrate(kin.model, kin.q, dq)
         self.q_cmd, self.v_cmd = q_next, v_next
         result = WbcResult(
             state=problem.name,

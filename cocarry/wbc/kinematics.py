@@ -37,6 +37,41 @@ def skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
+@numba.njit(cache=True)
+def log3(R):  # pragma: no cover
+    """Rotation vector (axis times angle, angle in [0, pi]) of a rotation matrix [rad].
+
+    Compiled, so that the tasks' and holds' compiled residuals can use it. The
+    angle is ``atan2(sin, cos)`` from the skew and trace parts (accurate over
+    the whole range); near pi the axis comes from the symmetric part
+    ``(R + R^T) / 2 = cos I + (1 - cos) a a^T``, its sign from the skew part.
+    """
+    out = np.empty(3)
+    wx, wy, wz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]  # 2 sin(angle) axis
+    c = min(max(0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0), -1.0), 1.0)
+    s = 0.5 * np.sqrt(wx * wx + wy * wy + wz * wz)
+    angle = np.arctan2(s, c)
+    if c > -0.9:
+        # angle / (2 sin(angle)), its series below 1e-4 rad.
+        k = 0.5 + angle * angle / 12.0 if angle < 1e-4 else 0.5 * angle / s
+        out[0], out[1], out[2] = k * wx, k * wy, k * wz
+        return out
+    i = 0
+    if R[1, 1] > R[i, i]:
+        i = 1
+    if R[2, 2] > R[i, i]:
+        i = 2
+    one_c = 1.0 - c
+    a_i = np.sqrt(max((R[i, i] - c) / one_c, 0.0))
+    for j in range(3):
+        out[j] = a_i if j == i else (R[i, j] + R[j, i]) / (2.0 * one_c * a_i)
+    if out[0] * wx + out[1] * wy + out[2] * wz < 0.0:
+        angle = -angle
+    for j in range(3):
+        out[j] *= angle
+    return out
+
+
 class FrameKinematics:
     """Pose, velocity, Jacobian and drift of one operational frame at the current tick.
 
@@ -223,7 +258,6 @@ class KinematicState:
         pin.computeJointJacobiansTimeVariation(model, data, self.q, self.v)
         # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28 (CoM).
         pin.forwardKinematics(model, data, self.q, self.v, self._zero)
-        pin.updateFramePlacements(model, data)
         self._com = None
         names = tuple(self._frames)
         self._frames.clear()
@@ -235,9 +269,11 @@ class KinematicState:
                 self._frames[name] = kin
 
     def _compute(self, names: tuple[str, ...], masks: np.ndarray) -> list[FrameKinematics]:
-        data = self.data
-        # Fresh homogeneous matrices; p and R are views of them.
-        Ts = tuple([data.oMf[self.frame_id(n)].homogeneous for n in names])
+        model, data = self.model, self.data
+        # Fresh homogeneous matrices (each frame placed from its parent joint's); p and
+        # R are views of them.
+        place = pin.updateFramePlacement
+        Ts = tuple([place(model, data, self.frame_id(n)).homogeneous for n in names])
         J, vel, drift = _frames_world(data.J, data.dJ, self.v, Ts, masks)
         return [
             FrameKinematics(T[:3, 3], T[:3, :3], vel[i], J[i], drift[i]) for i, T in enumerate(Ts)

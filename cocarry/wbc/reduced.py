@@ -837,7 +837,8 @@ class ReducedSolver:
 
     def _solve(self, st: _Structure, data: tuple[Any, ...], x: np.ndarray) -> QpSolution | None:
         if st.w_bound is not None and st.w_row is not None:
-            status, res = _fast_tick(*data, st.w_bound, st.w_row, self.tol, x)
+            args = (*data, st.w_bound, st.w_row, self.tol, x)
+            status, res = _fast_tick(*args)
             if status < 0:
                 return None
             if status == 0:

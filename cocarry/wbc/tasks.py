@@ -17,11 +17,12 @@ from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numba
 import numpy as np
 import pinocchio as pin
 
 from cocarry.errors import InvalidValueError, require_choice
-from cocarry.wbc.kinematics import FrameKinematics, KinematicState
+from cocarry.wbc.kinematics import FrameKinematics, KinematicState, log3
 from cocarry.wbc.qp import CostTerm, QpLayout
 
 FrameMode = Literal["pose", "position", "orientation"]
@@ -75,6 +76,8 @@ class PoseReference:
     """Desired orientation (converted once)."""
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "velocity", np.asarray(self.velocity, dtype=float))
+        object.__setattr__(self, "acceleration", np.asarray(self.acceleration, dtype=float))
         object.__setattr__(self, "p_world_target", self.T_world_target.translation)
         object.__setattr__(self, "R_world_target", self.T_world_target.rotation)
 
@@ -97,9 +100,13 @@ class PointReference:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "acceleration"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+
     def as_set_point(self) -> PointReference:
         """The same position with zero velocity and acceleration (eq. 30)."""
-        return PointReference(np.asarray(self.position, dtype=float))
+        return PointReference(self.position)
 
 
 class Task(abc.ABC):
@@ -123,8 +130,65 @@ _ROWS: dict[FrameMode, slice] = {
 }
 
 
+@numba.njit(cache=True)
+def _rotation_error(R_target, R):  # pragma: no cover
+    """``log3(R_target R^T)``: orientation error in world axes [rad]."""
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_target[i, 0] * R[j, 0] + R_target[i, 1] * R[j, 1] + R_target[i, 2] * R[j, 2]
+    return log3(E)
+
+
+@numba.njit(cache=True)
+def _upright(R):  # pragma: no cover
+    """The rotation about the world z axis with the yaw of ``R`` (no roll, no pitch)."""
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    c, s = np.cos(yaw), np.sin(yaw)
+    U = np.zeros((3, 3))
+    U[0, 0], U[0, 1], U[1, 0], U[1, 1], U[2, 2] = c, -s, s, c, 1.0
+    return U
+
+
+@numba.njit(cache=True)
+def _pose_residual(
+    p_ref, R_ref, v_ref, a_ref, p, R, vel, drift, K, B, lo, hi, upright
+):  # pragma: no cover
+    """Rows ``lo:hi`` of eq. 29 for a frame, ``K e + B (v_ref - v) + a_ref - drift``.
+
+    ``e = [p_ref - p; log3(R_ref R^T)]`` [m, rad]; ``K`` and ``B`` hold the gains
+    of those rows only [1/s^2, 1/s]; result [m/s^2, rad/s^2]. With ``upright``
+    the target is the frame itself held level: ``p_ref = p`` and ``R_ref`` the
+    frame's yaw alone (:func:`_upright`).
+    """
+    err = np.zeros(6)
+    if lo < 3 and not upright:
+        for i in range(3):
+            err[i] = p_ref[i] - p[i]
+    if hi > 3:
+        err[3:] = _rotation_error(_upright(R) if upright else R_ref, R)
+    b = np.empty(hi - lo)
+    for i in range(lo, hi):
+        b[i - lo] = K[i - lo] * err[i] + B[i - lo] * (v_ref[i] - vel[i]) + a_ref[i] - drift[i]
+    return b
+
+
+@numba.njit(cache=True)
+def _point_residual(K, B, p_ref, v_ref, a_ref, p, v, drift):  # pragma: no cover
+    """eq. 29 for a point (the CoM): ``K (p_ref - p) + B (v_ref - v) + a_ref - drift`` [m/s^2]."""
+    b = np.empty(3)
+    for i in range(3):
+        b[i] = K[i] * (p_ref[i] - p[i]) + B[i] * (v_ref[i] - v[i]) + a_ref[i] - drift[i]
+    return b
+
+
 def _frame_residual(
-    kin_frame: FrameKinematics, ref: PoseReference, K: np.ndarray, B: np.ndarray, mode: FrameMode
+    kin_frame: FrameKinematics,
+    ref: PoseReference,
+    K: np.ndarray,
+    B: np.ndarray,
+    mode: FrameMode,
+    upright: bool = False,
 ) -> np.ndarray:
     """Desired minus drift acceleration of eq. 29 for a frame task [m/s^2, rad/s^2].
 
@@ -132,19 +196,21 @@ def _frame_residual(
     position or orientation rows), and so does the result.
     """
     rows = _ROWS[mode]
-    if mode == "pose":
-        err = np.empty(6)
-        err[:3] = ref.p_world_target - kin_frame.p_world_frame
-        err[3:] = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
-    elif mode == "position":
-        err = ref.p_world_target - kin_frame.p_world_frame
-    else:
-        err = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
-    b = K * err
-    b += B * (ref.velocity[rows] - kin_frame.velocity[rows])
-    b += ref.acceleration[rows]
-    b -= kin_frame.drift[rows]
-    return b
+    return _pose_residual(
+        ref.p_world_target,
+        ref.R_world_target,
+        ref.velocity,
+        ref.acceleration,
+        kin_frame.p_world_frame,
+        kin_frame.R_world_frame,
+        kin_frame.velocity,
+        kin_frame.drift,
+        K,
+        B,
+        rows.start,
+        rows.stop,
+        upright,
+    )
 
 
 class FrameTask(Task):
@@ -153,7 +219,10 @@ class FrameTask(Task):
     The frame is a cocarry frame (sole, grasp, surface, torso), or a frame
     rigidly attached to one (``T_frame_point``, e.g. the held object's frame).
     ``mode`` selects the position rows, the orientation rows or both; the
-    orientation error is ``log3(R_des R^T)`` in world axes [rad].
+    orientation error is ``log3(R_des R^T)`` in world axes [rad]. With
+    ``upright`` the task has no reference of its own: it holds the frame level,
+    its yaw free (``R_des`` = the frame's yaw alone, zero velocity and
+    acceleration; e.g. the torso).
     """
 
     def __init__(
@@ -163,15 +232,18 @@ class FrameTask(Task):
         gains: TaskGains,
         mode: FrameMode = "pose",
         T_frame_point: pin.SE3 | None = None,
+        upright: bool = False,
     ) -> None:
         self.name = name
         self.frame = frame
         self.mode: FrameMode = require_choice("frame task mode", mode, FRAME_MODES)  # type: ignore[assignment]
         self.K, self.B, self.w = gains.resolve(6)
         self.T_frame_point = T_frame_point
+        self.upright = upright
         self.reference: PoseReference | None = None
         self._rows = _ROWS[self.mode]
         self._K, self._B, self._w = self.K[self._rows], self.B[self._rows], self.w[self._rows]
+        self._still = PoseReference(pin.SE3.Identity())  # zero velocity and acceleration
 
     def kinematics(self, kin: KinematicState) -> FrameKinematics:
         """The task frame's kinematics (offset applied)."""
@@ -184,8 +256,10 @@ class FrameTask(Task):
 
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         frame = self.kinematics(kin)
-        ref = self.reference or PoseReference(frame.T_world_frame)
-        b = _frame_residual(frame, ref, self._K, self._B, self.mode)
+        ref = self.reference
+        if ref is None:
+            ref = self._still if self.upright else PoseReference(frame.T_world_frame)
+        b = _frame_residual(frame, ref, self._K, self._B, self.mode, self.upright)
         return CostTerm(self.name, frame.J[self._rows], b, self._w)
 
 
@@ -204,10 +278,16 @@ class ComTask(Task):
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         com = kin.com()
         ref = self.reference or PointReference(com.p_world_com)
-        b = self.K * (ref.position - com.p_world_com)
-        b += self.B * (ref.velocity - com.v_world_com)
-        b += ref.acceleration
-        b -= com.drift
+        b = _point_residual(
+            self.K,
+            self.B,
+            ref.position,
+            ref.velocity,
+            ref.acceleration,
+            com.p_world_com,
+            com.v_world_com,
+            com.drift,
+        )
         return CostTerm(self.name, com.J, b, self.w)
 
 
