@@ -1,8 +1,11 @@
 """``cocarry bench wbc``: time per control tick of the whole-body QP against a C++ peer.
 
 Problem (the same on both sides): Talos in double support, CoM set-point 2 cm
-to the left, posture task, the two grasp frames held together (hold
-constraint), torque, joint position and velocity limits. One tick is build +
+to the left, posture task, torso orientation task (upright), the two grasp
+frames held together (hold constraint), torque, joint position and velocity
+limits. (``--peer-without-torso`` drops the torso task on the peer's side only,
+as the benchmark had it first.) The contact models differ: cocarry's are the
+paper's friction-cone generator weights (eq. 24), PlaCo's its planar contacts. One tick is build +
 solve + integration (eq. 34). The peer is PlaCo's ``DynamicsSolver`` running in
 its own virtual environment (PlaCo pins an older Pinocchio), created on first
 use under ``<checkout>/.venv-peers/placo`` with ``python3.11 -m venv`` and pip;
@@ -105,8 +108,18 @@ def _bench_problem() -> StateProblem:
     )
 
 
-def run(ticks: int, warmup: int, with_peer: bool, fast: bool) -> dict:
-    """Run the benchmark; returns the summary (times in ms)."""
+def _peer_torso(robot, params: WbcParams) -> dict:
+    """The torso task for the peer: the same frame, gain and (roll/pitch) weight as ours."""
+    K, _, w = params.torso.resolve(6)
+    return {"frame": robot.description.torso.parent, "weight": float(w[3]), "kp": float(K[3])}
+
+
+def run(ticks: int, warmup: int, with_peer: bool, fast: bool, peer_torso: bool = True) -> dict:
+    """Run the benchmark; returns the summary (times in ms).
+
+    ``peer_torso``: give the peer the torso orientation task cocarry's problem has
+    (without it the peer solves a smaller problem).
+    """
     robot = load_robot("talos")
     ctrl = WholeBodyController(robot, WbcParams(fast=fast))
     problem = _bench_problem()
@@ -122,6 +135,7 @@ def run(ticks: int, warmup: int, with_peer: bool, fast: bool) -> dict:
             "mu": ctrl.params.friction.mu,
             "foot": [foot.length_m, foot.width_m],
             "com_target": com_target.tolist(),
+            "torso": _peer_torso(robot, ctrl.params) if peer_torso else None,
         }
         peer = PlacoPeer(ensure_placo_venv(), setup)
     ours, theirs, fallbacks, paths = [], [], 0, {"plain": 0, "reduced": 0}
@@ -154,6 +168,7 @@ def run(ticks: int, warmup: int, with_peer: bool, fast: bool) -> dict:
         "contact_fz_N": fz,
         "peer_contact_fz_N": fz_peer if peer is not None else None,
         "peer": PlacoPeer.name if peer is not None else None,
+        "peer_torso_task": peer_torso if peer is not None else None,
         "peer_median_ms": None,
         "peer_p99_ms": None,
         "ratio": None,
@@ -175,8 +190,19 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--warmup", type=int, default=200, help="untimed ticks first")
     parser.add_argument("--no-peer", action="store_true", help="time cocarry only")
     parser.add_argument("--plain", action="store_true", help="plain QP path (no elimination)")
+    parser.add_argument(
+        "--peer-without-torso",
+        action="store_true",
+        help="leave the torso orientation task out of the peer's problem (a smaller problem)",
+    )
     args = parser.parse_args(argv)
-    summary = run(args.ticks, args.warmup, not args.no_peer, fast=not args.plain)
+    summary = run(
+        args.ticks,
+        args.warmup,
+        not args.no_peer,
+        fast=not args.plain,
+        peer_torso=not args.peer_without_torso,
+    )
     if args.json:
         print(json.dumps(summary))
         return 0
