@@ -285,6 +285,7 @@ class WholeBodyController:
         self.kin = KinematicState(robot)
         self.contacts: dict[str, SurfaceContact] = {}
         self._contact_constraints: dict[str, ContactConstraint] = {}
+        self._constraints: dict[StateProblem, list[Constraint]] = {}  # per state, once
         self._layouts: dict[tuple[str, ...], QpLayout] = {}
         for side in SIDES:
             foot = robot.description.feet[side]
@@ -333,6 +334,7 @@ class WholeBodyController:
         self.robot.frame_id(contact.frame)  # fails early, listing the valid frames
         self.contacts[contact.name] = contact
         self._layouts = {}
+        self._constraints = {}
 
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Set the integrated state (e.g. to the measured state at start-up)."""
@@ -412,9 +414,12 @@ class WholeBodyController:
             layout = self._layouts[problem.contacts] = QpLayout(self.robot.model.nv, contacts)
         costs: list[CostTerm] = [t.cost(self.kin, layout) for t in self._tasks(problem, targets)]
         tick = TickData.build(self.kin, layout, self.params.dt_s, targets.wrenches)
-        constraints: list[Constraint] = [self._contact_constraint(c) for c in problem.contacts]
-        constraints += [self._holds[pair] for pair in problem.hold_pairs()]
-        constraints += self._base_constraints
+        constraints = self._constraints.get(problem)
+        if constraints is None:
+            constraints = [self._contact_constraint(c) for c in problem.contacts]
+            constraints += [self._holds[pair] for pair in problem.hold_pairs()]
+            constraints += self._base_constraints
+            self._constraints[problem] = constraints
         blocks: list[ConstraintBlock] = []
         bounds: list[BoundBlock] = []
         for constraint in constraints:

@@ -256,8 +256,9 @@ class KinematicState:
         self.nle = data.nle
         # The joint Jacobian and its time derivative at the world origin, for the frames.
         pin.computeJointJacobiansTimeVariation(model, data, self.q, self.v)
-        # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28 (CoM).
-        pin.forwardKinematics(model, data, self.q, self.v, self._zero)
+        # Kinematics with qdd = 0 (joint placements, velocities, drift accelerations of
+        # eq. 28) and the CoM's position, velocity and drift from them.
+        pin.centerOfMass(model, data, self.q, self.v, self._zero)
         self._com = None
         names = tuple(self._frames)
         self._frames.clear()
@@ -291,8 +292,7 @@ class KinematicState:
     def com(self) -> ComKinematics:
         """CoM position, velocity, Jacobian and drift at the current tick."""
         if self._com is None:
-            data = self.data
-            pin.centerOfMass(self.model, data, pin.KinematicLevel.ACCELERATION, False)
+            data = self.data  # computed by update()
             self._com = ComKinematics(
                 data.com[0].copy(), data.vcom[0].copy(), data.Jcom.copy(), data.acom[0].copy()
             )

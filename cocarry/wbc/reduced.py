@@ -193,8 +193,21 @@ def _has_nan(a):  # pragma: no cover
 
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
-def _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub):  # pragma: no cover
-    """True when no cost or row entry is NaN or infinite (bounds may be infinite, not NaN)."""
+def _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub, full):  # pragma: no cover
+    """True when no cost or row entry is NaN or infinite (bounds may be infinite, not NaN).
+
+    Without ``full`` only the bounds are checked for NaN: a non-finite cost or
+    row entry then shows in the answer, which the (NaN-safe) optimality check
+    of :func:`_fast_tick` rejects.
+    """
+    bad = False
+    for t in range(len(As)):
+        if not eqs[t]:
+            bad |= _has_nan(lbs[t]) or _has_nan(ubs[t])
+    for t in range(len(b_lb)):
+        bad |= _has_nan(b_lb[t]) or _has_nan(b_ub[t])
+    if bad or not full:
+        return not bad
     acc = 0.0
     for t in range(len(cA)):
         acc += _sum(cb[t]) + _sum(cw[t])
@@ -204,25 +217,20 @@ def _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub):  # pragma: n
         acc += _sum2(As[t])
         if eqs[t]:
             acc += _sum(lbs[t])
-        elif _has_nan(lbs[t]) or _has_nan(ubs[t]):
-            return False
-    for t in range(len(b_lb)):
-        if _has_nan(b_lb[t]) or _has_nan(b_ub[t]):
-            return False
     return np.isfinite(acc)
 
 
 @numba.njit(cache=True, fastmath={"reassoc", "contract"})
 def _prepare(
-    cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+    cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B, full
 ):  # pragma: no cover
     """Eliminate the equalities and sum the reduced cost.
 
     Returns ``(ok, H, f, E, e, box_lb, box_ub)``: the reduced Hessian and
     gradient over ``y = x_N`` (cost ``0.5 y^T H y + f^T y`` up to a constant),
     ``x_B = E y + e``, and the intersection of the bound blocks on ``x``
-    (clipped to ``+-INF``). ``ok`` is False when the data are not finite or the
-    eliminated block is singular.
+    (clipped to ``+-INF``). ``ok`` is False when the data are not finite (see
+    :func:`_finite_data` for ``full``) or the eliminated block is singular.
 
     ``y = [y_q; lambda]``: the eliminated entries are accelerations, so every
     generator weight stays in ``y``. Generator weights enter the equalities only
@@ -241,7 +249,7 @@ def _prepare(
     e = np.zeros(k)
     box_lb = np.full(n, -_INF)
     box_ub = np.full(n, _INF)
-    if mq < 0 or not _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub):
+    if mq < 0 or not _finite_data(cA, cb, cw, cdiag, As, lbs, ubs, eqs, b_lb, b_ub, full):
         return False, H, f, E, e, box_lb, box_ub
     for t in range(len(b_idx)):
         idx, lo, hi = b_idx[t], b_lb[t], b_ub[t]
@@ -576,15 +584,33 @@ def _fast_tick(
 ):  # pragma: no cover
     """Eliminate, solve on the given active set, check, map back: one compiled call.
 
-    Writes ``x`` and returns ``(status, residual)``: status -1 (data not finite
-    or singular elimination), 0 (answer accepted; residual of the original
-    equalities), 1 (the active set does not give the optimum: solve cold).
+    Writes ``x`` and returns ``(status, residual)``: status 0 (answer accepted;
+    residual of the original equalities), 1 (not accepted: the active set does
+    not give the optimum, or the data are not finite (every check is NaN-safe),
+    or the elimination is singular; the cold path decides).
     """
     ok, H, f, E, e, box_lb, box_ub = _prepare(
-        cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+        cA,
+        cb,
+        cw,
+        cstart,
+        cdiag,
+        reg,
+        nv,
+        As,
+        lbs,
+        ubs,
+        eqs,
+        b_idx,
+        b_lb,
+        b_ub,
+        pos_b,
+        pos_n,
+        B,
+        False,
     )
     if not ok:
-        return -1, 0.0
+        return 1, 0.0
     m = N.size
     if w_bound.size != m or w_row.size != _n_rows(As, eqs, B, box_lb, box_ub):
         return 1, 0.0
@@ -614,14 +640,14 @@ def _fast_tick(
             grad[i] += Ga[q, i] * mu[q]
     for i in range(m):
         if w_bound[i] == 0:
-            if abs(grad[i]) > tol * scale:
+            if not abs(grad[i]) <= tol * scale:
                 return 1, 0.0
-        elif -w_bound[i] * grad[i] < -tol * scale:
+        elif not -w_bound[i] * grad[i] >= -tol * scale:
             return 1, 0.0
-        if y[i] < bl[i] - tol * (1.0 + abs(bl[i])) or y[i] > bu[i] + tol * (1.0 + abs(bu[i])):
+        if not bl[i] - tol * (1.0 + abs(bl[i])) <= y[i] <= bu[i] + tol * (1.0 + abs(bu[i])):
             return 1, 0.0
     for q in range(mu.size):
-        if sa[q] * mu[q] < -tol * scale:
+        if not sa[q] * mu[q] >= -tol * scale:
             return 1, 0.0
     # x, then every row of the original problem evaluated on it.
     for j in range(m):
@@ -632,7 +658,7 @@ def _fast_tick(
             acc += E[j, i] * y[i]
         x[B[j]] = acc
         lo, hi = box_lb[B[j]], box_ub[B[j]]
-        if acc < lo - tol * (1.0 + abs(lo)) or acc > hi + tol * (1.0 + abs(hi)):
+        if not lo - tol * (1.0 + abs(lo)) <= acc <= hi + tol * (1.0 + abs(hi)):
             return 1, 0.0
     res = 0.0
     for t in range(len(As)):
@@ -642,10 +668,12 @@ def _fast_tick(
             for c in range(A.shape[1]):
                 acc += A[a, c] * x[c]
             if eqs[t]:
-                res = max(res, abs(acc - lo[a]))
+                gap = abs(acc - lo[a])
+                if not gap <= res:  # NaN-safe maximum
+                    res = gap
             else:
                 low, high = _clip(lo[a]), _clip(hi[a])
-                if acc < low - tol * (1.0 + abs(low)) or acc > high + tol * (1.0 + abs(high)):
+                if not low - tol * (1.0 + abs(low)) <= acc <= high + tol * (1.0 + abs(high)):
                     return 1, 0.0
     return 0, res
 
@@ -660,7 +688,24 @@ def _reduced_qp(
     with a finite bound (the order of the active set's ``w_row``).
     """
     ok, H, f, E, e, box_lb, box_ub = _prepare(
-        cA, cb, cw, cstart, cdiag, reg, nv, As, lbs, ubs, eqs, b_idx, b_lb, b_ub, pos_b, pos_n, B
+        cA,
+        cb,
+        cw,
+        cstart,
+        cdiag,
+        reg,
+        nv,
+        As,
+        lbs,
+        ubs,
+        eqs,
+        b_idx,
+        b_lb,
+        b_ub,
+        pos_b,
+        pos_n,
+        B,
+        True,
     )
     m = N.size
     n_rows = _n_rows(As, eqs, B, box_lb, box_ub)
@@ -839,8 +884,6 @@ class ReducedSolver:
         if st.w_bound is not None and st.w_row is not None:
             args = (*data, st.w_bound, st.w_row, self.tol, x)
             status, res = _fast_tick(*args)
-            if status < 0:
-                return None
             if status == 0:
                 st.warm_hits += 1
                 return self._accept(x, res)
@@ -850,7 +893,7 @@ class ReducedSolver:
     @staticmethod
     def _accept(x: np.ndarray, res: float) -> QpSolution | None:
         # The original equalities hold (the elimination is exact up to round-off).
-        if res > 1e-6:
+        if not res <= 1e-6:
             return None
         return QpSolution(SolveStatus.OPTIMAL, x, "reduced", 1, 0, float(res))
 
