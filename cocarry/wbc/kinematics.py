@@ -174,9 +174,9 @@ def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     return J, vel, drift
 
 
-@dataclass(frozen=True)
+@dataclass(slots=True)
 class ComKinematics:
-    """Centre of mass at the current tick.
+    """Centre of mass at the current tick (read-only by convention, built every tick).
 
     Attributes:
         p_world_com: CoM position [m].
@@ -261,13 +261,11 @@ class KinematicState:
         pin.centerOfMass(model, data, self.q, self.v, self._zero)
         self._com = None
         names = tuple(self._frames)
-        self._frames.clear()
         if names:
             if names != self._batch:
                 self._batch = names
                 self._batch_masks = np.array([self._support(n) for n in names])
-            for name, kin in zip(names, self._compute(names, self._batch_masks), strict=True):
-                self._frames[name] = kin
+            self._frames = dict(zip(names, self._compute(names, self._batch_masks), strict=True))
 
     def _compute(self, names: tuple[str, ...], masks: np.ndarray) -> list[FrameKinematics]:
         model, data = self.model, self.data

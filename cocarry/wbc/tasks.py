@@ -303,15 +303,35 @@ class PostureTask(Task):
         self.K, self.B, self.w = gains.resolve(n_joints)
         self.q_des = np.array(q_des, dtype=float)
         self._A = np.eye(n_joints)
+        self._model: pin.Model | None = None
+        self._scalar_joints = False
 
     def set_reference(self, q_des: np.ndarray) -> None:
         """Set the desired configuration (full ``q``, base part ignored) [m, -, rad]."""
         self.q_des = np.array(q_des, dtype=float)
 
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
-        b = self.K * pin.difference(kin.model, kin.q, self.q_des)[6:]
+        if kin.model is not self._model:
+            self._model, self._scalar_joints = kin.model, _scalar_joints(kin.model)
+        if self._scalar_joints:  # then the joints' part of the difference is q_des - q
+            err = self.q_des[7:] - kin.q[7:]
+        else:
+            err = pin.difference(kin.model, kin.q, self.q_des)[6:]
+        b = self.K * err
         b -= self.B * kin.v[6:]
         return CostTerm(self.name, self._A, b, self.w, columns_start=6, diagonal=True)
+
+
+def _scalar_joints(model: pin.Model) -> bool:
+    """True for a free-flyer base and joints with one coordinate per velocity.
+
+    (Revolute or prismatic, not continuous: ``pin.difference`` of those joints is
+    then ``q1 - q0``.)
+    """
+    joints = list(model.joints)
+    if len(joints) < 2 or joints[1].nq != 7 or joints[1].nv != 6:
+        return False
+    return all(j.nq == 1 and j.nv == 1 for j in joints[2:])
 
 
 class ForceRegularisationTask(Task):

@@ -8,7 +8,7 @@ import pytest
 
 from cocarry.robot import RobotModel
 from cocarry.wbc.constraints import HoldConstraint
-from cocarry.wbc.kinematics import KinematicState
+from cocarry.wbc.kinematics import KinematicState, log3
 
 H = 1e-6  # [s] finite-difference step
 
@@ -107,3 +107,64 @@ def test_hold_relative_jacobian_and_drift(talos: RobotModel) -> None:
     vrel_dot = (vrel_plus - vrel_minus) / (2 * H)
     del Ra_plus, Ra_minus
     assert np.allclose(drift, vrel_dot, atol=1e-4)
+
+
+@pytest.mark.parametrize("seed", range(3))
+def test_frames_match_pinocchio(talos: RobotModel, seed: int) -> None:
+    """The compiled frame batch gives Pinocchio's LOCAL_WORLD_ALIGNED J, velocity, drift."""
+    q, v = _state(talos, 10 + seed)
+    kin = KinematicState(talos)
+    names = ["left_sole", "right_grasp", "torso", "chest", "left_grasp"]
+    kin.update(q, v)
+    first = {n: kin.frame(n) for n in names}  # one by one
+    kin.update(q, v)
+    batch = {n: kin.frame(n) for n in names}  # in one batch
+    model, data = talos.model, talos.model.createData()
+    pin.computeJointJacobians(model, data, q)
+    pin.forwardKinematics(model, data, q, v, np.zeros(model.nv))
+    pin.updateFramePlacements(model, data)
+    lwa = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+    for n in names:
+        fid = talos.frame_id(n)
+        for f in (first[n], batch[n]):
+            assert np.allclose(f.J, pin.getFrameJacobian(model, data, fid, lwa), atol=1e-12)
+            assert np.allclose(f.velocity, pin.getFrameVelocity(model, data, fid, lwa), atol=1e-12)
+            drift = pin.getFrameClassicalAcceleration(model, data, fid, lwa).vector
+            assert np.allclose(f.drift, drift, atol=1e-10)
+            assert np.allclose(f.p_world_frame, data.oMf[fid].translation, atol=1e-14)
+            assert np.allclose(f.R_world_frame, data.oMf[fid].rotation, atol=1e-14)
+
+
+def test_log3_matches_pinocchio() -> None:
+    rng = np.random.default_rng(4)
+    for angle in (0.0, 1e-9, 1e-5, 1e-3, 0.5, 2.0, 2.6, 3.0, 3.1, np.pi - 1e-6):
+        for _ in range(50):
+            axis = rng.standard_normal(3)
+            axis /= np.linalg.norm(axis)
+            R = pin.exp3(angle * axis)
+            assert np.allclose(log3(R), pin.log3(R), atol=1e-9)
+            assert np.allclose(log3(R), angle * axis, atol=1e-9)
+    R = pin.exp3(np.array([0.0, np.pi, 0.0]))
+    assert np.isclose(np.linalg.norm(log3(R)), np.pi) and np.allclose(pin.exp3(log3(R)), R)
+
+
+def test_upright_task_is_the_yaw_only_reference(talos: RobotModel) -> None:
+    """The upright torso task equals an orientation task aimed at the torso's own yaw."""
+    from cocarry.wbc.qp import QpLayout
+    from cocarry.wbc.tasks import FrameTask, PoseReference, TaskGains
+
+    q, v = _state(talos, 3)
+    kin = KinematicState(talos)
+    kin.update(q, v)
+    gains = TaskGains(stiffness=(1.0, 2.0, 3.0, 40.0, 50.0, 60.0), weight=(0, 0, 0, 10, 10, 1))
+    layout = QpLayout(talos.model.nv, ())
+    upright = FrameTask("u", "torso", gains, mode="orientation", upright=True).cost(kin, layout)
+    R = kin.frame("torso").R_world_frame
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    explicit = FrameTask("e", "torso", gains, mode="orientation")
+    explicit.set_reference(
+        PoseReference(pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), kin.frame("torso").p_world_frame))
+    )
+    term = explicit.cost(kin, layout)
+    assert np.allclose(upright.b, term.b, atol=1e-12) and np.allclose(upright.A, term.A)
+    assert np.abs(upright.b).max() > 1e-3  # the state is tilted: the test sees the error
