@@ -21,6 +21,9 @@ from cocarry.wbc.contacts import SurfaceContact
 from cocarry.wbc.kinematics import KinematicState, log3
 from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
 
+_NO_WRENCH = np.zeros((6, 0))
+_NO_CONTACT = (_NO_WRENCH, np.zeros((12, 0)), np.eye(3), 0)
+
 
 @dataclass
 class TickData:
@@ -62,21 +65,23 @@ class TickData:
         G, Js, contact_data = {}, [], []
         for contact in layout.contacts:
             frame = kin.frame(contact.frame)
-            R = np.ascontiguousarray(frame.R_world_frame)
+            R = frame.R_world_frame
             G_c = G[contact.name] = contact.wrench_matrix(R)
             Js.append(frame.J)
             start = layout.lambda_slices[contact.name].start
             contact_data.append((G_c, contact.local_point_forces, R, start))
         # J_con^T K_fc = J_frame^T G per contact (contacts.py), in layout order.
-        if Js:
-            A = _dynamics_matrix(kin.H, tuple(Js), tuple(G.values()), layout.n_x)
-        else:
-            A = kin.H.copy()
+        # Tuples padded to 4 entries (or a power of two): one compilation of the kernels.
+        size = 4
+        while size < len(Js):
+            size *= 2
+        pad = size - len(Js)
+        Gs = tuple(list(G.values()) + [_NO_WRENCH] * pad)
+        A = _dynamics_matrix(kin.H, tuple(Js + [_NO_WRENCH] * pad), Gs, layout.n_x)
         tau_ext = np.zeros(layout.nv)
         for name, wrench in wrenches.items():
             tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
-        if not contact_data:  # one empty entry: the output kernel's tuple is never empty
-            contact_data.append((np.zeros((6, 0)), np.zeros((12, 0)), np.eye(3), 0))
+        contact_data += [_NO_CONTACT] * pad  # contributes nothing
         return cls(kin, layout, dt_s, tau_ext, G, A, kin.nle - tau_ext, tuple(contact_data))
 
     @property

@@ -125,6 +125,9 @@ class FrameKinematics:
         )
 
 
+_NO_POSE = np.eye(4)
+
+
 @numba.njit(cache=True)
 def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     """Jacobians (27), velocities and drifts (28) of frames at their origins, world axes.
@@ -137,16 +140,23 @@ def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     the world origin at ``qdd = 0`` is ``a0 = dJ0 v``, so the origin's classical
     acceleration is ``a0_lin + alpha x p + omega x v_p`` and the drift
     ``[a0_lin + alpha x p + omega x v_p; alpha]``.
-    Returns ``(J, velocity, drift)`` stacked over the frames (k x 6 x nv, k x 6, k x 6).
+    Returns ``(J, velocity, drift, p, R)`` stacked over the frames (k x 6 x nv,
+    k x 6, k x 6, k x 3, k x 3 x 3); ``Ts`` may be longer than ``masks`` (padding).
     """
-    k, nv = len(Ts), v.size
+    k, nv = masks.shape[0], v.size
     J = np.zeros((k, 6, nv))
     vel = np.zeros((k, 6))
     drift = np.zeros((k, 6))
+    P = np.empty((k, 3))
+    R = np.empty((k, 3, 3))
     a0 = np.zeros(6)
     for f in range(k):
         T = Ts[f]
         px, py, pz = T[0, 3], T[1, 3], T[2, 3]
+        for i in range(3):
+            P[f, i] = T[i, 3]
+            for j in range(3):
+                R[f, i, j] = T[i, j]
         a0[:] = 0.0
         for c in range(nv):
             if not masks[f, c]:
@@ -171,7 +181,7 @@ def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
         drift[f, 3] = ax
         drift[f, 4] = ay
         drift[f, 5] = az
-    return J, vel, drift
+    return J, vel, drift, P, R
 
 
 @dataclass(slots=True)
@@ -219,6 +229,7 @@ class KinematicState:
         self._frames: dict[str, FrameKinematics] = {}
         self._batch: tuple[str, ...] = ()
         self._batch_masks = np.zeros((0, nv), dtype=bool)
+        self._batch_ids: tuple[int, ...] = ()
         self._com: ComKinematics | None = None
 
     def frame_id(self, name: str) -> int:
@@ -265,25 +276,29 @@ class KinematicState:
             if names != self._batch:
                 self._batch = names
                 self._batch_masks = np.array([self._support(n) for n in names])
-            self._frames = dict(zip(names, self._compute(names, self._batch_masks), strict=True))
+                self._batch_ids = tuple([self.frame_id(n) for n in names])
+            frames = self._compute(self._batch_ids, self._batch_masks)
+            self._frames = dict(zip(names, frames, strict=True))
 
-    def _compute(self, names: tuple[str, ...], masks: np.ndarray) -> list[FrameKinematics]:
+    def _compute(self, frame_ids: tuple[int, ...], masks: np.ndarray) -> list[FrameKinematics]:
         model, data = self.model, self.data
-        # Fresh homogeneous matrices (each frame placed from its parent joint's); p and
-        # R are views of them.
+        # Each frame placed from its parent joint's placement.
         place = pin.updateFramePlacement
-        Ts = tuple([place(model, data, self.frame_id(n)).homogeneous for n in names])
-        J, vel, drift = _frames_world(data.J, data.dJ, self.v, Ts, masks)
-        return [
-            FrameKinematics(T[:3, 3], T[:3, :3], vel[i], J[i], drift[i]) for i, T in enumerate(Ts)
-        ]
+        Ts = [place(model, data, fid).homogeneous for fid in frame_ids]
+        # Padded to a power of two: one compilation for every usual number of frames.
+        size = 8
+        while size < len(Ts):
+            size *= 2
+        padded = tuple(Ts + [_NO_POSE] * (size - len(Ts)))
+        J, vel, drift, P, R = _frames_world(data.J, data.dJ, self.v, padded, masks)
+        return [FrameKinematics(P[i], R[i], vel[i], J[i], drift[i]) for i in range(len(Ts))]
 
     def frame(self, name: str) -> FrameKinematics:
         """Kinematics of a frame at the current tick (computed on first use, then cached)."""
         cached = self._frames.get(name)
         if cached is not None:
             return cached
-        (kin,) = self._compute((name,), self._support(name)[None, :])
+        (kin,) = self._compute((self.frame_id(name),), self._support(name)[None, :])
         self._frames[name] = kin
         return kin
 

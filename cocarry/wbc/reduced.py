@@ -752,11 +752,16 @@ class _Structure:
     eqs: np.ndarray
     cstart: np.ndarray
     cdiag: np.ndarray
+    slots: tuple[int, int, int]
     w_bound: np.ndarray | None = None
     w_row: np.ndarray | None = None
     convert: bool = False
     warm_hits: int = 0
     cold_solves: int = 0
+
+
+def _padded_flags(flags: list[bool], size: int) -> np.ndarray:
+    return np.array(flags + [False] * (size - len(flags)), dtype=np.bool_)
 
 
 def _structure_key(problem: QpProblem) -> tuple:
@@ -772,45 +777,69 @@ def _f64(a: np.ndarray) -> np.ndarray:
     return np.ascontiguousarray(a, dtype=np.float64)
 
 
+_NO_MATRIX = np.zeros((0, 0))
+_NO_VECTOR = np.zeros(0)
+_NO_INDEX = np.zeros(0, dtype=np.int64)
+
+
+def _slots(n: int, least: int) -> int:
+    """Tuple length for ``n`` entries: a power of two, at least ``least``.
+
+    numba compiles the kernels once per tuple length; padding the tuples (with
+    empty entries, which contribute nothing) keeps that to one compilation for
+    every usual problem.
+    """
+    size = least
+    while size < n:
+        size *= 2
+    return size
+
+
+def _pad(items: list, size: int, filler: Any) -> tuple:
+    return tuple(items + [filler] * (size - len(items)))
+
+
 def _pack(problem: QpProblem, st: _Structure, convert: bool) -> tuple[Any, ...]:
-    """The kernels' arguments: the cost terms, the blocks and the bounds, as tuples."""
+    """The kernels' arguments: the cost terms, the blocks and the bounds, as padded tuples."""
     costs, blocks, bounds = problem.costs, problem.blocks, problem.bounds
-    if not convert:
+    nc, nb, nd = st.slots
+    if convert:
+        f = _f64
         return (
-            tuple([c.A for c in costs]),
-            tuple([c.b for c in costs]),
-            tuple([c.weight for c in costs]),
+            _pad([f(c.A) for c in costs], nc, _NO_MATRIX),
+            _pad([f(c.b) for c in costs], nc, _NO_VECTOR),
+            _pad([f(c.weight) for c in costs], nc, _NO_VECTOR),
             st.cstart,
             st.cdiag,
             float(problem.regularisation),
             problem.layout.nv,
-            tuple([b.A for b in blocks]),
-            tuple([b.lb for b in blocks]),
-            tuple([b.ub for b in blocks]),
+            _pad([f(b.A) for b in blocks], nb, _NO_MATRIX),
+            _pad([f(b.lb) for b in blocks], nb, _NO_VECTOR),
+            _pad([f(b.ub) for b in blocks], nb, _NO_VECTOR),
             st.eqs,
-            tuple([b.indices for b in bounds]),
-            tuple([b.lb for b in bounds]),
-            tuple([b.ub for b in bounds]),
+            _pad([np.ascontiguousarray(b.indices, np.int64) for b in bounds], nd, _NO_INDEX),
+            _pad([f(b.lb) for b in bounds], nd, _NO_VECTOR),
+            _pad([f(b.ub) for b in bounds], nd, _NO_VECTOR),
             st.pos_b,
             st.pos_n,
             st.B,
             st.N,
         )
     return (
-        tuple([_f64(c.A) for c in costs]),
-        tuple([_f64(c.b) for c in costs]),
-        tuple([_f64(c.weight) for c in costs]),
+        _pad([c.A for c in costs], nc, _NO_MATRIX),
+        _pad([c.b for c in costs], nc, _NO_VECTOR),
+        _pad([c.weight for c in costs], nc, _NO_VECTOR),
         st.cstart,
         st.cdiag,
         float(problem.regularisation),
         problem.layout.nv,
-        tuple([_f64(b.A) for b in blocks]),
-        tuple([_f64(b.lb) for b in blocks]),
-        tuple([_f64(b.ub) for b in blocks]),
+        _pad([b.A for b in blocks], nb, _NO_MATRIX),
+        _pad([b.lb for b in blocks], nb, _NO_VECTOR),
+        _pad([b.ub for b in blocks], nb, _NO_VECTOR),
         st.eqs,
-        tuple([np.ascontiguousarray(b.indices, dtype=np.int64) for b in bounds]),
-        tuple([_f64(b.lb) for b in bounds]),
-        tuple([_f64(b.ub) for b in bounds]),
+        _pad([b.indices for b in bounds], nd, _NO_INDEX),
+        _pad([b.lb for b in bounds], nd, _NO_VECTOR),
+        _pad([b.ub for b in bounds], nd, _NO_VECTOR),
         st.pos_b,
         st.pos_n,
         st.B,
@@ -848,14 +877,24 @@ class ReducedSolver:
             pos_n = np.full(n, -1, dtype=np.int64)
             pos_b[B] = np.arange(B.size)
             pos_n[N] = np.arange(N.size)
+            slots = (
+                _slots(len(problem.costs), 8),
+                _slots(len(problem.blocks), 8),
+                _slots(len(problem.bounds), 4),
+            )
             st = self.structures[key] = _Structure(
                 B,
                 N,
                 pos_b,
                 pos_n,
-                np.array([b.equality for b in problem.blocks]),
-                np.array([c.columns_start for c in problem.costs], dtype=np.int64),
-                np.array([c.diagonal for c in problem.costs]),
+                _padded_flags([b.equality for b in problem.blocks], slots[1]),
+                np.array(
+                    [c.columns_start for c in problem.costs]
+                    + [0] * (slots[0] - len(problem.costs)),
+                    dtype=np.int64,
+                ),
+                _padded_flags([c.diagonal for c in problem.costs], slots[0]),
+                slots,
             )
         return st
 
