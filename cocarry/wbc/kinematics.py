@@ -6,6 +6,13 @@ nonlinear effects ``C qd + tau_g`` of eq. 38, the frame Jacobians ``J_e`` of
 eq. 27 and the drift terms ``Jd_e qd`` of eq. 28 (the acceleration a frame has
 when ``qdd = 0``). Tasks and constraints never call Pinocchio themselves.
 
+Per tick, Pinocchio computes ``H``, the nonlinear effects, the joint Jacobian
+of the whole model and its time derivative (world axes, at the world origin)
+and the CoM terms; the frames' Jacobians, velocities and drifts are then
+shifted to the frame origins by one compiled call (:func:`_frames_world`) for
+all the frames the previous tick read, each frame's pose placed from its
+parent joint's. A frame read for the first time is computed on its own.
+
 Conventions: every frame Jacobian is expressed at the frame origin with world
 axes (``LOCAL_WORLD_ALIGNED``): rows 0-2 give the linear velocity of the origin
 in the world frame [m/s], rows 3-5 the angular velocity in the world frame

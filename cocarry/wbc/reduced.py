@@ -20,6 +20,9 @@ become general rows. The reduced cost is summed straight from the cost terms:
 a task row ``a`` (weight ``w``, target ``b``) becomes the row
 ``a_N + a_B E`` with target ``b - a_B e``, a diagonal term (posture,
 ``||lambda||^2``, regularisation) on an eliminated entry the row ``E_j``.
+The generator weights enter the equalities only through the floating-base
+rows of eq. 38, so their columns of ``E`` have rank 6 at most; the reduced
+cost's lambda blocks are summed in that factored form (:func:`_prepare`).
 
 One compiled call (:func:`_fast_tick`) eliminates, sums the reduced cost,
 solves the reduced QP on the previous tick's active set (a Cholesky factor of
@@ -29,7 +32,11 @@ evaluated on ``x``), the sign of every active multiplier, and the original
 equalities. Otherwise daqp solves the reduced QP cold (:func:`_reduced_qp`
 builds it with every row), its active set is re-checked the same way and kept
 for the next tick; if that fails too, the caller falls back to the plain
-formulation.
+formulation. The warm check is NaN-safe: data that are not finite fail it and
+go to the cold path, which checks them before daqp sees them.
+
+The kernels take the terms and blocks as tuples padded to fixed lengths, so
+numba compiles each kernel once for all the usual problem structures.
 """
 
 from __future__ import annotations
