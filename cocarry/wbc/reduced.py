@@ -507,11 +507,14 @@ def _solve_on_active_set(H, f, bl, bu, w_bound, Ga, ta, y, mu):  # pragma: no co
         else:
             y[i] = bu[i] if w_bound[i] > 0 else bl[i]
     free = np.empty(nf, dtype=np.int64)
+    fixed = np.empty(m - nf, dtype=np.int64)
     q = 0
     for i in range(m):
         if w_bound[i] == 0:
             free[q] = i
             q += 1
+        else:
+            fixed[i - q] = i
     L = np.empty((nf, nf))
     rhs = np.empty(nf)
     for a in range(nf):
@@ -519,9 +522,8 @@ def _solve_on_active_set(H, f, bl, bu, w_bound, Ga, ta, y, mu):  # pragma: no co
         for c in range(a + 1):
             L[a, c] = H[i, free[c]]
         acc = f[i]
-        for c in range(m):
-            if w_bound[c] != 0:
-                acc += H[i, c] * y[c]
+        for c in fixed:
+            acc += H[i, c] * y[c]
         rhs[a] = -acc
     if not _cholesky(L):
         return False
@@ -534,9 +536,8 @@ def _solve_on_active_set(H, f, bl, bu, w_bound, Ga, ta, y, mu):  # pragma: no co
         g_mu = np.empty(na)
         for q in range(na):
             acc = -ta[q]
-            for c in range(m):
-                if w_bound[c] != 0:
-                    acc += Ga[q, c] * y[c]
+            for c in fixed:
+                acc += Ga[q, c] * y[c]
             for a in range(nf):
                 Zt[q, a] = Ga[q, free[a]]
             _forward(L, Zt[q])
