@@ -960,15 +960,29 @@ class ReducedSolver:
             return None
         if exitflag not in (1, 2):
             return None
+        y_d = np.asarray(y_d)
         w = np.sign(np.asarray(info["lam"])).astype(np.int64)
         w_bound, w_row = w[: H.shape[0]].copy(), w[H.shape[0] :].copy()
         st.cold_solves += 1
         args = (*data, w_bound, w_row, self.tol, x)
         status, res = _fast_tick(*args)
         if status != 0:
-            return None
+            # A constraint daqp holds with a zero multiplier (a joint reaching its
+            # limit): add the bounds and rows its answer touches, and check again.
+            at_upper = np.concatenate(
+                [y_d >= bu - 1e-9 * (1 + np.abs(bu)), G @ y_d >= gu - 1e-9 * (1 + np.abs(gu))]
+            )
+            at_lower = np.concatenate(
+                [y_d <= bl + 1e-9 * (1 + np.abs(bl)), G @ y_d <= gl + 1e-9 * (1 + np.abs(gl))]
+            )
+            w = np.where(w != 0, w, np.where(at_upper, 1, np.where(at_lower, -1, 0)))
+            w_bound, w_row = w[: H.shape[0]].copy(), w[H.shape[0] :].copy()
+            args = (*data, w_bound, w_row, self.tol, x)
+            status, res = _fast_tick(*args)
+            if status != 0:
+                return None
         y = x[st.N]
-        gap = float(np.max(np.abs(y - np.asarray(y_d))))
+        gap = float(np.max(np.abs(y - y_d)))
         if gap > 1e-6 * (1.0 + float(np.max(np.abs(y)))):
             return None
         st.w_bound, st.w_row = w_bound, w_row
