@@ -34,6 +34,7 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numba
 import numpy as np
 import pinocchio as pin
 
@@ -58,7 +59,6 @@ from cocarry.wbc.qp import (
     CostTerm,
     QpLayout,
     QpProblem,
-    assemble_costs,
 )
 from cocarry.wbc.reduced import ReducedSolver
 from cocarry.wbc.solver import BlockResidual, QpSolution, SolveStatus, solve_qp
@@ -220,6 +220,47 @@ class WbcResult:
     message: str = ""
 
 
+@numba.njit(cache=True)
+def _outputs(A, offset, x, v, dt, contacts):  # pragma: no cover
+    """The output stage's numbers from the QP's ``x = [qdd; lambda]``.
+
+    Returns the torques of eq. 38 ``A x + offset`` (nv) [N, N m], the velocity
+    ``v + qdd dt`` and the configuration step ``v dt + qdd dt^2 / 2`` of eq. 34,
+    and per contact (``contacts``: ``(G, K_fc local, R, first lambda)``) the wrench
+    ``G lambda_c`` (6) [N, N m] and the corner forces ``K_fc lambda_c`` (4 x 3) [N].
+    """
+    nv = v.size
+    tau = offset.copy()
+    for i in range(nv):
+        acc = 0.0
+        for c in range(x.size):
+            acc += A[i, c] * x[c]
+        tau[i] += acc
+    v_next = np.empty(nv)
+    dq = np.empty(nv)
+    for i in range(nv):
+        v_next[i] = v[i] + x[i] * dt
+        dq[i] = (v[i] + 0.5 * x[i] * dt) * dt
+    nc = len(contacts)
+    wrenches = np.zeros((nc, 6))
+    forces = np.zeros((nc, 4, 3))
+    for k in range(nc):
+        G, K_local, R, start = contacts[k]
+        local = np.zeros(12)
+        for c in range(G.shape[1]):
+            lam = x[start + c]
+            for i in range(6):
+                wrenches[k, i] += G[i, c] * lam
+            for i in range(12):
+                local[i] += K_local[i, c] * lam
+        for p in range(4):
+            for i in range(3):
+                forces[k, p, i] = (
+                    R[i, 0] * local[3 * p] + R[i, 1] * local[3 * p + 1] + R[i, 2] * local[3 * p + 2]
+                )
+    return tau, v_next, dq, wrenches, forces
+
+
 class WholeBodyController:
     """Weighted whole-body QP over ``[qdd; lambda]`` for one robot (paper Sec. V).
 
@@ -243,6 +284,8 @@ class WholeBodyController:
         model = robot.model
         self.kin = KinematicState(robot)
         self.contacts: dict[str, SurfaceContact] = {}
+        self._contact_constraints: dict[str, ContactConstraint] = {}
+        self._constraints: dict[StateProblem, list[Constraint]] = {}  # per state, once
         self._layouts: dict[tuple[str, ...], QpLayout] = {}
         for side in SIDES:
             foot = robot.description.feet[side]
@@ -256,9 +299,14 @@ class WholeBodyController:
                 )
             )
         self.com_task = ComTask(params.com)
+        self._com_source: PointReference | None = None  # the last set-point's source
+        self._com_set_point = PointReference(np.zeros(3))
         self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
         self.force_task = ForceRegularisationTask(params.force_weight)
-        self.torso_task = FrameTask("torso_upright", "torso", params.torso, mode="orientation")
+        self.torso_task = FrameTask(
+            "torso_upright", "torso", params.torso, mode="orientation", upright=True
+        )
+        self._torso_on = bool(np.any(np.asarray(params.torso.weight) > 0))
         self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
         self._holds: dict[tuple[str, str], HoldConstraint] = {}
@@ -286,6 +334,7 @@ class WholeBodyController:
         self.robot.frame_id(contact.frame)  # fails early, listing the valid frames
         self.contacts[contact.name] = contact
         self._layouts = {}
+        self._constraints = {}
 
     def reset(self, q: np.ndarray, v: np.ndarray | None = None) -> None:
         """Set the integrated state (e.g. to the measured state at start-up)."""
@@ -325,18 +374,16 @@ class WholeBodyController:
     def _tasks(self, problem: StateProblem, targets: WbcTargets) -> list[Task]:
         com = targets.com
         if com is not None:
-            self.com_task.set_reference(com if problem.com == "tracking" else com.as_set_point())
+            if problem.com == "set_point" and com is not self._com_source:
+                self._com_source, self._com_set_point = com, com.as_set_point()
+            self.com_task.set_reference(com if problem.com == "tracking" else self._com_set_point)
         elif self.com_task.reference is None:
             self.com_task.set_reference(PointReference(self.kin.com().p_world_com))
         self.posture_task.set_reference(
             self.robot.q_reference if targets.posture is None else targets.posture
         )
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
-        if np.any(np.asarray(self.params.torso.weight) > 0):
-            T_torso = self.kin.frame("torso").T_world_frame
-            yaw = float(np.arctan2(T_torso.rotation[1, 0], T_torso.rotation[0, 0]))
-            upright = pin.SE3(pin.rpy.rpyToMatrix(0.0, 0.0, yaw), T_torso.translation)
-            self.torso_task.set_reference(PoseReference(upright))
+        if self._torso_on:
             tasks.append(self.torso_task)
         for servo in problem.frames:
             task = self._frame_task(servo)
@@ -370,20 +417,29 @@ class WholeBodyController:
             contacts = tuple(self.contacts[c] for c in problem.contacts)
             layout = self._layouts[problem.contacts] = QpLayout(self.robot.model.nv, contacts)
         costs: list[CostTerm] = [t.cost(self.kin, layout) for t in self._tasks(problem, targets)]
-        tick = TickData.build(self.kin, layout, self.params.dt_s, dict(targets.wrenches))
-        constraints: list[Constraint] = [
-            ContactConstraint(self.contacts[c]) for c in problem.contacts
-        ]
-        constraints += [self._holds[pair] for pair in problem.hold_pairs()]
-        constraints += self._base_constraints
+        tick = TickData.build(self.kin, layout, self.params.dt_s, targets.wrenches)
+        constraints = self._constraints.get(problem)
+        if constraints is None:
+            constraints = [self._contact_constraint(c) for c in problem.contacts]
+            constraints += [self._holds[pair] for pair in problem.hold_pairs()]
+            constraints += self._base_constraints
+            self._constraints[problem] = constraints
         blocks: list[ConstraintBlock] = []
         bounds: list[BoundBlock] = []
         for constraint in constraints:
             for block in constraint.blocks(tick):
-                (bounds if isinstance(block, BoundBlock) else blocks).append(block)  # type: ignore[arg-type]
-        P, g = assemble_costs(layout, costs, self.params.regularisation)
+                if isinstance(block, BoundBlock):
+                    bounds.append(block)
+                else:
+                    blocks.append(block)
         self._tick = tick
-        return QpProblem(layout, P, g, costs, blocks, bounds)
+        return QpProblem(layout, costs, blocks, bounds, self.params.regularisation)
+
+    def _contact_constraint(self, name: str) -> ContactConstraint:
+        constraint = self._contact_constraints.get(name)
+        if constraint is None or constraint.contact is not self.contacts[name]:
+            constraint = self._contact_constraints[name] = ContactConstraint(self.contacts[name])
+        return constraint
 
     # ------------------------------------------------------------ the tick
     def step(
@@ -415,17 +471,16 @@ class WholeBodyController:
     def _command(self, problem: StateProblem, qp: QpProblem, solution: QpSolution) -> WbcResult:
         kin, layout, dt = self.kin, qp.layout, self.params.dt_s
         x = solution.x
-        qdd, lam = x[: layout.nv], x[layout.nv :]
+        qdd = x[: layout.nv]
         tick = self._tick
-        tau_full = kin.H @ qdd + kin.nle - tick.contact_torque_matrix @ lam - tick.tau_ext
+        tau_full, v_next, dq, wrenches_c, forces_c = _outputs(
+            tick.dynamics_matrix, tick.dynamics_offset, x, kin.v, dt, tick.contact_data
+        )
         wrenches, forces = {}, {}
-        for contact in layout.contacts:
-            lam_c = x[layout.lambda_slices[contact.name]]
-            wrenches[contact.name] = tick.G[contact.name] @ lam_c
-            R = kin.frame(contact.frame).R_world_frame
-            forces[contact.name] = contact.corner_forces(R, lam_c)
-        v_next = kin.v + qdd * dt
-        q_next = pin.integrate(kin.model, kin.q, kin.v * dt + 0.5 * qdd * dt**2)
+        for i, contact in enumerate(layout.contacts):
+            wrenches[contact.name] = wrenches_c[i]
+            forces[contact.name] = forces_c[i]
+        q_next = pin.integrate(kin.model, kin.q, dq)
         self.q_cmd, self.v_cmd = q_next, v_next
         result = WbcResult(
             state=problem.name,

@@ -6,6 +6,13 @@ nonlinear effects ``C qd + tau_g`` of eq. 38, the frame Jacobians ``J_e`` of
 eq. 27 and the drift terms ``Jd_e qd`` of eq. 28 (the acceleration a frame has
 when ``qdd = 0``). Tasks and constraints never call Pinocchio themselves.
 
+Per tick, Pinocchio computes ``H``, the nonlinear effects, the joint Jacobian
+of the whole model and its time derivative (world axes, at the world origin)
+and the CoM terms; the frames' Jacobians, velocities and drifts are then
+shifted to the frame origins by one compiled call (:func:`_frames_world`) for
+all the frames the previous tick read, each frame's pose placed from its
+parent joint's. A frame read for the first time is computed on its own.
+
 Conventions: every frame Jacobian is expressed at the frame origin with world
 axes (``LOCAL_WORLD_ALIGNED``): rows 0-2 give the linear velocity of the origin
 in the world frame [m/s], rows 3-5 the angular velocity in the world frame
@@ -15,14 +22,13 @@ the origin's world position [m/s^2] and the angular acceleration [rad/s^2]).
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 
+import numba
 import numpy as np
 import pinocchio as pin
 
 from cocarry.robot import RobotModel
-
-_LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
 
 def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
@@ -38,31 +44,77 @@ def skew(p: np.ndarray) -> np.ndarray:
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
 
 
-@dataclass(frozen=True)
+@numba.njit(cache=True)
+def log3(R):  # pragma: no cover
+    """Rotation vector (axis times angle, angle in [0, pi]) of a rotation matrix [rad].
+
+    Compiled, so that the tasks' and holds' compiled residuals can use it. The
+    angle is ``atan2(sin, cos)`` from the skew and trace parts (accurate over
+    the whole range); near pi the axis comes from the symmetric part
+    ``(R + R^T) / 2 = cos I + (1 - cos) a a^T``, its sign from the skew part.
+    """
+    out = np.empty(3)
+    wx, wy, wz = R[2, 1] - R[1, 2], R[0, 2] - R[2, 0], R[1, 0] - R[0, 1]  # 2 sin(angle) axis
+    c = min(max(0.5 * (R[0, 0] + R[1, 1] + R[2, 2] - 1.0), -1.0), 1.0)
+    s = 0.5 * np.sqrt(wx * wx + wy * wy + wz * wz)
+    angle = np.arctan2(s, c)
+    if c > -0.9:
+        # angle / (2 sin(angle)), its series below 1e-4 rad.
+        k = 0.5 + angle * angle / 12.0 if angle < 1e-4 else 0.5 * angle / s
+        out[0], out[1], out[2] = k * wx, k * wy, k * wz
+        return out
+    i = 0
+    if R[1, 1] > R[i, i]:
+        i = 1
+    if R[2, 2] > R[i, i]:
+        i = 2
+    one_c = 1.0 - c
+    a_i = np.sqrt(max((R[i, i] - c) / one_c, 0.0))
+    for j in range(3):
+        out[j] = a_i if j == i else (R[i, j] + R[j, i]) / (2.0 * one_c * a_i)
+    if out[0] * wx + out[1] * wy + out[2] * wz < 0.0:
+        angle = -angle
+    for j in range(3):
+        out[j] *= angle
+    return out
+
+
 class FrameKinematics:
     """Pose, velocity, Jacobian and drift of one operational frame at the current tick.
 
+    Read-only by convention (built once per tick and shared by every task and
+    constraint that reads the frame; a plain slotted class because it is built
+    several times per 5 ms tick).
+
     Attributes:
-        T_world_frame: Pose of the frame in the world [m, -].
+        p_world_frame: Origin of the frame in the world [m].
+        R_world_frame: Orientation of the frame in the world.
         velocity: Spatial velocity ``[v; omega]`` of the origin, world axes [m/s, rad/s].
         J: Jacobian (6 x nv), ``velocity = J @ qd`` (eq. 27), world axes.
         drift: Classical acceleration at ``qdd = 0``, ``Jd @ qd`` (eq. 28)
             [m/s^2, rad/s^2], world axes.
-        p_world_frame: Origin of the frame in the world [m].
-        R_world_frame: Orientation of the frame in the world.
     """
 
-    T_world_frame: pin.SE3
-    velocity: np.ndarray
-    J: np.ndarray
-    drift: np.ndarray
-    p_world_frame: np.ndarray = field(init=False)
-    R_world_frame: np.ndarray = field(init=False)
+    __slots__ = ("J", "R_world_frame", "drift", "p_world_frame", "velocity")
 
-    def __post_init__(self) -> None:
-        # Converted once: every SE3 attribute access copies.
-        object.__setattr__(self, "p_world_frame", self.T_world_frame.translation)
-        object.__setattr__(self, "R_world_frame", self.T_world_frame.rotation)
+    def __init__(
+        self,
+        p_world_frame: np.ndarray,
+        R_world_frame: np.ndarray,
+        velocity: np.ndarray,
+        J: np.ndarray,
+        drift: np.ndarray,
+    ) -> None:
+        self.p_world_frame = p_world_frame
+        self.R_world_frame = R_world_frame
+        self.velocity = velocity
+        self.J = J
+        self.drift = drift
+
+    @property
+    def T_world_frame(self) -> pin.SE3:
+        """Pose of the frame in the world [m, -] (a new SE3 at every access)."""
+        return pin.SE3(self.R_world_frame, self.p_world_frame)
 
     def offset(self, T_frame_point: pin.SE3) -> FrameKinematics:
         """Kinematics of a frame rigidly attached to this one (e.g. the held object's frame)."""
@@ -75,12 +127,73 @@ class FrameKinematics:
         velocity[:3] += cross(omega, r_world)
         drift = self.drift.copy()
         drift[:3] += cross(self.drift[3:], r_world) + cross(omega, cross(omega, r_world))
-        return FrameKinematics(self.T_world_frame * T_frame_point, velocity, J, drift)
+        return FrameKinematics(
+            self.p_world_frame + r_world, R @ T_frame_point.rotation, velocity, J, drift
+        )
 
 
-@dataclass(frozen=True)
+_NO_POSE = np.eye(4)
+
+
+@numba.njit(cache=True)
+def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
+    """Jacobians (27), velocities and drifts (28) of frames at their origins, world axes.
+
+    ``J0`` and ``dJ0`` are Pinocchio's joint Jacobian of the whole model at the
+    world origin (world axes, ``data.J``) and its time derivative (``data.dJ``);
+    ``Ts`` the frames' homogeneous poses; ``masks[f]`` the columns of the joints
+    that support frame ``f``. On those columns ``J_lin = J0_lin + J0_ang x p``
+    (``p``: the frame origin), ``velocity = J v``; the spatial acceleration at
+    the world origin at ``qdd = 0`` is ``a0 = dJ0 v``, so the origin's classical
+    acceleration is ``a0_lin + alpha x p + omega x v_p`` and the drift
+    ``[a0_lin + alpha x p + omega x v_p; alpha]``.
+    Returns ``(J, velocity, drift, p, R)`` stacked over the frames (k x 6 x nv,
+    k x 6, k x 6, k x 3, k x 3 x 3); ``Ts`` may be longer than ``masks`` (padding).
+    """
+    k, nv = masks.shape[0], v.size
+    J = np.zeros((k, 6, nv))
+    vel = np.zeros((k, 6))
+    drift = np.zeros((k, 6))
+    P = np.empty((k, 3))
+    R = np.empty((k, 3, 3))
+    a0 = np.zeros(6)
+    for f in range(k):
+        T = Ts[f]
+        px, py, pz = T[0, 3], T[1, 3], T[2, 3]
+        for i in range(3):
+            P[f, i] = T[i, 3]
+            for j in range(3):
+                R[f, i, j] = T[i, j]
+        a0[:] = 0.0
+        for c in range(nv):
+            if not masks[f, c]:
+                continue
+            wx, wy, wz = J0[3, c], J0[4, c], J0[5, c]
+            J[f, 0, c] = J0[0, c] + wy * pz - wz * py
+            J[f, 1, c] = J0[1, c] + wz * px - wx * pz
+            J[f, 2, c] = J0[2, c] + wx * py - wy * px
+            J[f, 3, c] = wx
+            J[f, 4, c] = wy
+            J[f, 5, c] = wz
+            vc = v[c]
+            for i in range(6):
+                vel[f, i] += J[f, i, c] * vc
+                a0[i] += dJ0[i, c] * vc
+        ax, ay, az = a0[3], a0[4], a0[5]
+        ox, oy, oz = vel[f, 3], vel[f, 4], vel[f, 5]
+        vx, vy, vz = vel[f, 0], vel[f, 1], vel[f, 2]
+        drift[f, 0] = a0[0] + (ay * pz - az * py) + (oy * vz - oz * vy)
+        drift[f, 1] = a0[1] + (az * px - ax * pz) + (oz * vx - ox * vz)
+        drift[f, 2] = a0[2] + (ax * py - ay * px) + (ox * vy - oy * vx)
+        drift[f, 3] = ax
+        drift[f, 4] = ay
+        drift[f, 5] = az
+    return J, vel, drift, P, R
+
+
+@dataclass(slots=True)
 class ComKinematics:
-    """Centre of mass at the current tick.
+    """Centre of mass at the current tick (read-only by convention, built every tick).
 
     Attributes:
         p_world_com: CoM position [m].
@@ -119,7 +232,11 @@ class KinematicState:
         self.nle = np.zeros(nv)
         self._zero = np.zeros(nv)
         self._frame_ids: dict[str, int] = {}
+        self._supports: dict[str, np.ndarray] = {}
         self._frames: dict[str, FrameKinematics] = {}
+        self._batch: tuple[str, ...] = ()
+        self._batch_masks = np.zeros((0, nv), dtype=bool)
+        self._batch_ids: tuple[int, ...] = ()
         self._com: ComKinematics | None = None
 
     def frame_id(self, name: str) -> int:
@@ -129,8 +246,25 @@ class KinematicState:
             fid = self._frame_ids[name] = self.robot.frame_id(name)
         return fid
 
+    def _support(self, name: str) -> np.ndarray:
+        """Columns of ``qd`` that move a frame: its parent joint's supporting joints (nv,)."""
+        mask = self._supports.get(name)
+        if mask is None:
+            model = self.model
+            mask = np.zeros(model.nv, dtype=bool)
+            for j in model.supports[model.frames[self.frame_id(name)].parentJoint]:
+                joint = model.joints[j]
+                if joint.nv > 0:
+                    mask[joint.idx_v : joint.idx_v + joint.nv] = True
+            self._supports[name] = mask
+        return mask
+
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
-        """Run Pinocchio at ``(q, v)``: inertia, nonlinear effects, Jacobians, drifts."""
+        """Run Pinocchio at ``(q, v)``: inertia, nonlinear effects, Jacobians, drifts.
+
+        The frames read at the previous tick are computed here in one batch;
+        others on first use.
+        """
         model, data = self.model, self.data
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
@@ -138,32 +272,47 @@ class KinematicState:
         pin.computeAllTerms(model, data, self.q, self.v)
         self.H = data.M
         self.nle = data.nle
-        # Kinematics with qdd = 0: data.a then holds the drift accelerations of eq. 28.
-        pin.forwardKinematics(model, data, self.q, self.v, self._zero)
-        pin.updateFramePlacements(model, data)
-        self._frames.clear()
+        # The joint Jacobian and its time derivative at the world origin, for the frames.
+        pin.computeJointJacobiansTimeVariation(model, data, self.q, self.v)
+        # Kinematics with qdd = 0 (joint placements, velocities, drift accelerations of
+        # eq. 28) and the CoM's position, velocity and drift from them.
+        pin.centerOfMass(model, data, self.q, self.v, self._zero)
         self._com = None
+        names = tuple(self._frames)
+        if names:
+            if names != self._batch:
+                self._batch = names
+                self._batch_masks = np.array([self._support(n) for n in names])
+                self._batch_ids = tuple([self.frame_id(n) for n in names])
+            frames = self._compute(self._batch_ids, self._batch_masks)
+            self._frames = dict(zip(names, frames, strict=True))
+
+    def _compute(self, frame_ids: tuple[int, ...], masks: np.ndarray) -> list[FrameKinematics]:
+        model, data = self.model, self.data
+        # Each frame placed from its parent joint's placement.
+        place = pin.updateFramePlacement
+        Ts = [place(model, data, fid).homogeneous for fid in frame_ids]
+        # Padded to a power of two: one compilation for every usual number of frames.
+        size = 8
+        while size < len(Ts):
+            size *= 2
+        padded = tuple(Ts + [_NO_POSE] * (size - len(Ts)))
+        J, vel, drift, P, R = _frames_world(data.J, data.dJ, self.v, padded, masks)
+        return [FrameKinematics(P[i], R[i], vel[i], J[i], drift[i]) for i in range(len(Ts))]
 
     def frame(self, name: str) -> FrameKinematics:
         """Kinematics of a frame at the current tick (computed on first use, then cached)."""
         cached = self._frames.get(name)
         if cached is not None:
             return cached
-        model, data = self.model, self.data
-        fid = self.frame_id(name)
-        J = pin.getFrameJacobian(model, data, fid, _LWA)
-        velocity = pin.getFrameVelocity(model, data, fid, _LWA).vector
-        drift = pin.getFrameClassicalAcceleration(model, data, fid, _LWA).vector
-        # J is a fresh array; the 6-vectors are views of temporaries and are copied.
-        kin = FrameKinematics(data.oMf[fid].copy(), velocity.copy(), J, drift.copy())
+        (kin,) = self._compute((self.frame_id(name),), self._support(name)[None, :])
         self._frames[name] = kin
         return kin
 
     def com(self) -> ComKinematics:
         """CoM position, velocity, Jacobian and drift at the current tick."""
         if self._com is None:
-            data = self.data
-            pin.centerOfMass(self.model, data, pin.KinematicLevel.ACCELERATION, False)
+            data = self.data  # computed by update()
             self._com = ComKinematics(
                 data.com[0].copy(), data.vcom[0].copy(), data.Jcom.copy(), data.acom[0].copy()
             )

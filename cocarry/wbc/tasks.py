@@ -13,16 +13,16 @@ per axis; ``B = 2 sqrt(K)`` (critical damping) unless given.
 from __future__ import annotations
 
 import abc
-import functools
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from typing import Literal
 
+import numba
 import numpy as np
 import pinocchio as pin
 
 from cocarry.errors import InvalidValueError, require_choice
-from cocarry.wbc.kinematics import FrameKinematics, KinematicState
+from cocarry.wbc.kinematics import FrameKinematics, KinematicState, log3
 from cocarry.wbc.qp import CostTerm, QpLayout
 
 FrameMode = Literal["pose", "position", "orientation"]
@@ -70,20 +70,20 @@ class PoseReference:
     T_world_target: pin.SE3
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(6))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(6))
+    p_world_target: np.ndarray = field(init=False, repr=False, compare=False)
+    """Desired position [m] (converted once: every SE3 attribute access copies)."""
+    R_world_target: np.ndarray = field(init=False, repr=False, compare=False)
+    """Desired orientation (converted once)."""
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "velocity", np.asarray(self.velocity, dtype=float))
+        object.__setattr__(self, "acceleration", np.asarray(self.acceleration, dtype=float))
+        object.__setattr__(self, "p_world_target", self.T_world_target.translation)
+        object.__setattr__(self, "R_world_target", self.T_world_target.rotation)
 
     def as_set_point(self) -> PoseReference:
         """The same pose with zero velocity and acceleration (eq. 30)."""
         return PoseReference(self.T_world_target)
-
-    @functools.cached_property
-    def p_world_target(self) -> np.ndarray:
-        """Desired position [m] (converted once)."""
-        return self.T_world_target.translation
-
-    @functools.cached_property
-    def R_world_target(self) -> np.ndarray:
-        """Desired orientation (converted once)."""
-        return self.T_world_target.rotation
 
 
 @dataclass(frozen=True)
@@ -100,9 +100,13 @@ class PointReference:
     velocity: np.ndarray = field(default_factory=lambda: np.zeros(3))
     acceleration: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
+    def __post_init__(self) -> None:
+        for name in ("position", "velocity", "acceleration"):
+            object.__setattr__(self, name, np.asarray(getattr(self, name), dtype=float))
+
     def as_set_point(self) -> PointReference:
         """The same position with zero velocity and acceleration (eq. 30)."""
-        return PointReference(np.asarray(self.position, dtype=float))
+        return PointReference(self.position)
 
 
 class Task(abc.ABC):
@@ -119,14 +123,94 @@ class Task(abc.ABC):
         """The task's cost term at the current tick."""
 
 
+_ROWS: dict[FrameMode, slice] = {
+    "pose": slice(0, 6),
+    "position": slice(0, 3),
+    "orientation": slice(3, 6),
+}
+
+
+@numba.njit(cache=True)
+def _rotation_error(R_target, R):  # pragma: no cover
+    """``log3(R_target R^T)``: orientation error in world axes [rad]."""
+    E = np.empty((3, 3))
+    for i in range(3):
+        for j in range(3):
+            E[i, j] = R_target[i, 0] * R[j, 0] + R_target[i, 1] * R[j, 1] + R_target[i, 2] * R[j, 2]
+    return log3(E)
+
+
+@numba.njit(cache=True)
+def _upright(R):  # pragma: no cover
+    """The rotation about the world z axis with the yaw of ``R`` (no roll, no pitch)."""
+    yaw = np.arctan2(R[1, 0], R[0, 0])
+    c, s = np.cos(yaw), np.sin(yaw)
+    U = np.zeros((3, 3))
+    U[0, 0], U[0, 1], U[1, 0], U[1, 1], U[2, 2] = c, -s, s, c, 1.0
+    return U
+
+
+@numba.njit(cache=True)
+def _pose_residual(
+    p_ref, R_ref, v_ref, a_ref, p, R, vel, drift, K, B, lo, hi, upright
+):  # pragma: no cover
+    """Rows ``lo:hi`` of eq. 29 for a frame, ``K e + B (v_ref - v) + a_ref - drift``.
+
+    ``e = [p_ref - p; log3(R_ref R^T)]`` [m, rad]; ``K`` and ``B`` hold the gains
+    of those rows only [1/s^2, 1/s]; result [m/s^2, rad/s^2]. With ``upright``
+    the target is the frame itself held level: ``p_ref = p`` and ``R_ref`` the
+    frame's yaw alone (:func:`_upright`).
+    """
+    err = np.zeros(6)
+    if lo < 3 and not upright:
+        for i in range(3):
+            err[i] = p_ref[i] - p[i]
+    if hi > 3:
+        err[3:] = _rotation_error(_upright(R) if upright else R_ref, R)
+    b = np.empty(hi - lo)
+    for i in range(lo, hi):
+        b[i - lo] = K[i - lo] * err[i] + B[i - lo] * (v_ref[i] - vel[i]) + a_ref[i] - drift[i]
+    return b
+
+
+@numba.njit(cache=True)
+def _point_residual(K, B, p_ref, v_ref, a_ref, p, v, drift):  # pragma: no cover
+    """eq. 29 for a point (the CoM): ``K (p_ref - p) + B (v_ref - v) + a_ref - drift`` [m/s^2]."""
+    b = np.empty(3)
+    for i in range(3):
+        b[i] = K[i] * (p_ref[i] - p[i]) + B[i] * (v_ref[i] - v[i]) + a_ref[i] - drift[i]
+    return b
+
+
 def _frame_residual(
-    kin_frame: FrameKinematics, ref: PoseReference, K: np.ndarray, B: np.ndarray
+    kin_frame: FrameKinematics,
+    ref: PoseReference,
+    K: np.ndarray,
+    B: np.ndarray,
+    mode: FrameMode,
+    upright: bool = False,
 ) -> np.ndarray:
-    """Desired minus drift acceleration of eq. 29 for a pose task, 6 rows [m/s^2, rad/s^2]."""
-    err = np.empty(6)
-    err[:3] = ref.p_world_target - kin_frame.p_world_frame
-    err[3:] = pin.log3(ref.R_world_target @ kin_frame.R_world_frame.T)
-    return K * err + B * (ref.velocity - kin_frame.velocity) + ref.acceleration - kin_frame.drift
+    """Desired minus drift acceleration of eq. 29 for a frame task [m/s^2, rad/s^2].
+
+    ``K`` and ``B`` hold the gains of the task's rows only (6, or 3 for the
+    position or orientation rows), and so does the result.
+    """
+    rows = _ROWS[mode]
+    return _pose_residual(
+        ref.p_world_target,
+        ref.R_world_target,
+        ref.velocity,
+        ref.acceleration,
+        kin_frame.p_world_frame,
+        kin_frame.R_world_frame,
+        kin_frame.velocity,
+        kin_frame.drift,
+        K,
+        B,
+        rows.start,
+        rows.stop,
+        upright,
+    )
 
 
 class FrameTask(Task):
@@ -135,7 +219,10 @@ class FrameTask(Task):
     The frame is a cocarry frame (sole, grasp, surface, torso), or a frame
     rigidly attached to one (``T_frame_point``, e.g. the held object's frame).
     ``mode`` selects the position rows, the orientation rows or both; the
-    orientation error is ``log3(R_des R^T)`` in world axes [rad].
+    orientation error is ``log3(R_des R^T)`` in world axes [rad]. With
+    ``upright`` the task has no reference of its own: it holds the frame level,
+    its yaw free (``R_des`` = the frame's yaw alone, zero velocity and
+    acceleration; e.g. the torso).
     """
 
     def __init__(
@@ -145,15 +232,18 @@ class FrameTask(Task):
         gains: TaskGains,
         mode: FrameMode = "pose",
         T_frame_point: pin.SE3 | None = None,
+        upright: bool = False,
     ) -> None:
         self.name = name
         self.frame = frame
         self.mode: FrameMode = require_choice("frame task mode", mode, FRAME_MODES)  # type: ignore[assignment]
         self.K, self.B, self.w = gains.resolve(6)
         self.T_frame_point = T_frame_point
+        self.upright = upright
         self.reference: PoseReference | None = None
-        rows = {"pose": range(6), "position": range(3), "orientation": range(3, 6)}[self.mode]
-        self._rows = np.array(list(rows))
+        self._rows = _ROWS[self.mode]
+        self._K, self._B, self._w = self.K[self._rows], self.B[self._rows], self.w[self._rows]
+        self._still = PoseReference(pin.SE3.Identity())  # zero velocity and acceleration
 
     def kinematics(self, kin: KinematicState) -> FrameKinematics:
         """The task frame's kinematics (offset applied)."""
@@ -166,10 +256,11 @@ class FrameTask(Task):
 
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         frame = self.kinematics(kin)
-        ref = self.reference or PoseReference(frame.T_world_frame)
-        b = _frame_residual(frame, ref, self.K, self.B)
-        r = self._rows
-        return CostTerm(self.name, frame.J[r], b[r], self.w[r])
+        ref = self.reference
+        if ref is None:
+            ref = self._still if self.upright else PoseReference(frame.T_world_frame)
+        b = _frame_residual(frame, ref, self._K, self._B, self.mode, self.upright)
+        return CostTerm(self.name, frame.J[self._rows], b, self._w)
 
 
 class ComTask(Task):
@@ -187,11 +278,15 @@ class ComTask(Task):
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
         com = kin.com()
         ref = self.reference or PointReference(com.p_world_com)
-        b = (
-            self.K * (ref.position - com.p_world_com)
-            + self.B * (ref.velocity - com.v_world_com)
-            + ref.acceleration
-            - com.drift
+        b = _point_residual(
+            self.K,
+            self.B,
+            ref.position,
+            ref.velocity,
+            ref.acceleration,
+            com.p_world_com,
+            com.v_world_com,
+            com.drift,
         )
         return CostTerm(self.name, com.J, b, self.w)
 
@@ -208,15 +303,35 @@ class PostureTask(Task):
         self.K, self.B, self.w = gains.resolve(n_joints)
         self.q_des = np.array(q_des, dtype=float)
         self._A = np.eye(n_joints)
+        self._model: pin.Model | None = None
+        self._scalar_joints = False
 
     def set_reference(self, q_des: np.ndarray) -> None:
         """Set the desired configuration (full ``q``, base part ignored) [m, -, rad]."""
         self.q_des = np.array(q_des, dtype=float)
 
     def cost(self, kin: KinematicState, layout: QpLayout) -> CostTerm:
-        err = pin.difference(kin.model, kin.q, self.q_des)[6:]
-        b = self.K * err - self.B * kin.v[6:]
+        if kin.model is not self._model:
+            self._model, self._scalar_joints = kin.model, _scalar_joints(kin.model)
+        if self._scalar_joints:  # then the joints' part of the difference is q_des - q
+            err = self.q_des[7:] - kin.q[7:]
+        else:
+            err = pin.difference(kin.model, kin.q, self.q_des)[6:]
+        b = self.K * err
+        b -= self.B * kin.v[6:]
         return CostTerm(self.name, self._A, b, self.w, columns_start=6, diagonal=True)
+
+
+def _scalar_joints(model: pin.Model) -> bool:
+    """True for a free-flyer base and joints with one coordinate per velocity.
+
+    (Revolute or prismatic, not continuous: ``pin.difference`` of those joints is
+    then ``q1 - q0``.)
+    """
+    joints = list(model.joints)
+    if len(joints) < 2 or joints[1].nq != 7 or joints[1].nv != 6:
+        return False
+    return all(j.nq == 1 and j.nv == 1 for j in joints[2:])
 
 
 class ForceRegularisationTask(Task):
