@@ -452,10 +452,7 @@ PLACED_LOAD_FRACTION = 0.3
 
 
 def _placed(fsm: CarryFsm, s: SensedState) -> str | None:
-    # within half the lift of its start, whatever the reach tolerance
-    tol = min(fsm.scenario.grasp.reach_tolerance_m, 0.5 * fsm.scenario.lift_height_m)
-    if s.object_height_m <= tol:
-        return f"object back down ({s.object_height_m * 1000:.1f} mm above its start)"
+    """The support carries the object (a part of its weight): it can be let go."""
     weight = fsm.scenario.object.weight_n
     if s.support_force_n >= PLACED_LOAD_FRACTION * weight:
         return (

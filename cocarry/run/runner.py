@@ -316,6 +316,7 @@ class CarryRun:
         self._approach_path: tuple[str, ConfigurationTrajectory] | None = None
         self._com_height_path: tuple[float, float, float] | None = None
         self._place_start_s: float | None = None
+        self._supports_back = True
         self._last_com_height: float | None = None
         self._latched: dict[str, float] = {}
         self._held_object: pin.SE3 | None = None
@@ -353,6 +354,7 @@ class CarryRun:
             sensed = self._sensed(sensors, wrench, ref, out)
             out = self.fsm.step(sensed)
             self._world_events(out)
+            self._bring_supports_back(out)
             t0 = time.perf_counter()
             result = self._whole_body(sensors, wrench, ref, out)
             wbc_ms.append((time.perf_counter() - t0) * 1e3)
@@ -754,6 +756,8 @@ class CarryRun:
             goal = None
         elif q_approach is not None:
             goal = float(self.robot.com(q_approach)[2])
+        elif out.grasp_targets is not None:  # the release: back to the pregrasp stance
+            goal = float(self.robot.com(self.grasp_plan.stances[out.grasp_targets])[2])
         elif out.holding:
             # lifted while it is up; the squeeze stance's height to put it down
             stance = "lifted" if out.object_lift_m > 0.0 else "squeeze"
@@ -860,10 +864,7 @@ class CarryRun:
                         self.world.grasp(frame, require_contact=False)
                 self.world.remove_supports()
             if entry.target == CarryState.HOLD_PLACE:
-                # set to the carrying height, 1 cm under the object: whatever height the
-                # robot carries it at, putting it down is a short, gentle move
-                bottom = self.world.object_pose().translation[2] + _object_bottom_m(self.object)
-                self.world.bring_supports(self._support_place_xy(), bottom - PLACE_GAP_M)
+                self._supports_back = False
             if entry.target == CarryState.RELEASE:
                 self._placed_object = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
             if entry.target == CarryState.RELEASE or (
@@ -873,6 +874,17 @@ class CarryRun:
                     self.world.release(frame)
                 self._latched.clear()
                 self._held_object = None
+
+    def _bring_supports_back(self, out: FsmOutput) -> None:
+        """When placing starts, the trestle is put under the object where it is, set to
+        its height minus ``PLACE_GAP_M``: whatever height the robot carries it at,
+        putting it down is then a short, gentle move onto a support under it."""
+        if out.state != CarryState.HOLD_PLACE or self._supports_back:
+            return
+        within = SUPPORT_HALF_WIDTH_M if self.scenario.object.supports == "centre" else None
+        bottom = self.world.object_pose().translation[2] + _object_bottom_m(self.object, within)
+        self.world.bring_supports(self._support_place_xy(), bottom - PLACE_GAP_M)
+        self._supports_back = True
 
     def _support_place_xy(self) -> np.ndarray:
         """Where the trestle is put back [m]: under the object, but clear of the robot's

@@ -70,6 +70,10 @@ class FakeWorld:
             support=support,  # type: ignore[arg-type]
             walking=self.walking,
             object_height_m=self.height,
+            # a trestle at the start height: it carries the object once it is back down
+            support_force_n=self.s.object.weight_n
+            if fsm.state == S.HOLD_PLACE and self.height <= 0.005
+            else 0.0,
             wbc_ok=not (self.qp_fails_at is not None and self.t >= self.qp_fails_at),
             fall_risk=self.fall_risk_at is not None and self.t >= self.fall_risk_at,
         )
