@@ -12,8 +12,9 @@ residual position and orientation error and the joints at their limits. A
 posture is infeasible when a residual exceeds the tolerance.
 
 A posture whose links intersect (:mod:`cocarry.carry.self_collision`) is
-infeasible too. Not checked: collisions with the object, torque limits under the
-object's load. The IK is local: each posture is solved from the
+infeasible too, and so is one whose arms, torso or head cannot hold it against
+gravity (a static torque above an effort limit). Not checked: collisions with
+the object, the object's load in those torques. The IK is local: each posture is solved from the
 previous posture's solution; if that misses, again from the reference posture
 and from a few seeded random upper-body configurations
 (:attr:`FeasibilityTolerances.restarts`), and the best solution is kept, so an

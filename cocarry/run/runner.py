@@ -317,6 +317,7 @@ class CarryRun:
         self._com_height_path: tuple[float, float, float] | None = None
         self._place_start_s: float | None = None
         self._supports_back = True
+        self._object_target_xy = self.T_world_object_plan.translation[:2].copy()
         self._last_com_height: float | None = None
         self._latched: dict[str, float] = {}
         self._held_object: pin.SE3 | None = None
@@ -657,6 +658,8 @@ class CarryRun:
             now = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
             now.translation = now.translation - walk_shift
             obj_target = _shifted(self._smooth("object", lifted, t, now), walk_shift)
+            # where it will be put down: the pose it was held at, moved by the walk
+            self._object_target_xy = held.translation[:2] + walk_shift[:2]
             if len(self.frames) == 1:
                 frame = self.frames[0]
                 in_grasp = self._object_in_grasp().inverse()
@@ -881,17 +884,21 @@ class CarryRun:
         putting it down is then a short, gentle move onto a support under it."""
         if out.state != CarryState.HOLD_PLACE or self._supports_back:
             return
+        # under what a pedestal touches (a stretcher's canvas, not its poles); never above
+        # the object's lowest point (a bucket swinging on its bar tilts)
         within = SUPPORT_HALF_WIDTH_M if self.scenario.object.supports == "centre" else None
         bottom = self.world.object_pose().translation[2] + _object_bottom_m(self.object, within)
+        bottom = min(bottom, self.world.object_lowest_m(within))
         self.world.bring_supports(self._support_place_xy(), bottom - PLACE_GAP_M)
         self._supports_back = True
 
     def _support_place_xy(self) -> np.ndarray:
-        """Where the trestle is put back [m]: under the object, but clear of the robot's
-        legs (a hand-held object swings in close to them): moved away from the feet
-        along the line from their midpoint to the object when it would be closer to a
-        sole than ``SUPPORT_CLEARANCE_M`` plus the pedestal's and the sole's half-sizes."""
-        p = self.world.object_pose().translation[:2].copy()
+        """Where the trestle is put back [m]: where the robot means to put the object
+        down (where it held it when the hold started, moved by the walk; a hand-held
+        bucket swings about it), but clear of the robot's legs: moved away from the feet
+        along the line from their midpoint when it would be closer to a sole than
+        ``SUPPORT_CLEARANCE_M`` plus the pedestal's and the sole's half-sizes."""
+        p = self._object_target_xy.copy()
         q = self.world.read().q
         soles = [self.robot.frame_pose(q, f"{side}_sole").translation[:2] for side in SIDES]
         foot = self.robot.description.feet["left"]

@@ -96,6 +96,10 @@ class HumanSetup:
     force_profile: tuple[ForceRamp, ...] = ()
 
 
+SUPPORT_DEPTH_M = 0.5
+"""How far a pedestal standing on the floor reaches below it (so that it can be raised) [m]."""
+
+
 @dataclass(frozen=True)
 class Support:
     """A fixed box in the world (a table or pedestal objects rest on).
@@ -154,9 +158,16 @@ class World:
         spec, self.elements = rs.robot_spec(self.robot, config.actuators)
         self._add_environment(spec)
         for i, support in enumerate(supports):
-            geom = spec.worldbody.add_geom(name=f"support{i}", type=mujoco.mjtGeom.mjGEOM_BOX)
-            geom.size = np.array(support.size_m) / 2
-            geom.pos = np.array(support.p_world_m)
+            # a mocap body, so that it can be moved (taken away, brought back) at run time;
+            # a pedestal standing on the floor reaches SUPPORT_DEPTH_M below it, so that it
+            # can be raised that much and still stand on the floor
+            size = np.array(support.size_m, dtype=float)
+            centre = np.array(support.p_world_m, dtype=float)
+            on_floor = centre[2] - size[2] / 2 <= 1e-6
+            body = spec.worldbody.add_body(name=f"support{i}", mocap=True, pos=centre)
+            geom = body.add_geom(name=f"support{i}", type=mujoco.mjtGeom.mjGEOM_BOX)
+            geom.size = size / 2 + (np.array([0.0, 0.0, SUPPORT_DEPTH_M / 2]) if on_floor else 0.0)
+            geom.pos = np.array([0.0, 0.0, -SUPPORT_DEPTH_M / 2 if on_floor else 0.0])
             geom.contype = rs.FLOOR_BIT
             geom.conaffinity = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
             geom.rgba = np.array([0.5, 0.5, 0.55, 1.0])
@@ -341,6 +352,7 @@ class World:
         self._support_geoms = [
             g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("support")
         ]
+        self._support_mocap = [int(m.body_mocapid[m.geom_bodyid[g]]) for g in self._support_geoms]
         self._geom_holds: dict[int, int] = {}
         self._geom_saved: dict[int, tuple[int, int]] = {}
 
@@ -354,23 +366,22 @@ class World:
     # ------------------------------------------------------------- queries
     def bring_supports(self, p_world_xy_m: np.ndarray, top_m: float | None = None) -> None:
         """Put the supports back, centred under ``p_world_xy_m`` [m] (the trestle brought
-        back where the carriers stopped, to put the object down on); with ``top_m``, at
-        that height [m] (a trestle set to the height at which the object is carried: a
-        pedestal from the floor is resized, a bracket moved)."""
+        back where the carriers stopped, to put the object down on); with ``top_m``, their
+        highest top at that height [m] (a trestle set to the height the object is carried
+        at; a pedestal on the floor can rise by ``SUPPORT_DEPTH_M``)."""
         if not self._support_geoms:
             return
-        m = self.model
-        centre = np.mean([m.geom_pos[g][:2] for g in self._support_geoms], axis=0)
-        top = max(m.geom_pos[g][2] + m.geom_size[g][2] for g in self._support_geoms)
-        for g in self._support_geoms:
-            m.geom_pos[g][:2] += np.asarray(p_world_xy_m) - centre
+        m, d = self.model, self.data
+        mocap = self._support_mocap
+        centre = np.mean([d.mocap_pos[k][:2] for k in mocap], axis=0)
+        top = max(
+            d.mocap_pos[k][2] + m.geom_pos[g][2] + m.geom_size[g][2]
+            for k, g in zip(mocap, self._support_geoms, strict=True)
+        )
+        for k, g in zip(mocap, self._support_geoms, strict=True):
+            d.mocap_pos[k][:2] += np.asarray(p_world_xy_m) - centre
             if top_m is not None:
-                if m.geom_pos[g][2] - m.geom_size[g][2] <= 1e-6:  # stands on the floor
-                    m.geom_size[g][2] = m.geom_pos[g][2] = 0.5 * top_m
-                    m.geom_aabb[g][3:] = m.geom_size[g]  # the broad phase's box
-                    m.geom_rbound[g] = float(np.linalg.norm(m.geom_size[g]))
-                else:
-                    m.geom_pos[g][2] += top_m - top
+                d.mocap_pos[k][2] += top_m - top
             m.geom_contype[g] = rs.FLOOR_BIT
             m.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
             m.geom_rgba[g, 3] = 1.0
@@ -421,6 +432,28 @@ class World:
         root = self.model.body(link).id
         bodies = self._subtree(root) if self._is_hand(root) else {root}
         return self._object_contact_force(lambda g: self.model.geom_bodyid[g] in bodies)
+
+    def object_lowest_m(self, within_m: float | None = None) -> float:
+        """Height of the object's lowest point, in its present (possibly tilted) pose [m];
+        with ``within_m``, of its parts whose centres lie within that horizontal distance
+        (max norm) of the object frame's origin (what a pedestal under it touches)."""
+        m, d = self.model, self.data
+        origin = self.object_pose().translation[:2]
+        lowest = np.inf
+        for g in range(m.ngeom):
+            if m.geom_bodyid[g] != self._object_body:
+                continue
+            if within_m is not None and np.max(np.abs(d.geom_xpos[g][:2] - origin)) > within_m:
+                continue
+            R, size = d.geom_xmat[g].reshape(3, 3), m.geom_size[g]
+            if m.geom_type[g] == mujoco.mjtGeom.mjGEOM_BOX:
+                reach = float(np.abs(R[2]) @ size)
+            else:  # cylinder along its z: half length along it, radius across
+                reach = float(
+                    size[1] * abs(R[2, 2]) + size[0] * np.sqrt(max(0.0, 1 - R[2, 2] ** 2))
+                )
+            lowest = min(lowest, float(d.geom_xpos[g][2]) - reach)
+        return lowest
 
     def support_force_n(self) -> float:
         """Sum of normal contact forces between the object and the supports (trestles) [N]."""

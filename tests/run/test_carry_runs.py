@@ -130,3 +130,28 @@ def test_bucket_one_hand_follower_completes_and_shares_the_load() -> None:
     # put down on the trestle, not let go in the air: the trestle took the weight
     placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
     assert "support carries" in str(placed["cause"]) or "back down" in str(placed["cause"])
+
+
+def test_shoulder_box_leader_walks_its_path_and_puts_the_box_down() -> None:
+    """The shoulder-box scenario up to the release (its release does not end yet: see the
+    README's status table): grasped with the shoulder, lifted by standing up, carried as
+    leader at the path's speed, put down on its brackets."""
+    sc = load_scenario("shoulder-box", short=True)
+    result = CarryRun(sc, RunOptions(duration_s=14.0)).run()
+    summary = summarize(result)
+    assert summary["fell"] is False and summary["object_dropped"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    states = summary["fsm_states"]
+    for state in ("squeeze", "hold_lift", "hold_walk_right", "hold_place", "release"):
+        assert state in states
+    assert "safe" not in states
+    # the leader walks its own path at its speed (mean within 10 %), the human following,
+    # and the interaction force stays inside the leader's bounds
+    speed = max(abs(s.speed_mps) for s in sc.leader_path)
+    assert abs(summary["mean_walking_speed_mps"] - speed) <= 0.1 * speed
+    assert summary["max_interaction_force_n"] <= sc.role.leader_max_force_n
+    assert summary["leader_fraction"] > 0.99
+    # the wrists do not carry a body grasp's load: no share is claimed
+    assert summary["load_share_robot"] is None
+    placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
+    assert "support carries" in str(placed["cause"])

@@ -130,7 +130,7 @@ def test_support_force_and_trestle_brought_back_at_a_height() -> None:
         world.step()
     # the pedestal carries the box's weight
     assert world.support_force_n() == pytest.approx(obj.weight_n, rel=0.05)
-    # taken away, the box falls; brought back 5 cm lower (resized from the floor), it
+    # taken away, the box falls; brought back 5 cm lower (it sinks into the floor), it
     # catches the box there
     world.remove_supports()
     world.step()
