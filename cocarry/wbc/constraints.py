@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import abc
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numba
 import numpy as np
@@ -23,7 +23,7 @@ from cocarry.wbc.kinematics import KinematicState, log3
 from cocarry.wbc.qp import BoundBlock, ConstraintBlock, QpLayout
 
 _NO_WRENCH = np.zeros((6, 0))
-_NO_CONTACT = (_NO_WRENCH, np.zeros((12, 0)), np.eye(3), 0)
+_NO_ROTATION = np.eye(3)
 
 
 @dataclass
@@ -41,8 +41,10 @@ class TickData:
         dynamics_matrix: The rows of eq. 38 over ``x``, ``[H, -J_con^T K_fc]`` (nv x n_x),
             built once per tick: ``tau = dynamics_matrix @ x + dynamics_offset``.
         dynamics_offset: ``C qd + tau_g - tau_ext`` (nv,) [N, N m].
-        contact_data: Per contact ``(G, local K_fc, R_world_frame, first lambda)``
-            for the output stage (eq. 24, 38).
+        wrench_stack: Every contact's ``G``, stacked (k x 6 x w, zero-padded; k and w
+            as :attr:`QpLayout.contact_stack`), for the output stage (eq. 38).
+        rotations: Every contact frame's orientation, padded with the identity
+            (k entries), for the corner forces of eq. 24.
     """
 
     kin: KinematicState
@@ -52,7 +54,8 @@ class TickData:
     G: dict[str, np.ndarray]
     dynamics_matrix: np.ndarray
     dynamics_offset: np.ndarray
-    contact_data: tuple = ()
+    wrench_stack: np.ndarray = field(default_factory=lambda: np.zeros((0, 6, 0)))
+    rotations: tuple = ()
 
     @classmethod
     def build(
@@ -63,27 +66,24 @@ class TickData:
         wrenches: Mapping[str, np.ndarray],
     ) -> TickData:
         """Compute the contact terms, the rows of eq. 38 and the external generalised force."""
-        G, Js, contact_data = {}, [], []
-        for contact in layout.contacts:
+        local_wrenches, _, widths, starts = layout.contact_stack
+        size = widths.size  # padded: one compilation of the kernels
+        Js, Rs = [_NO_WRENCH] * size, [_NO_ROTATION] * size
+        for i, contact in enumerate(layout.contacts):
             frame = kin.frame(contact.frame)
-            R = frame.R_world_frame
-            G_c = G[contact.name] = contact.wrench_matrix(R)
-            Js.append(frame.J)
-            start = layout.lambda_slices[contact.name].start
-            contact_data.append((G_c, contact.local_point_forces, R, start))
+            Js[i], Rs[i] = frame.J, frame.R_world_frame
+        rotations = tuple(Rs)
         # J_con^T K_fc = J_frame^T G per contact (contacts.py), in layout order.
-        # Tuples padded to 4 entries (or a power of two): one compilation of the kernels.
-        size = 4
-        while size < len(Js):
-            size *= 2
-        pad = size - len(Js)
-        Gs = tuple(list(G.values()) + [_NO_WRENCH] * pad)
-        A = _dynamics_matrix(kin.H, tuple(Js + [_NO_WRENCH] * pad), Gs, layout.n_x)
-        tau_ext = np.zeros(layout.nv)
-        for name, wrench in wrenches.items():
-            tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
-        contact_data += [_NO_CONTACT] * pad  # contributes nothing
-        return cls(kin, layout, dt_s, tau_ext, G, A, kin.nle - tau_ext, tuple(contact_data))
+        A, Gs = _dynamics_matrix(kin.H, tuple(Js), rotations, local_wrenches, widths, starts)
+        G = {c.name: Gs[i, :, : widths[i]] for i, c in enumerate(layout.contacts)}
+        if wrenches:
+            tau_ext = np.zeros(layout.nv)
+            for name, wrench in wrenches.items():
+                tau_ext += kin.frame(name).J.T @ np.asarray(wrench, dtype=float)
+            offset = kin.nle - tau_ext
+        else:
+            tau_ext, offset = np.zeros(layout.nv), kin.nle.copy()
+        return cls(kin, layout, dt_s, tau_ext, G, A, offset, Gs, rotations)
 
     @property
     def contact_torque_matrix(self) -> np.ndarray:
@@ -92,23 +92,39 @@ class TickData:
 
 
 @numba.njit(cache=True)
-def _dynamics_matrix(H, Js, Gs, n_x):  # pragma: no cover
-    """``[H, -J_1^T G_1, -J_2^T G_2, ...]`` (nv x n_x): the rows of eq. 38 over ``x``."""
+def _dynamics_matrix(H, Js, Rs, local_wrenches, widths, starts):  # pragma: no cover
+    """The rows of eq. 38 over ``x``, ``[H, -J_1^T G_1, -J_2^T G_2, ...]`` (nv x n_x), and the G's.
+
+    Per contact ``c``: ``G_c = diag(R_c, R_c) G_c,local`` (the wrench at the frame
+    origin per unit generator weight, world axes; contacts.py), then its columns
+    ``-J_c^T G_c`` of eq. 38. Returns ``(A, G)``, ``G`` stacked like ``local_wrenches``.
+    """
     nv = H.shape[0]
+    k, w = widths.size, local_wrenches.shape[2]
+    n_x = nv
+    for t in range(k):
+        n_x += widths[t]
     A = np.empty((nv, n_x))
     A[:, :nv] = H
-    start = nv
-    for t in range(len(Js)):
-        J, G = Js[t], Gs[t]
-        width = G.shape[1]
+    G = np.zeros((k, 6, w))
+    for t in range(k):
+        J, R, Gl = Js[t], Rs[t], local_wrenches[t]
+        width, start = widths[t], starts[t]
+        for c in range(width):
+            for h in range(2):
+                for i in range(3):
+                    G[t, 3 * h + i, c] = (
+                        R[i, 0] * Gl[3 * h, c]
+                        + R[i, 1] * Gl[3 * h + 1, c]
+                        + R[i, 2] * Gl[3 * h + 2, c]
+                    )
         for i in range(nv):
             for c in range(width):
                 acc = 0.0
-                for k in range(6):
-                    acc += J[k, i] * G[k, c]
+                for r in range(6):
+                    acc += J[r, i] * G[t, r, c]
                 A[i, start + c] = -acc
-        start += width
-    return A
+    return A, G
 
 
 @numba.njit(cache=True)

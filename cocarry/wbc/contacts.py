@@ -100,6 +100,11 @@ class SurfaceContact:
         """``K_fc`` of eq. 24 in the contact frame (12 x 4m) [N per unit weight]."""
         return self._local_point_forces
 
+    @property
+    def local_wrenches(self) -> np.ndarray:
+        """``G`` in the contact frame (6 x 4m): wrench at the frame origin per unit weight."""
+        return self._local_wrenches
+
     @functools.cached_property
     def _local_point_forces(self) -> np.ndarray:
         m = self.friction.n_generators

@@ -221,13 +221,15 @@ class WbcResult:
 
 
 @numba.njit(cache=True)
-def _outputs(A, offset, x, v, dt, contacts):  # pragma: no cover
+def _outputs(A, offset, x, v, dt, G, K_local, R, widths, starts):  # pragma: no cover
     """The output stage's numbers from the QP's ``x = [qdd; lambda]``.
 
     Returns the torques of eq. 38 ``A x + offset`` (nv) [N, N m], the velocity
     ``v + qdd dt`` and the configuration step ``v dt + qdd dt^2 / 2`` of eq. 34,
-    and per contact (``contacts``: ``(G, K_fc local, R, first lambda)``) the wrench
-    ``G lambda_c`` (6) [N, N m] and the corner forces ``K_fc lambda_c`` (4 x 3) [N].
+    and per contact (``G``, ``K_local``, ``widths``, ``starts`` as
+    :attr:`~cocarry.wbc.qp.QpLayout.contact_stack` and :class:`TickData`, ``R``
+    the contact frames' orientations) the wrench ``G lambda_c`` (6) [N, N m] and
+    the corner forces ``K_fc lambda_c`` (4 x 3) [N].
     """
     nv = v.size
     tau = offset.copy()
@@ -241,22 +243,25 @@ def _outputs(A, offset, x, v, dt, contacts):  # pragma: no cover
     for i in range(nv):
         v_next[i] = v[i] + x[i] * dt
         dq[i] = (v[i] + 0.5 * x[i] * dt) * dt
-    nc = len(contacts)
+    nc = widths.size
     wrenches = np.zeros((nc, 6))
     forces = np.zeros((nc, 4, 3))
+    local = np.empty(12)
     for k in range(nc):
-        G, K_local, R, start = contacts[k]
-        local = np.zeros(12)
-        for c in range(G.shape[1]):
+        Rk, start = R[k], starts[k]
+        local[:] = 0.0
+        for c in range(widths[k]):
             lam = x[start + c]
             for i in range(6):
-                wrenches[k, i] += G[i, c] * lam
+                wrenches[k, i] += G[k, i, c] * lam
             for i in range(12):
-                local[i] += K_local[i, c] * lam
+                local[i] += K_local[k, i, c] * lam
         for p in range(4):
             for i in range(3):
                 forces[k, p, i] = (
-                    R[i, 0] * local[3 * p] + R[i, 1] * local[3 * p + 1] + R[i, 2] * local[3 * p + 2]
+                    Rk[i, 0] * local[3 * p]
+                    + Rk[i, 1] * local[3 * p + 1]
+                    + Rk[i, 2] * local[3 * p + 2]
                 )
     return tau, v_next, dq, wrenches, forces
 
@@ -473,8 +478,18 @@ class WholeBodyController:
         x = solution.x
         qdd = x[: layout.nv]
         tick = self._tick
+        _, K_local, widths, starts = layout.contact_stack
         tau_full, v_next, dq, wrenches_c, forces_c = _outputs(
-            tick.dynamics_matrix, tick.dynamics_offset, x, kin.v, dt, tick.contact_data
+            tick.dynamics_matrix,
+            tick.dynamics_offset,
+            x,
+            kin.v,
+            dt,
+            tick.wrench_stack,
+            K_local,
+            tick.rotations,
+            widths,
+            starts,
         )
         wrenches, forces = {}, {}
         for i, contact in enumerate(layout.contacts):

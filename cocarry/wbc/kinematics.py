@@ -230,7 +230,6 @@ class KinematicState:
         self.v = np.zeros(nv)
         self.H = np.zeros((nv, nv))
         self.nle = np.zeros(nv)
-        self._zero = np.zeros(nv)
         self._frame_ids: dict[str, int] = {}
         self._supports: dict[str, np.ndarray] = {}
         self._frames: dict[str, FrameKinematics] = {}
@@ -274,9 +273,10 @@ class KinematicState:
         self.nle = data.nle
         # The joint Jacobian and its time derivative at the world origin, for the frames.
         pin.computeJointJacobiansTimeVariation(model, data, self.q, self.v)
-        # Kinematics with qdd = 0 (joint placements, velocities, drift accelerations of
-        # eq. 28) and the CoM's position, velocity and drift from them.
-        pin.centerOfMass(model, data, self.q, self.v, self._zero)
+        # computeAllTerms leaves the joints' accelerations at qdd = 0 (the drifts of
+        # eq. 28) in data.a: the CoM's position, velocity and drift from the stored
+        # kinematics, without another pass.
+        pin.centerOfMass(model, data, pin.ACCELERATION, False)
         self._com = None
         names = tuple(self._frames)
         if names:

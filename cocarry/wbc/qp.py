@@ -50,6 +50,31 @@ class QpLayout:
         """Number of friction-cone generator weights."""
         return self.n_x - self.nv
 
+    @functools.cached_property
+    def contact_stack(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+        """The contacts' constant matrices stacked for the compiled kernels (once per layout).
+
+        ``(local G (k x 6 x w), local K_fc (k x 12 x w), widths (k,), first lambda (k,))``:
+        per contact the wrench at its frame origin and the corner forces per unit
+        generator weight in the contact frame (eq. 24), zero-padded to the widest
+        contact ``w``; ``k`` is the number of contacts padded to 4 (or a power of
+        two), the padding contacts of width 0 (one compilation of the kernels).
+        """
+        k = 4
+        while k < len(self.contacts):
+            k *= 2
+        w = max([c.n_lambda for c in self.contacts], default=0)
+        G = np.zeros((k, 6, w))
+        K = np.zeros((k, 12, w))
+        widths = np.zeros(k, dtype=np.int64)
+        starts = np.full(k, self.n_x, dtype=np.int64)
+        for i, contact in enumerate(self.contacts):
+            n = contact.n_lambda
+            G[i, :, :n] = contact.local_wrenches
+            K[i, :, :n] = contact.local_point_forces
+            widths[i], starts[i] = n, self.lambda_slices[contact.name].start
+        return G, K, widths, starts
+
 
 @dataclass(slots=True)
 class CostTerm:
