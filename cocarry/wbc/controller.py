@@ -34,7 +34,6 @@ from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Literal
 
-import numba
 import numpy as np
 import pinocchio as pin
 
@@ -53,6 +52,8 @@ from cocarry.wbc.constraints import (
 )
 from cocarry.wbc.contacts import FrictionParams, SurfaceContact
 from cocarry.wbc.kinematics import KinematicState
+from cocarry.wbc.outputs import outputs
+from cocarry.wbc.plan import TickPlan
 from cocarry.wbc.qp import (
     BoundBlock,
     ConstraintBlock,
@@ -220,52 +221,6 @@ class WbcResult:
     message: str = ""
 
 
-@numba.njit(cache=True)
-def _outputs(A, offset, x, v, dt, G, K_local, R, widths, starts):  # pragma: no cover
-    """The output stage's numbers from the QP's ``x = [qdd; lambda]``.
-
-    Returns the torques of eq. 38 ``A x + offset`` (nv) [N, N m], the velocity
-    ``v + qdd dt`` and the configuration step ``v dt + qdd dt^2 / 2`` of eq. 34,
-    and per contact (``G``, ``K_local``, ``widths``, ``starts`` as
-    :attr:`~cocarry.wbc.qp.QpLayout.contact_stack` and :class:`TickData`, ``R``
-    the contact frames' orientations) the wrench ``G lambda_c`` (6) [N, N m] and
-    the corner forces ``K_fc lambda_c`` (4 x 3) [N].
-    """
-    nv = v.size
-    tau = offset.copy()
-    for i in range(nv):
-        acc = 0.0
-        for c in range(x.size):
-            acc += A[i, c] * x[c]
-        tau[i] += acc
-    v_next = np.empty(nv)
-    dq = np.empty(nv)
-    for i in range(nv):
-        v_next[i] = v[i] + x[i] * dt
-        dq[i] = (v[i] + 0.5 * x[i] * dt) * dt
-    nc = widths.size
-    wrenches = np.zeros((nc, 6))
-    forces = np.zeros((nc, 4, 3))
-    local = np.empty(12)
-    for k in range(nc):
-        Rk, start = R[k], starts[k]
-        local[:] = 0.0
-        for c in range(widths[k]):
-            lam = x[start + c]
-            for i in range(6):
-                wrenches[k, i] += G[k, i, c] * lam
-            for i in range(12):
-                local[i] += K_local[k, i, c] * lam
-        for p in range(4):
-            for i in range(3):
-                forces[k, p, i] = (
-                    Rk[i, 0] * local[3 * p]
-                    + Rk[i, 1] * local[3 * p + 1]
-                    + Rk[i, 2] * local[3 * p + 2]
-                )
-    return tau, v_next, dq, wrenches, forces
-
-
 class WholeBodyController:
     """Weighted whole-body QP over ``[qdd; lambda]`` for one robot (paper Sec. V).
 
@@ -292,6 +247,7 @@ class WholeBodyController:
         self._contact_constraints: dict[str, ContactConstraint] = {}
         self._constraints: dict[StateProblem, list[Constraint]] = {}  # per state, once
         self._layouts: dict[tuple[str, ...], QpLayout] = {}
+        self._epoch = 0  # counts the contacts' registrations (part of the QP's structure)
         for side in SIDES:
             foot = robot.description.feet[side]
             self.add_contact(
@@ -332,12 +288,17 @@ class WholeBodyController:
         self.v_cmd = np.zeros(model.nv)
         self._last_feasible: WbcResult | None = None
         self._fast = ReducedSolver() if params.fast else None
+        # The fast tick's plans, per (state problem, external wrenches' frames).
+        self._plans: dict[tuple, TickPlan | None] = {}
+        self._built: tuple[tuple[Task, ...], list[Constraint]] = ((), [])
 
     # ------------------------------------------------------------ set-up
     def add_contact(self, contact: SurfaceContact) -> None:
         """Register a contact (switched on by the states that name it)."""
         self.robot.frame_id(contact.frame)  # fails early, listing the valid frames
         self.contacts[contact.name] = contact
+        self._epoch += 1  # a new structure for every problem
+        self._plans = {}
         self._layouts = {}
         self._constraints = {}
 
@@ -421,7 +382,8 @@ class WholeBodyController:
         if layout is None:
             contacts = tuple(self.contacts[c] for c in problem.contacts)
             layout = self._layouts[problem.contacts] = QpLayout(self.robot.model.nv, contacts)
-        costs: list[CostTerm] = [t.cost(self.kin, layout) for t in self._tasks(problem, targets)]
+        tasks = self._tasks(problem, targets)
+        costs: list[CostTerm] = [t.cost(self.kin, layout) for t in tasks]
         tick = TickData.build(self.kin, layout, self.params.dt_s, targets.wrenches)
         constraints = self._constraints.get(problem)
         if constraints is None:
@@ -438,7 +400,11 @@ class WholeBodyController:
                 else:
                     blocks.append(block)
         self._tick = tick
-        return QpProblem(layout, costs, blocks, bounds, self.params.regularisation)
+        self._built = (tuple(tasks), constraints)
+        # The structure is fixed by the state problem, the contacts' registry and
+        # whether the object task runs (the torso task is on or off for good).
+        structure = ("controller", self._epoch, problem, len(costs))
+        return QpProblem(layout, costs, blocks, bounds, self.params.regularisation, structure)
 
     def _contact_constraint(self, name: str) -> ContactConstraint:
         constraint = self._contact_constraints.get(name)
@@ -460,9 +426,18 @@ class WholeBodyController:
                 q, v = np.asarray(measured.q, dtype=float), np.asarray(measured.v, dtype=float)
             else:
                 q, v = self.q_cmd, self.v_cmd
-            self.kin.update(q, v)
+            plan = self._plans.get((problem, tuple(targets.wrenches))) if self._fast else None
+            if plan is not None and problem.holds == self._active_holds:
+                self.kin.update_dynamics(q, v)
+                result = self._planned(plan, problem, targets)
+                if result is not None:
+                    return result
+            else:
+                self.kin.update(q, v)
             qp = self.build(problem, targets)
             solution = solve_qp(qp, self._fast)
+            if self._fast is not None and solution.ok and solution.path == "reduced":
+                self._make_plan(problem, targets, qp)
         except Exception as exc:  # a control loop must survive any failure
             log.exception("whole-body tick failed in state %s", problem.name)
             return self._fallback(problem, None, f"tick failed: {exc!r}")
@@ -473,13 +448,59 @@ class WholeBodyController:
             )
         return self._command(problem, qp, solution)
 
+    def _make_plan(self, problem: StateProblem, targets: WbcTargets, qp: QpProblem) -> None:
+        """The fast tick's plan of this problem's structure, from the tick just built."""
+        assert self._fast is not None and qp.structure is not None
+        key = (problem, tuple(targets.wrenches))
+        tasks, constraints = self._built
+        if key in self._plans:
+            plan = self._plans[key]
+            if plan is None or plan.matches(tasks, constraints):
+                return  # (None: the plan does not cover this structure)
+        if len(self._plans) > 64:  # (a long run through many states: start again)
+            self._plans = {}
+        self._plans[key] = TickPlan.create(
+            self.kin,
+            qp,
+            tasks,
+            constraints,
+            self._fast.structures.get(qp.structure),
+            key[1],
+        )
+
+    def _planned(
+        self, plan: TickPlan, problem: StateProblem, targets: WbcTargets
+    ) -> WbcResult | None:
+        """One tick through the plan (:mod:`cocarry.wbc.plan`); None: build() must answer."""
+        tasks = tuple(self._tasks(problem, targets))
+        constraints = self._constraints.get(problem)
+        st, fast = plan.structure, self._fast
+        if (
+            fast is None
+            or st.w_bound is None
+            or constraints is None
+            or not plan.matches(tasks, constraints)
+        ):
+            return None
+        layout = self._layouts[problem.contacts]
+        x = np.empty(layout.n_x)
+        wrenches = targets.wrenches
+        status, res, tau_full, v_next, dq, wrenches_c, forces_c = plan.tick(
+            wrenches, self.params.dt_s, fast.tol, x
+        )
+        if status != 0 or not res <= 1e-6:
+            return None
+        st.warm_hits += 1
+        plan.hits += 1
+        solution = QpSolution(SolveStatus.OPTIMAL, x, "reduced", 1, 0, float(res))
+        return self._result(problem, layout, solution, tau_full, v_next, dq, wrenches_c, forces_c)
+
     def _command(self, problem: StateProblem, qp: QpProblem, solution: QpSolution) -> WbcResult:
         kin, layout, dt = self.kin, qp.layout, self.params.dt_s
         x = solution.x
-        qdd = x[: layout.nv]
         tick = self._tick
         _, K_local, widths, starts = layout.contact_stack
-        tau_full, v_next, dq, wrenches_c, forces_c = _outputs(
+        tau_full, v_next, dq, wrenches_c, forces_c = outputs(
             tick.dynamics_matrix,
             tick.dynamics_offset,
             x,
@@ -491,6 +512,22 @@ class WholeBodyController:
             widths,
             starts,
         )
+        return self._result(problem, layout, solution, tau_full, v_next, dq, wrenches_c, forces_c)
+
+    def _result(
+        self,
+        problem: StateProblem,
+        layout: QpLayout,
+        solution: QpSolution,
+        tau_full: np.ndarray,
+        v_next: np.ndarray,
+        dq: np.ndarray,
+        wrenches_c: np.ndarray,
+        forces_c: np.ndarray,
+    ) -> WbcResult:
+        """The tick's result from the output stage's numbers (eq. 34, 38, 24); integrates."""
+        kin = self.kin
+        qdd = solution.x[: layout.nv]
         wrenches, forces = {}, {}
         for i, contact in enumerate(layout.contacts):
             wrenches[contact.name] = wrenches_c[i]

@@ -264,6 +264,21 @@ class KinematicState:
         The frames read at the previous tick are computed here in one batch;
         others on first use.
         """
+        names = tuple(self._frames)
+        self.update_dynamics(q, v)
+        if names:
+            if names != self._batch:
+                self._batch = names
+                self._batch_masks = np.array([self._support(n) for n in names])
+                self._batch_ids = tuple([self.frame_id(n) for n in names])
+            frames = self._compute(self._batch_ids, self._batch_masks)
+            self._frames = dict(zip(names, frames, strict=True))
+
+    def update_dynamics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """:meth:`update` without the frames' batch: every frame is computed on first use.
+
+        (The fast tick's plan places its frames itself, from ``data``.)
+        """
         model, data = self.model, self.data
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
@@ -278,14 +293,7 @@ class KinematicState:
         # kinematics, without another pass.
         pin.centerOfMass(model, data, pin.ACCELERATION, False)
         self._com = None
-        names = tuple(self._frames)
-        if names:
-            if names != self._batch:
-                self._batch = names
-                self._batch_masks = np.array([self._support(n) for n in names])
-                self._batch_ids = tuple([self.frame_id(n) for n in names])
-            frames = self._compute(self._batch_ids, self._batch_masks)
-            self._frames = dict(zip(names, frames, strict=True))
+        self._frames = {}
 
     def _compute(self, frame_ids: tuple[int, ...], masks: np.ndarray) -> list[FrameKinematics]:
         model, data = self.model, self.data

@@ -153,6 +153,9 @@ class QpProblem:
         blocks: Constraint blocks (equalities and inequalities).
         bounds: Bound blocks.
         regularisation: Added to the Hessian's diagonal [-].
+        structure: Optional key naming the problem's structure (the same key means
+            the same cost terms, blocks and bounds in the same order, with the same
+            shapes); the reduced path then need not derive it from the data.
     """
 
     layout: QpLayout
@@ -160,6 +163,7 @@ class QpProblem:
     blocks: list[ConstraintBlock]
     bounds: list[BoundBlock]
     regularisation: float = 0.0
+    structure: tuple | None = None
 
     @functools.cached_property
     def _cost(self) -> tuple[np.ndarray, np.ndarray]:

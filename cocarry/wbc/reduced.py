@@ -868,7 +868,9 @@ class ReducedSolver:
     structures: dict[tuple, _Structure] = field(default_factory=dict)
 
     def _structure(self, problem: QpProblem) -> _Structure | None:
-        key = _structure_key(problem)
+        key = problem.structure
+        if key is None:
+            key = _structure_key(problem)
         st = self.structures.get(key)
         if st is None:
             nv, n = problem.layout.nv, problem.layout.n_x
