@@ -485,9 +485,13 @@ class WholeBodyController:
         layout = self._layouts[problem.contacts]
         x = np.empty(layout.n_x)
         wrenches = targets.wrenches
-        status, res, tau_full, v_next, dq, wrenches_c, forces_c = plan.tick(
-            wrenches, self.params.dt_s, fast.tol, x
-        )
+        try:
+            status, res, tau_full, v_next, dq, wrenches_c, forces_c = plan.tick(
+                wrenches, self.params.dt_s, fast.tol, x
+            )
+        except Exception:  # e.g. a malformed reference: build() answers, and reports
+            log.debug("fast tick plan failed; built path", exc_info=True)
+            return None
         if status != 0 or not res <= 1e-6:
             return None
         st.warm_hits += 1
