@@ -275,7 +275,9 @@ class HoldConstraint(Constraint):
     def T_a_b_ref(self, value: pin.SE3 | None) -> None:
         self._T_a_b_ref = value
         if value is not None:
-            self._p_ref, self._R_ref = value.translation, value.rotation
+            # (C order, as the plan's: one compilation of the hold's kernels.)
+            self._p_ref = value.translation
+            self._R_ref = np.ascontiguousarray(value.rotation)
 
     def blocks(self, tick: TickData) -> list[ConstraintBlock | BoundBlock]:
         kin = tick.kin

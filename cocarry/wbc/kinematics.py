@@ -132,9 +132,6 @@ class FrameKinematics:
         )
 
 
-_NO_POSE = np.eye(4)
-
-
 @numba.njit(cache=True)
 def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     """Jacobians (27), velocities and drifts (28) of frames at their origins, world axes.
@@ -148,7 +145,8 @@ def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     acceleration is ``a0_lin + alpha x p + omega x v_p`` and the drift
     ``[a0_lin + alpha x p + omega x v_p; alpha]``.
     Returns ``(J, velocity, drift, p, R)`` stacked over the frames (k x 6 x nv,
-    k x 6, k x 6, k x 3, k x 3 x 3); ``Ts`` may be longer than ``masks`` (padding).
+    k x 6, k x 6, k x 3, k x 3 x 3); ``Ts`` (at least k x 4 x 4) may be longer
+    than ``masks`` (padding).
     """
     k, nv = masks.shape[0], v.size
     J = np.zeros((k, 6, nv))
@@ -299,13 +297,11 @@ class KinematicState:
         model, data = self.model, self.data
         # Each frame placed from its parent joint's placement.
         place = pin.updateFramePlacement
-        Ts = [place(model, data, fid).homogeneous for fid in frame_ids]
-        # Padded to a power of two: one compilation for every usual number of frames.
-        size = 8
-        while size < len(Ts):
-            size *= 2
-        padded = tuple(Ts + [_NO_POSE] * (size - len(Ts)))
-        J, vel, drift, P, R = _frames_world(data.J, data.dJ, self.v, padded, masks)
+        # Stacked (k x 4 x 4), as the plan's (cocarry.wbc.plan): one compilation.
+        Ts = np.empty((len(frame_ids), 4, 4))
+        for i, fid in enumerate(frame_ids):
+            Ts[i] = place(model, data, fid).homogeneous
+        J, vel, drift, P, R = _frames_world(data.J, data.dJ, self.v, Ts, masks)
         return [FrameKinematics(P[i], R[i], vel[i], J[i], drift[i]) for i in range(len(Ts))]
 
     def frame(self, name: str) -> FrameKinematics:

@@ -1,4 +1,4 @@
-"""The fast tick's plan: one problem structure's numbers refreshed by one compiled call.
+"""The fast tick's plan: one problem structure's numbers refreshed and solved in compiled code.
 
 :meth:`WholeBodyController.build <cocarry.wbc.controller.WholeBodyController.build>`
 composes the QP from the tasks' cost terms and the constraints' blocks, as
@@ -11,8 +11,8 @@ come from* (which frame, which rows, which gains and which references) and
 out as the reduced solver's kernels read them). A tick is then one Pinocchio
 pass (:meth:`KinematicState.update_dynamics
 <cocarry.wbc.kinematics.KinematicState.update_dynamics>`), the references
-copied into a parameter vector, and one compiled call (:func:`_plan_tick`)
-that
+copied into a parameter vector, and two compiled calls
+(:func:`_plan_fill`, :func:`_plan_solve`) that
 
 * places the frames (Jacobians 27, velocities, drifts 28; offset frames such as
   the held object's),
@@ -162,10 +162,8 @@ def _offset_frame(J, vel, drift, p, R, r_local, R_local):  # pragma: no cover
 
 
 @numba.njit(cache=True)
-def _plan_tick(
+def _plan_fill(
     F,
-    I,
-    D,
     ops,
     C,
     P,
@@ -181,31 +179,18 @@ def _plan_tick(
     masks,
     contact_frames,
     local_wrenches,
-    local_forces,
     widths,
     starts,
-    cstart,
-    cdiag,
-    reg,
-    eqs,
-    pos_b,
-    pos_n,
-    B,
-    N,
-    w_bound,
-    w_row,
-    tol,
     dt,
-    x,
 ):  # pragma: no cover
-    """One tick of a :class:`TickPlan`: fill the buffer, solve and check, outputs.
+    """Fill a :class:`TickPlan`'s buffer ``F`` for the tick (every cost term, block and bound).
 
-    ``F`` (floats) and ``I`` (bound indices) hold every term; ``D`` (9 x 8 x 3)
-    the views of them in the reduced solver's order (cost A, b, w; block A, lb,
-    ub; bound indices, lb, ub); ``ops`` what to compute where, from the
-    constants ``C`` and the tick's references ``P``. ``com`` is ``[p; v;
-    drift]`` of the CoM. Returns ``(status, residual, tau, v_next, dq, wrenches,
-    forces)`` as :func:`~cocarry.wbc.reduced._fast_tick` and the output stage.
+    ``ops`` says what to compute where, from the constants ``C`` and the tick's
+    references ``P``; ``com`` is ``[p; v; drift]`` of the CoM; ``frame_poses``
+    and ``masks`` the plan's frames (as :func:`~cocarry.wbc.kinematics._frames_world`),
+    ``contact_frames`` which of them the contacts are (layout order, padded).
+    Returns the rows of eq. 38 ``(A, offset)``, the contacts' ``G`` stacked and
+    the frames' orientations, for the output stage.
     """
     nv = v.size
     J, vel, drift, Pf, Rf = _frames_world(J0, dJ0, v, frame_poses, masks)
@@ -343,6 +328,46 @@ def _plan_tick(
             )
             F[olb : olb + n] = lb
             F[oub : oub + n] = ub
+    return A_dyn, offset, G, Rf
+
+
+@numba.njit(cache=True)
+def _plan_solve(
+    F,
+    I,
+    D,
+    cstart,
+    cdiag,
+    reg,
+    eqs,
+    pos_b,
+    pos_n,
+    B,
+    N,
+    w_bound,
+    w_row,
+    tol,
+    x,
+    A_dyn,
+    offset,
+    v,
+    dt,
+    G,
+    local_forces,
+    Rf,
+    contact_frames,
+    widths,
+    starts,
+):  # pragma: no cover
+    """Solve and check the filled plan on the last active set, then the output stage.
+
+    ``D`` (9 x 8 x 3) holds the views of ``F`` (floats) and ``I`` (bound indices)
+    in the reduced solver's order (cost A, b, w; block A, lb, ub; bound indices,
+    lb, ub); the rest is :func:`~cocarry.wbc.reduced._fast_tick`'s and
+    :func:`~cocarry.wbc.outputs.outputs`' (a separate kernel from
+    :func:`_plan_fill`: compiled together they take several times longer).
+    Returns ``(status, residual, tau, v_next, dq, wrenches, forces)``.
+    """
     status, res = _fast_tick(
         _mats(F, D[0]),
         _vecs(F, D[1]),
@@ -350,7 +375,7 @@ def _plan_tick(
         cstart,
         cdiag,
         reg,
-        nv,
+        v.size,
         _mats(F, D[3]),
         _vecs(F, D[4]),
         _vecs(F, D[5]),
@@ -367,6 +392,8 @@ def _plan_tick(
         tol,
         x,
     )
+    c0, c1, c2, c3 = contact_frames[0], contact_frames[1], contact_frames[2], contact_frames[3]
+    Rs = (Rf[c0], Rf[c1], Rf[c2], Rf[c3])
     tau, v_next, dq, wrenches, forces = outputs(
         A_dyn, offset, x, v, dt, G, local_forces, Rs, widths, starts
     )
@@ -625,7 +652,7 @@ class TickPlan:
                 P[o : o + 6] = wrenches[src]
 
     def tick(self, wrenches: Any, dt: float, tol: float, x: np.ndarray) -> tuple[Any, ...]:
-        """One compiled tick at the kinematic state's current ``(q, v)``: see :func:`_plan_tick`."""
+        """One tick at the kinematic state's ``(q, v)``: :func:`_plan_fill`, :func:`_plan_solve`."""
         self._refresh(wrenches)
         kin = self._kin
         model, data = kin.model, kin.data
@@ -639,10 +666,8 @@ class TickPlan:
         com[6:9] = data.acom[0]
         st = self.structure
         local_wrenches, local_forces, widths, starts = self._layout.contact_stack
-        return _plan_tick(
+        A_dyn, offset, G, Rf = _plan_fill(
             self.F,
-            self.I,
-            self.D,
             self.ops,
             self.C,
             self.P,
@@ -658,9 +683,14 @@ class TickPlan:
             self._masks,
             self._contact_frames,
             local_wrenches,
-            local_forces,
             widths,
             starts,
+            dt,
+        )
+        return _plan_solve(
+            self.F,
+            self.I,
+            self.D,
             st.cstart,
             st.cdiag,
             self._reg,
@@ -672,6 +702,15 @@ class TickPlan:
             st.w_bound,
             st.w_row,
             tol,
-            dt,
             x,
+            A_dyn,
+            offset,
+            kin.v,
+            dt,
+            G,
+            local_forces,
+            Rf,
+            self._contact_frames,
+            widths,
+            starts,
         )

@@ -79,7 +79,9 @@ class PoseReference:
         object.__setattr__(self, "velocity", np.asarray(self.velocity, dtype=float))
         object.__setattr__(self, "acceleration", np.asarray(self.acceleration, dtype=float))
         object.__setattr__(self, "p_world_target", self.T_world_target.translation)
-        object.__setattr__(self, "R_world_target", self.T_world_target.rotation)
+        # C order, as the plan's (cocarry.wbc.plan): one compilation of the residual kernel.
+        R = np.ascontiguousarray(self.T_world_target.rotation)
+        object.__setattr__(self, "R_world_target", R)
 
     def as_set_point(self) -> PoseReference:
         """The same pose with zero velocity and acceleration (eq. 30)."""
