@@ -9,6 +9,12 @@ and computes the torques of eq. 38. It never raises: a failed solve returns a
 flagged fallback (hold the last feasible posture, velocities damped) with the
 conflicting constraint blocks named.
 
+With ``WbcParams.fast``, a tick whose problem structure has been solved
+before runs through that structure's plan (:mod:`cocarry.wbc.plan`): the same
+numbers as :meth:`WholeBodyController.build` filled and solved in compiled
+code, checked like every fast answer; when the check fails, the tick is built
+and solved as usual (the reduced path's cold solve, then the plain path).
+
 State used by the QP: by default the controller's own integrated state
 ``(q_cmd, v_cmd)`` (the paper's position-controlled HRP-4: set-points are the
 integral of the QP's accelerations, the servos track them). With

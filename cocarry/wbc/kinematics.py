@@ -12,6 +12,10 @@ and the CoM terms; the frames' Jacobians, velocities and drifts are then
 shifted to the frame origins by one compiled call (:func:`_frames_world`) for
 all the frames the previous tick read, each frame's pose placed from its
 parent joint's. A frame read for the first time is computed on its own.
+The CoM's drift comes from the joints' accelerations at ``qdd = 0`` that the
+first pass leaves in ``data.a``. :meth:`KinematicState.update_dynamics` runs
+the Pinocchio passes alone (the fast tick's plan, :mod:`cocarry.wbc.plan`,
+places its frames itself from ``data``).
 
 Conventions: every frame Jacobian is expressed at the frame origin with world
 axes (``LOCAL_WORLD_ALIGNED``): rows 0-2 give the linear velocity of the origin

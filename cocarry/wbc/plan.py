@@ -12,24 +12,27 @@ out as the reduced solver's kernels read them). A tick is then one Pinocchio
 pass (:meth:`KinematicState.update_dynamics
 <cocarry.wbc.kinematics.KinematicState.update_dynamics>`), the references
 copied into a parameter vector, and two compiled calls
-(:func:`_plan_fill`, :func:`_plan_solve`) that
+(:func:`_plan_fill`, :func:`_plan_solve`; one kernel would compile several
+times slower) that
 
-* places the frames (Jacobians 27, velocities, drifts 28; offset frames such as
+* place the frames (Jacobians 27, velocities, drifts 28; offset frames such as
   the held object's),
-* fills the cost terms of eq. 29, 30 and 33 (CoM, frames, torso upright,
+* fill the cost terms of eq. 29, 30 and 33 (CoM, frames, torso upright,
   posture; ``||lambda||^2`` of eq. 35 is constant), the contacts (31, 32), the
   holds (44-46), the rows of eq. 38 with the contacts' ``G`` (eq. 24) and the
   known external wrenches, the torque bounds (39) and the joint bounds (40),
-* solves the reduced QP on the last active set and checks it in full
+* solve the reduced QP on the last active set and checks it in full
   (:func:`cocarry.wbc.reduced._fast_tick`: the same check as the reduced
   path), and
-* computes the output stage (eq. 34, 38, 24).
+* compute the output stage (eq. 34, 38, 24).
 
 Every formula is the one of the task or constraint it stands for (the same
 compiled helpers where they exist); tests compare the plan's numbers with
 :meth:`build`'s and its answers with the plain formulation's. When the check
 fails, the controller runs the tick through ``build()`` and the solver's cold
-path (which also refreshes the active set the plan reads).
+path (which also refreshes the active set the plan reads). Structures the
+plan does not cover (a task or constraint type it does not know, more than
+four contacts, joints with more than one coordinate) keep the built path.
 """
 
 from __future__ import annotations

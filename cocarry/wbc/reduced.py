@@ -36,7 +36,11 @@ formulation. The warm check is NaN-safe: data that are not finite fail it and
 go to the cold path, which checks them before daqp sees them.
 
 The kernels take the terms and blocks as tuples padded to fixed lengths, so
-numba compiles each kernel once for all the usual problem structures.
+numba compiles each kernel once for all the usual problem structures (the
+fast tick's plan, :mod:`cocarry.wbc.plan`, calls :func:`_fast_tick` with views
+of its buffer, of the same types). A problem built by the controller names its
+structure (``QpProblem.structure``); others are keyed by their blocks' and
+terms' names and shapes.
 """
 
 from __future__ import annotations
