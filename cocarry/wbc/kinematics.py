@@ -12,6 +12,10 @@ and the CoM terms; the frames' Jacobians, velocities and drifts are then
 shifted to the frame origins by one compiled call (:func:`_frames_world`) for
 all the frames the previous tick read, each frame's pose placed from its
 parent joint's. A frame read for the first time is computed on its own.
+The CoM's drift comes from the joints' accelerations at ``qdd = 0`` that the
+first pass leaves in ``data.a``. :meth:`KinematicState.update_dynamics` runs
+the Pinocchio passes alone (the fast tick's plan, :mod:`cocarry.wbc.plan`,
+places its frames itself from ``data``).
 
 Conventions: every frame Jacobian is expressed at the frame origin with world
 axes (``LOCAL_WORLD_ALIGNED``): rows 0-2 give the linear velocity of the origin
@@ -132,9 +136,6 @@ class FrameKinematics:
         )
 
 
-_NO_POSE = np.eye(4)
-
-
 @numba.njit(cache=True)
 def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     """Jacobians (27), velocities and drifts (28) of frames at their origins, world axes.
@@ -148,7 +149,8 @@ def _frames_world(J0, dJ0, v, Ts, masks):  # pragma: no cover
     acceleration is ``a0_lin + alpha x p + omega x v_p`` and the drift
     ``[a0_lin + alpha x p + omega x v_p; alpha]``.
     Returns ``(J, velocity, drift, p, R)`` stacked over the frames (k x 6 x nv,
-    k x 6, k x 6, k x 3, k x 3 x 3); ``Ts`` may be longer than ``masks`` (padding).
+    k x 6, k x 6, k x 3, k x 3 x 3); ``Ts`` (at least k x 4 x 4) may be longer
+    than ``masks`` (padding).
     """
     k, nv = masks.shape[0], v.size
     J = np.zeros((k, 6, nv))
@@ -230,7 +232,6 @@ class KinematicState:
         self.v = np.zeros(nv)
         self.H = np.zeros((nv, nv))
         self.nle = np.zeros(nv)
-        self._zero = np.zeros(nv)
         self._frame_ids: dict[str, int] = {}
         self._supports: dict[str, np.ndarray] = {}
         self._frames: dict[str, FrameKinematics] = {}
@@ -265,6 +266,21 @@ class KinematicState:
         The frames read at the previous tick are computed here in one batch;
         others on first use.
         """
+        names = tuple(self._frames)
+        self.update_dynamics(q, v)
+        if names:
+            if names != self._batch:
+                self._batch = names
+                self._batch_masks = np.array([self._support(n) for n in names])
+                self._batch_ids = tuple([self.frame_id(n) for n in names])
+            frames = self._compute(self._batch_ids, self._batch_masks)
+            self._frames = dict(zip(names, frames, strict=True))
+
+    def update_dynamics(self, q: np.ndarray, v: np.ndarray) -> None:
+        """:meth:`update` without the frames' batch: every frame is computed on first use.
+
+        (The fast tick's plan places its frames itself, from ``data``.)
+        """
         model, data = self.model, self.data
         self.q = np.array(q, dtype=float)
         self.v = np.array(v, dtype=float)
@@ -274,30 +290,22 @@ class KinematicState:
         self.nle = data.nle
         # The joint Jacobian and its time derivative at the world origin, for the frames.
         pin.computeJointJacobiansTimeVariation(model, data, self.q, self.v)
-        # Kinematics with qdd = 0 (joint placements, velocities, drift accelerations of
-        # eq. 28) and the CoM's position, velocity and drift from them.
-        pin.centerOfMass(model, data, self.q, self.v, self._zero)
+        # computeAllTerms leaves the joints' accelerations at qdd = 0 (the drifts of
+        # eq. 28) in data.a: the CoM's position, velocity and drift from the stored
+        # kinematics, without another pass.
+        pin.centerOfMass(model, data, pin.ACCELERATION, False)
         self._com = None
-        names = tuple(self._frames)
-        if names:
-            if names != self._batch:
-                self._batch = names
-                self._batch_masks = np.array([self._support(n) for n in names])
-                self._batch_ids = tuple([self.frame_id(n) for n in names])
-            frames = self._compute(self._batch_ids, self._batch_masks)
-            self._frames = dict(zip(names, frames, strict=True))
+        self._frames = {}
 
     def _compute(self, frame_ids: tuple[int, ...], masks: np.ndarray) -> list[FrameKinematics]:
         model, data = self.model, self.data
         # Each frame placed from its parent joint's placement.
         place = pin.updateFramePlacement
-        Ts = [place(model, data, fid).homogeneous for fid in frame_ids]
-        # Padded to a power of two: one compilation for every usual number of frames.
-        size = 8
-        while size < len(Ts):
-            size *= 2
-        padded = tuple(Ts + [_NO_POSE] * (size - len(Ts)))
-        J, vel, drift, P, R = _frames_world(data.J, data.dJ, self.v, padded, masks)
+        # Stacked (k x 4 x 4), as the plan's (cocarry.wbc.plan): one compilation.
+        Ts = np.empty((len(frame_ids), 4, 4))
+        for i, fid in enumerate(frame_ids):
+            Ts[i] = place(model, data, fid).homogeneous
+        J, vel, drift, P, R = _frames_world(data.J, data.dJ, self.v, Ts, masks)
         return [FrameKinematics(P[i], R[i], vel[i], J[i], drift[i]) for i in range(len(Ts))]
 
     def frame(self, name: str) -> FrameKinematics:

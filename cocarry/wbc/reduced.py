@@ -36,7 +36,11 @@ formulation. The warm check is NaN-safe: data that are not finite fail it and
 go to the cold path, which checks them before daqp sees them.
 
 The kernels take the terms and blocks as tuples padded to fixed lengths, so
-numba compiles each kernel once for all the usual problem structures.
+numba compiles each kernel once for all the usual problem structures (the
+fast tick's plan, :mod:`cocarry.wbc.plan`, calls :func:`_fast_tick` with views
+of its buffer, of the same types). A problem built by the controller names its
+structure (``QpProblem.structure``); others are keyed by their blocks' and
+terms' names and shapes.
 """
 
 from __future__ import annotations
@@ -868,7 +872,9 @@ class ReducedSolver:
     structures: dict[tuple, _Structure] = field(default_factory=dict)
 
     def _structure(self, problem: QpProblem) -> _Structure | None:
-        key = _structure_key(problem)
+        key = problem.structure
+        if key is None:
+            key = _structure_key(problem)
         st = self.structures.get(key)
         if st is None:
             nv, n = problem.layout.nv, problem.layout.n_x
