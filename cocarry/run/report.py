@@ -213,11 +213,23 @@ def plot_roles(signals: Signals, path: Path, title: str) -> None:
     _finish(fig, axes, path)
 
 
+def _json_ready(value: object) -> object:
+    """``value`` with every non-finite float replaced by None (recursively)."""
+    if isinstance(value, float) and not np.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _json_ready(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_json_ready(v) for v in value]
+    return value
+
+
 def write_report(result: RunResult, out: Path) -> dict[str, object]:
     """Write every output file of a run into ``out`` and return the summary."""
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(result)
-    (out / "summary.json").write_text(json.dumps(summary, indent=2))
+    # strict JSON: a figure that does not exist for this run (NaN) is written as null
+    (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
     (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2))
     if result.signals.columns:
         write_log(result.signals, out / "log.csv.gz")
