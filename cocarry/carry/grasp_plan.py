@@ -48,6 +48,7 @@ class GraspPlan:
             (Pinocchio convention; legs and base at the reference) [m, -, rad].
         stances: The same postures as the IK found them, legs and base included
             (the configurations where the grasp frames sit on their targets) [m, -, rad].
+        stance_com_m: Posture name -> the stance's centre of mass, world frame [m].
         T_object_frames: ``"pregrasp"`` or ``"squeeze"`` -> grasp frame -> its pose
             in the object frame [m, -].
         from_ik: True when the poses come from the IK; False when the IK missed
@@ -56,6 +57,7 @@ class GraspPlan:
 
     postures: Mapping[str, np.ndarray]
     stances: Mapping[str, np.ndarray]
+    stance_com_m: Mapping[str, np.ndarray]
     T_object_frames: Mapping[str, Mapping[str, pin.SE3]]
     from_ik: bool
 
@@ -98,4 +100,5 @@ def plan_grasp(scenario: Scenario, robot: RobotModel, report: FeasibilityReport)
         else:
             own = {"pregrasp": scenario.grasp.pregrasp, "squeeze": scenario.grasp.squeeze}[which]
             poses[which] = {f: own[f].se3() for f in scenario.grasp.frames}
-    return GraspPlan(postures, stances, poses, report.feasible)
+    coms = {which: robot.com(q) for which, q in stances.items()}
+    return GraspPlan(postures, stances, coms, poses, report.feasible)

@@ -27,6 +27,15 @@ def min_jerk(s: float) -> tuple[float, float, float]:
     )
 
 
+def _timing(t_s: float, t_start_s: float, duration_s: float) -> tuple[float, float, float]:
+    """The minimum-jerk law of a motion at ``t_s`` and its time derivatives [-, 1/s, 1/s^2];
+    at rest before the start and after the end."""
+    s, ds, dds = min_jerk((t_s - t_start_s) / duration_s)
+    if t_s - t_start_s >= duration_s:
+        return s, 0.0, 0.0
+    return s, ds / duration_s, dds / duration_s**2
+
+
 @dataclass(frozen=True)
 class PoseTrajectory:
     """A minimum-jerk motion between two world poses.
@@ -63,10 +72,7 @@ class PoseTrajectory:
 
     def sample(self, t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
         """Pose, velocity ``[v; omega]`` and acceleration ``[a; alpha]`` (world axes) at ``t_s``."""
-        s, ds, dds = min_jerk((t_s - self.t_start_s) / self.duration_s)
-        ds, dds = ds / self.duration_s, dds / self.duration_s**2
-        if t_s - self.t_start_s >= self.duration_s:
-            ds = dds = 0.0
+        s, ds, dds = _timing(t_s, self.t_start_s, self.duration_s)
         dp = self.T_end.translation - self.T_start.translation
         axis_angle = pin.log3(self.T_start.rotation.T @ self.T_end.rotation)
         R = self.T_start.rotation @ pin.exp3(s * axis_angle)
@@ -116,11 +122,9 @@ class ConfigurationTrajectory:
 
     def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Configuration [m, -, rad] and generalised velocity [m/s, rad/s] at ``t_s``."""
-        s, ds, _ = min_jerk((t_s - self.t_start_s) / self.duration_s)
-        if t_s - self.t_start_s >= self.duration_s:
-            ds = 0.0
+        s, ds, _ = _timing(t_s, self.t_start_s, self.duration_s)
         dq = pin.difference(self.model, self.q_start, self.q_end)
-        return pin.interpolate(self.model, self.q_start, self.q_end, s), ds / self.duration_s * dq
+        return pin.interpolate(self.model, self.q_start, self.q_end, s), ds * dq
 
     def done(self, t_s: float) -> bool:
         """Whether the motion is over at ``t_s``."""

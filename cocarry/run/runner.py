@@ -210,6 +210,12 @@ END_SUPPORT_SIZE_M = (0.06, 0.12, 0.10)
 below them."""
 
 
+def _support_reach_m(layout: str) -> float | None:
+    """Half-width of what the supports of ``layout`` touch under the object (for
+    :func:`_object_bottom_m`): a centre pedestal its middle, end brackets anything [m]."""
+    return SUPPORT_HALF_WIDTH_M if layout == "centre" else None
+
+
 def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Support, ...]:
     """What the object rests on at the start.
 
@@ -219,10 +225,9 @@ def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Su
     of 90 deg)."""
     x, y, z = (float(v) for v in T_world_object.translation)
     width = 2 * SUPPORT_HALF_WIDTH_M
+    top = z + _object_bottom_m(obj, _support_reach_m(layout))
     if layout == "centre":
-        top = z + _object_bottom_m(obj, SUPPORT_HALF_WIDTH_M)
         return (Support((width, width, top), (x, y, top / 2)),)
-    top = z + _object_bottom_m(obj)
     depth, across, height = END_SUPPORT_SIZE_M
     half_length = obj.parts[0].size_m[0] / 2 - depth / 2
     axis = T_world_object.rotation[:, 0]
@@ -636,8 +641,9 @@ class CarryRun:
         t = sensors.time_s
         frames: dict[str, PoseReference] = {}
         posture = self._posture(out)
-        q_approach = self._approach(out, t)
-        height = self._stance_com_height(out, q_approach, t)
+        approach = self._approach(out, t)
+        q_approach = None if approach is None else approach[0]
+        height = self._stance_com_height(out, None if approach is None else approach[1], t)
         if height is not None:
             c_target = c_target.copy()
             c_target[2] = height
@@ -691,8 +697,9 @@ class CarryRun:
         )
         return self.wbc.step(problem, targets, MeasuredState(sensors.q, sensors.v))
 
-    def _approach(self, out: FsmOutput, t_s: float) -> np.ndarray | None:
-        """The reference configuration of the approach to the planned grasp, or None.
+    def _approach(self, out: FsmOutput, t_s: float) -> tuple[np.ndarray, np.ndarray] | None:
+        """The reference configuration of the approach to the planned grasp and its
+        centre of mass [m, -, rad; m], or None.
 
         Reaching the pregrasp stance (and from it the squeeze stance) moves the arms
         far, around the object: straight lines of the grasp frames would run the arms
@@ -727,8 +734,9 @@ class CarryRun:
         # the stance's CoM, not the feet's centre, is where the body balances while it
         # reaches: the walking controller's standing CoM follows the path's
         pin.centerOfMass(self.robot.model, self._data, q, v)
-        self.wpg.move_standing_com(self._data.com[0][:2].copy(), self._data.vcom[0][:2].copy())
-        return q
+        p_world_com = self._data.com[0].copy()
+        self.wpg.move_standing_com(p_world_com[:2], self._data.vcom[0][:2].copy())
+        return q, p_world_com
 
     def _place_descent_m(self, out: FsmOutput, t_s: float) -> float:
         """How far below its start height the object is taken while placing [m].
@@ -747,7 +755,7 @@ class CarryRun:
         return min(lowered, PLACE_DESCENT_MAX_M)
 
     def _stance_com_height(
-        self, out: FsmOutput, q_approach: np.ndarray | None, t_s: float
+        self, out: FsmOutput, p_approach_com: np.ndarray | None, t_s: float
     ) -> float | None:
         """The CoM height of a body grasp's planned stances [m], or None (the walking
         controller's). A box on the shoulder is lifted by standing up: the body rises
@@ -757,25 +765,25 @@ class CarryRun:
         height follow minimum-jerk paths of ``STANCE_HEIGHT_TIME_S``."""
         if self.scenario.grasp.type != "body" or not self.grasp_plan.from_ik:
             goal = None
-        elif q_approach is not None:
-            goal = float(self.robot.com(q_approach)[2])
+        elif p_approach_com is not None:
+            goal = float(p_approach_com[2])
         elif out.grasp_targets is not None:  # the release: back to the pregrasp stance
-            goal = float(self.robot.com(self.grasp_plan.stances[out.grasp_targets])[2])
+            goal = float(self.grasp_plan.stance_com_m[out.grasp_targets][2])
         elif out.holding:
             # lifted while it is up; the squeeze stance's height to put it down
             stance = "lifted" if out.object_lift_m > 0.0 else "squeeze"
-            goal = float(self.robot.com(self.grasp_plan.stances[stance])[2])
+            goal = float(self.grasp_plan.stance_com_m[stance][2])
             goal -= self._place_descent_m(out, t_s)
         else:
             goal = None
         if goal is None:
             self._com_height_path = None
             return None
-        path = self._com_height_path
-        if q_approach is not None:
+        if p_approach_com is not None:
             self._com_height_path = None  # the approach path is smooth already
             self._last_com_height = goal
             return goal
+        path = self._com_height_path
         if path is None or path[2] != goal:
             start = self._last_com_height if self._last_com_height is not None else goal
             path = (t_s, start, goal)
@@ -886,7 +894,7 @@ class CarryRun:
             return
         # under what a pedestal touches (a stretcher's canvas, not its poles); never above
         # the object's lowest point (a bucket swinging on its bar tilts)
-        within = SUPPORT_HALF_WIDTH_M if self.scenario.object.supports == "centre" else None
+        within = _support_reach_m(self.scenario.object.supports)
         bottom = self.world.object_pose().translation[2] + _object_bottom_m(self.object, within)
         bottom = min(bottom, self.world.object_lowest_m(within))
         self.world.bring_supports(self._support_place_xy(), bottom - PLACE_GAP_M)

@@ -349,6 +349,7 @@ class World:
         self._object_body = m.body(OBJECT_BODY).id if self.object_spec is not None else -1
         self._weld_ids = {name: m.equality(eq).id for name, eq in self._weld_names.items()}
         self._robot_bodies = self._subtree(m.body(self.elements.base_body).id)
+        self._hand_body_ids = {m.body(b).id for b in self.elements.hand_bodies.values()}
         self._support_geoms = [
             g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("support")
         ]
@@ -463,7 +464,7 @@ class World:
         return self._object_contact_force(lambda g: g in supports)
 
     def _is_hand(self, body: int) -> bool:
-        return body in {self.model.body(b).id for b in self.elements.hand_bodies.values()}
+        return body in self._hand_body_ids
 
     def _object_contact_force(self, touches: Callable[[int], bool]) -> float:
         """Sum of normal contact forces between the object and the geoms ``touches`` accepts [N]."""
@@ -623,20 +624,14 @@ class World:
         whose forearms must still press on the object)."""
         m = self.model
         root = m.body(link).id
-        hand = root in {m.body(b).id for b in self.elements.hand_bodies.values()}
-        parent = m.body_parentid[root]
-        geoms = []
-        for g in range(m.ngeom):
-            b = m.geom_bodyid[g]
-            if b == root or (hand and b == parent):
-                geoms.append(g)
-                continue
-            while hand and b > root:
-                b = m.body_parentid[b]
-            if hand and b == root:
-                geoms.append(g)
+        bodies = (
+            self._subtree(root) | {int(m.body_parentid[root])} if self._is_hand(root) else {root}
+        )
         return [
-            g for g in geoms if m.geom_contype[g] or m.geom_conaffinity[g] or g in self._geom_saved
+            g
+            for g in range(m.ngeom)
+            if m.geom_bodyid[g] in bodies
+            and (m.geom_contype[g] or m.geom_conaffinity[g] or g in self._geom_saved)
         ]
 
     def _set_object_contacts(self, link: str, enabled: bool) -> None:
