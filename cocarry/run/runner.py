@@ -773,7 +773,6 @@ class CarryRun:
             # lifted while it is up; the squeeze stance's height to put it down
             stance = "lifted" if out.object_lift_m > 0.0 else "squeeze"
             goal = float(self.grasp_plan.stance_com_m[stance][2])
-            goal -= self._place_descent_m(out, t_s)
         else:
             goal = None
         if goal is None:
@@ -790,7 +789,9 @@ class CarryRun:
             self._com_height_path = path
         s, _, _ = min_jerk((t_s - path[0]) / STANCE_HEIGHT_TIME_S)
         self._last_com_height = path[1] + s * (path[2] - path[1])
-        return self._last_com_height
+        # placing's slow descent (a ramp already) on top of the smoothed stance height: as
+        # part of the goal, it would restart the smoothing every tick and never apply
+        return self._last_com_height - self._place_descent_m(out, t_s)
 
     def _commanded_pose(self, frame: str) -> pin.SE3:
         """World pose of a frame in the controller's own (integrated) configuration."""
