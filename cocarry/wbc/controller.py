@@ -276,7 +276,9 @@ class WholeBodyController:
         self._torso_on = bool(np.any(np.asarray(params.torso.weight) > 0))
         self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
-        self._holds: dict[tuple[str, str], HoldConstraint] = {}
+        # one hold per frame pair and kind (pose or position), made once: the per-state
+        # constraint lists keep them
+        self._holds: dict[tuple[str, str, str], HoldConstraint] = {}
         self._active_holds: tuple[str, ...] = ()
         tau_max = model.effortLimit[6:].copy()
         for joint, limit in params.torque_limits:
@@ -324,15 +326,19 @@ class WholeBodyController:
             self._frame_tasks[key] = task
         return task
 
+    def _hold(self, pair: tuple[str, str], axes: str) -> HoldConstraint:
+        """The hold constraint (44-46) between a pair of frames, of a kind (pose or position)."""
+        key = (*pair, axes)
+        hold = self._holds.get(key)
+        if hold is None:
+            hold = self._holds[key] = HoldConstraint(*pair, self.params.hold_stiffness, axes=axes)
+        return hold
+
     def _start_hold(self, problem: StateProblem, targets: WbcTargets) -> None:
         """Record the grasp's relative poses and attach the object frame (start of a hold)."""
         frames = problem.holds
         for pair in itertools.pairwise(frames):
-            hold = self._holds.get(pair)
-            if hold is None or hold.rows.stop != (6 if problem.hold_axes == "pose" else 3):
-                hold = HoldConstraint(*pair, self.params.hold_stiffness, axes=problem.hold_axes)
-                self._holds[pair] = hold
-            hold.T_a_b_ref = targets.hold_references.get(pair)
+            self._hold(pair, problem.hold_axes).T_a_b_ref = targets.hold_references.get(pair)
         T_first = self.kin.frame(frames[0]).T_world_frame
         T_in_grasp = targets.object_in_grasp
         if T_in_grasp is None:
@@ -394,7 +400,7 @@ class WholeBodyController:
         constraints = self._constraints.get(problem)
         if constraints is None:
             constraints = [self._contact_constraint(c) for c in problem.contacts]
-            constraints += [self._holds[pair] for pair in problem.hold_pairs()]
+            constraints += [self._hold(pair, problem.hold_axes) for pair in problem.hold_pairs()]
             constraints += self._base_constraints
             self._constraints[problem] = constraints
         blocks: list[ConstraintBlock] = []
