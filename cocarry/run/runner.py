@@ -70,10 +70,14 @@ RISK_DIVERGENCE_DEG = 8.0
 """Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
 CALIBRATION_S = 0.4
 POSTURE_WEIGHT = 0.3
-STANCE_HEIGHT_TIME_S = 1.0
-"""Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 """Posture-task weight of the carrying runs [-]: at the controller's default (0.1) the
 integrated posture drifts into a crouch over a carry; at 1.0 the grasp tasks lose."""
+IDLE_POSTURE_WEIGHT = 10.0
+"""Posture-task weight of the joints that move neither a grasp frame nor a foot (a free
+arm, the head) [-]: at POSTURE_WEIGHT the QP swung shoulder-box's free arm at up to
+2.4 rad/s to help the CoM task while walking, into its shoulder roll limit."""
+STANCE_HEIGHT_TIME_S = 1.0
+"""Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 
 
 @dataclass(frozen=True)
@@ -167,6 +171,20 @@ def _robot_params(robot: RobotModel) -> RobotParams:
         feet_distance_min_m=min(distance, 0.9 * distance),
         feet_distance_max_m=max(distance + 0.1, 1.5 * distance),
     )
+
+
+def _posture_weights(robot: RobotModel, frames: tuple[str, ...]) -> tuple[float, ...]:
+    """Posture weight per actuated joint: IDLE_POSTURE_WEIGHT where the joint moves
+    neither a grasp frame nor a sole, POSTURE_WEIGHT elsewhere [-]."""
+    model = robot.model
+    used: set[int] = set()
+    for frame in (*frames, *(f"{side}_sole" for side in SIDES)):
+        used.update(model.supports[model.frames[robot.frame_id(frame)].parentJoint])
+    weights: list[float] = []
+    for j in range(2, model.njoints):  # after the universe and the floating base
+        w = POSTURE_WEIGHT if j in used else IDLE_POSTURE_WEIGHT
+        weights += [w] * model.joints[j].nv
+    return tuple(weights)
 
 
 def _leader_path(segments: tuple) -> LeaderPath:
@@ -295,7 +313,12 @@ class CarryRun:
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
         self.wbc = WholeBodyController(
             self.robot,
-            WbcParams(dt_s=self.dt, posture=TaskGains(stiffness=10.0, weight=POSTURE_WEIGHT)),
+            WbcParams(
+                dt_s=self.dt,
+                posture=TaskGains(
+                    stiffness=10.0, weight=_posture_weights(self.robot, scenario.grasp.frames)
+                ),
+            ),
         )
         self.wbc.reset(self.robot.q_reference)
         rp = _robot_params(self.robot)
@@ -465,11 +488,17 @@ class CarryRun:
         pin.framesForwardKinematics(model, data, sensors.q)
         distances = {}
         targets = self._grasp_targets(out)
+        # Targets are where the controller believes the object is, in its own model of
+        # the robot (its integrated state drifts from the real one by a centimetre or two
+        # and a degree of yaw over a carry). The distance that says a target is reached is
+        # taken in the robot's base frame: the measured frame, from the joint encoders,
+        # against the target relative to the base the controller believes in.
+        T_base_world_measured = pin.XYZQUATToSE3(sensors.q[:7]).inverse()
+        T_base_world_model = pin.XYZQUATToSE3(self.wbc.q_cmd[:7]).inverse()
         for frame in self.frames:
-            p = data.oMf[self.robot.frame_id(frame)].translation
-            distances[frame] = (
-                float(np.linalg.norm(p - targets[frame].translation)) if targets else np.inf
-            )
+            p = T_base_world_measured.act(data.oMf[self.robot.frame_id(frame)].translation)
+            p_target = T_base_world_model.act(targets[frame].translation)
+            distances[frame] = float(np.linalg.norm(p - p_target))
         h = self._pull_mean
         contact = self._grasp_contacts(out)
         divergence = _angle_deg(sensors.q, self.wbc.q_cmd)

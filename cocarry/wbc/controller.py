@@ -105,6 +105,12 @@ class WbcParams:
             a position-controlled humanoid does not survive. Zero weights switch it off.
         force_weight: Weight of ``||lambda||^2`` (35) [1/N^2].
         hold_stiffness: Stabilising stiffness of the hold constraints [1/s^2].
+        contact_damping_1_s: Velocity gain of the contact constraints (31, 32)
+            [1/s]: the contact frames' desired acceleration is ``-gain * velocity``
+            instead of zero. Under ``feedback="integrated"`` the paper's form keeps
+            whatever velocity a contact frame had when the contact was made, and the
+            integrated model's feet creep (4-5 cm down in 10 s of a shoulder carry,
+            the real feet being on the floor); damping pins them. 0 is the paper's form.
         regularisation: Added to the QP Hessian's diagonal [-].
         feedback: QP state: ``"integrated"`` (own state) or ``"measured"``.
         sag_feedforward: Add ``(tau + kv qd_cmd) / kp`` to the joint set-points
@@ -127,6 +133,7 @@ class WbcParams:
     )
     force_weight: float = 1e-6
     hold_stiffness: float = 400.0
+    contact_damping_1_s: float = 10.0
     regularisation: float = 1e-9
     feedback: Feedback = "integrated"
     sag_feedforward: bool = True
@@ -139,6 +146,8 @@ class WbcParams:
         require_choice("feedback", self.feedback, ("integrated", "measured"))
         if self.force_weight < 0:
             raise InvalidValueError("force_weight", self.force_weight, ">= 0")
+        if self.contact_damping_1_s < 0:
+            raise InvalidValueError("contact_damping_1_s", self.contact_damping_1_s, ">= 0")
 
 
 @dataclass(frozen=True)
@@ -421,7 +430,9 @@ class WholeBodyController:
     def _contact_constraint(self, name: str) -> ContactConstraint:
         constraint = self._contact_constraints.get(name)
         if constraint is None or constraint.contact is not self.contacts[name]:
-            constraint = self._contact_constraints[name] = ContactConstraint(self.contacts[name])
+            constraint = self._contact_constraints[name] = ContactConstraint(
+                self.contacts[name], self.params.contact_damping_1_s
+            )
         return constraint
 
     # ------------------------------------------------------------ the tick

@@ -132,17 +132,18 @@ def test_bucket_one_hand_follower_completes_and_shares_the_load() -> None:
     assert "support carries" in str(placed["cause"]) or "back down" in str(placed["cause"])
 
 
-def test_shoulder_box_leader_walks_its_path_and_puts_the_box_down() -> None:
-    """The shoulder-box scenario up to the release (its release does not end yet: see the
-    README's status table): grasped with the shoulder, lifted by standing up, carried as
-    leader at the path's speed, put down on its brackets."""
+def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
+    """The shoulder-box scenario end to end: grasped with the shoulder, lifted by standing
+    up, carried as leader at the path's speed, put down on its brackets, released."""
     sc = load_scenario("shoulder-box", short=True)
-    result = CarryRun(sc, RunOptions(duration_s=14.0)).run()
+    result = CarryRun(sc).run()
     summary = summarize(result)
+    assert summary["completed"] is True
     assert summary["fell"] is False and summary["object_dropped"] is False
     assert summary["zmp_in_support_fraction"] >= 0.99
+    assert summary["fallbacks"] == 0
     states = summary["fsm_states"]
-    for state in ("squeeze", "hold_lift", "hold_walk_right", "hold_place", "release"):
+    for state in ("squeeze", "hold_lift", "hold_walk_right", "hold_place", "release", "done"):
         assert state in states
     assert "safe" not in states
     # the leader walks its own path at its speed (mean within 10 %), the human following,

@@ -27,7 +27,9 @@ def test_com_set_point_converges_critically_damped_with_feet_still(talos: RobotM
         ys.append(ctrl.kin.com().p_world_com[1] - p0[1])
         for s in ("left", "right"):
             f = ctrl.kin.frame(f"{s}_sole")
-            foot_acc = max(foot_acc, float(np.max(np.abs(f.J @ res.qdd + f.drift))))
+            # eq. 31-32 with the contact damping: J qdd + Jd qd = -gain * v
+            residual = f.J @ res.qdd + f.drift + ctrl.params.contact_damping_1_s * f.velocity
+            foot_acc = max(foot_acc, float(np.max(np.abs(residual))))
     ys = np.array(ys)
     overshoot = (ys.max() - STEP_Y) / STEP_Y
     assert overshoot < 0.10
@@ -35,11 +37,31 @@ def test_com_set_point_converges_critically_damped_with_feet_still(talos: RobotM
     # Critically damped: after one time constant most of the step is done, and it is monotone.
     assert np.all(np.diff(ys[5:]) > -1e-6)
     assert foot_acc < 1e-7
-    # Zero acceleration (31) integrated by eq. 34 still lets the feet creep by the
-    # integration error (no position feedback in the paper's contact constraint).
+    # The contact's damping pins the feet up to the integration error of eq. 34.
     for s in ("left", "right"):
         T = talos.frame_pose(ctrl.q_cmd, f"{s}_sole")
         assert np.linalg.norm(T.translation - feet0[s].translation) < 2e-4
+
+
+@pytest.mark.parametrize("damping", [0.0, 10.0])
+def test_contact_damping_stops_a_creeping_foot(talos: RobotModel, damping: float) -> None:
+    """A contact made while the integrated model moves keeps that velocity under the
+    paper's zero-acceleration contact (31, 32); the damping brings it to rest."""
+    ctrl = WholeBodyController(talos, WbcParams(contact_damping_1_s=damping))
+    v0 = np.zeros(talos.model.nv)
+    v0[2] = -0.01  # the whole model sinking at 1 cm/s, feet included [m/s]
+    ctrl.reset(talos.q_reference, v0)
+    z0 = talos.frame_pose(talos.q_reference, "left_sole").translation[2]
+    target = talos.com(talos.q_reference)
+    for _ in range(200):  # 1 s
+        assert not ctrl.step(double_support(), WbcTargets(com=PointReference(target))).fallback
+    sunk_m = z0 - talos.frame_pose(ctrl.q_cmd, "left_sole").translation[2]
+    if damping == 0.0:
+        assert sunk_m == pytest.approx(0.01, rel=0.05)  # 1 s at 1 cm/s, never stopped
+    else:
+        assert 0.0 < sunk_m < 0.0011 + 1e-4  # stopped within about 1 / gain
+        foot = ctrl.kin.frame("left_sole")
+        assert np.linalg.norm(foot.velocity) < 1e-5
 
 
 def test_hold_keeps_the_grasp_while_the_object_moves(talos: RobotModel) -> None:
