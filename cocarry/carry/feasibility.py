@@ -13,10 +13,13 @@ posture is infeasible when a residual exceeds the tolerance.
 
 A posture whose links intersect (:mod:`cocarry.carry.self_collision`) is
 infeasible too, and so is one whose arms, torso or head cannot hold it against
-gravity (a static torque above an effort limit). Not checked: collisions with
-the object, the object's load in those torques. The IK is local: each posture is solved from the
-previous posture's solution; if that misses, again from the reference posture
-and from a few seeded random upper-body configurations
+gravity (a static torque above an effort limit), and one where a link that is
+not meant to touch the object passes through it
+(:mod:`cocarry.carry.object_clearance`; the IK keeps those links out, so this
+names the links that could not be). Not checked: the object's load in those
+torques. The IK is local: each posture is solved from the previous posture's
+solution; if that misses, again from the reference posture and from a few seeded
+random upper-body configurations
 (:attr:`FeasibilityTolerances.restarts`), and the best solution is kept, so an
 "infeasible" verdict means no start reached the targets.
 """
@@ -27,7 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from cocarry.carry.object_clearance import LinkClearance, ObjectClearance, exempt_joints
 from cocarry.carry.posture_ik import (
+    HAND_FRAMES,
     FrameResidual,
     IkParameters,
     IkResult,
@@ -38,6 +43,7 @@ from cocarry.carry.scenario import Scenario
 from cocarry.carry.self_collision import CollisionPair, self_collision_checker
 from cocarry.errors import CocarryError
 from cocarry.robot import RobotModel, load_robot
+from cocarry.sim.objects import get_object
 
 POSTURES: tuple[str, ...] = ("pregrasp", "squeeze", "lifted")
 """Postures checked, in order."""
@@ -54,6 +60,13 @@ class FeasibilityTolerances:
         restart_spread_rad: Standard deviation of the random joint offsets of a
             restart, applied to the joints outside the legs [rad].
         seed: Seed of the restarts' random generator (the check is deterministic).
+        pregrasp_clearance_m: Distance the links that do not grasp keep from the
+            object in the pregrasp posture [m].
+        squeeze_clearance_m: The same while squeezing and lifted [m]; negative: they
+            may press into it as deep as the squeeze poses put the grasp frames
+            (a shoulder pad's neighbouring link does).
+        clearance_tolerance_m: A link closer than its clearance by more than this
+            makes the posture infeasible [m].
     """
 
     position_m: float = 0.01
@@ -61,6 +74,9 @@ class FeasibilityTolerances:
     restarts: int = 6
     restart_spread_rad: float = 0.6
     seed: int = 0
+    pregrasp_clearance_m: float = 0.01
+    squeeze_clearance_m: float = -0.015
+    clearance_tolerance_m: float = 0.005
 
 
 @dataclass(frozen=True)
@@ -77,6 +93,8 @@ class PostureCheck:
         self_collisions: Link pairs in collision at ``q``.
         overloaded_joints: ``(joint, static torque / effort limit)`` of the upper-body
             joints that cannot hold the posture against gravity (ratio above 1).
+        object_intrusions: Links that do not grasp but come closer to the object than
+            the posture's clearance allows (negative distance: inside it).
         q: The IK configuration (Pinocchio convention) [m, rad].
     """
 
@@ -88,6 +106,7 @@ class PostureCheck:
     self_collisions: tuple[CollisionPair, ...]
     q: np.ndarray
     overloaded_joints: tuple[tuple[str, float], ...] = ()
+    object_intrusions: tuple[LinkClearance, ...] = ()
 
     def worst(self) -> FrameResidual:
         """The residual with the largest position error."""
@@ -143,12 +162,23 @@ def _reached(result: IkResult, tol: FeasibilityTolerances) -> bool:
     )
 
 
-def _rank(result: IkResult, collisions: tuple[CollisionPair, ...]) -> tuple[bool, float]:
+def _rank(result: IkResult, collides: bool) -> tuple[bool, float]:
     """Order of preference between IK solutions: collision-free first, then smallest miss."""
     worst = max(
         r.position_error_m + np.radians(r.orientation_error_deg) * 0.1 for r in result.residuals
     )
-    return (bool(collisions), worst)
+    return (collides, worst)
+
+
+@dataclass(frozen=True)
+class _Collisions:
+    """What a configuration runs into: its own links, the object."""
+
+    self_pairs: tuple[CollisionPair, ...]
+    intrusions: tuple[LinkClearance, ...]
+
+    def __bool__(self) -> bool:
+        return bool(self.self_pairs or self.intrusions)
 
 
 def check_feasibility(
@@ -167,21 +197,35 @@ def check_feasibility(
     rng = np.random.default_rng(tol.seed)
     free = upper_body_q_indices(robot)
     collider = self_collision_checker(robot_name)
+    obj = get_object(scenario.object.kind, scenario.object.mass_kg)
+    exempt = exempt_joints(robot, scenario.grasp.frames, HAND_FRAMES)
     for posture in POSTURES:
         which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
         targets = scenario.grasp_targets(which, lift)
+        T_world_object = scenario.object.T_world_object()
+        T_world_object.translation = T_world_object.translation + np.array([0.0, 0.0, lift])
+        margin = tol.pregrasp_clearance_m if posture == "pregrasp" else tol.squeeze_clearance_m
+        clearance = ObjectClearance(robot, obj, T_world_object, exempt, margin)
+
+        def collisions(q: np.ndarray, clearance: ObjectClearance = clearance) -> _Collisions:
+            limit = clearance.margin_m - tol.clearance_tolerance_m
+            return _Collisions(
+                collider.colliding_pairs(q),
+                tuple(c for c in clearance.clearances(robot.model, q) if c.distance_m < limit),
+            )
+
         starts = [robot.q_reference] if q_prev is not robot.q_reference else []
         starts += [_random_start(robot, free, tol, rng) for _ in range(tol.restarts)]
-        result = solve_posture_ik(robot, targets, q_prev, ik)
-        collisions = collider.colliding_pairs(result.q)
+        result = solve_posture_ik(robot, targets, q_prev, ik, clearance)
+        hits = collisions(result.q)
         for q_start in starts:
-            if _reached(result, tol) and not collisions:
+            if _reached(result, tol) and not hits:
                 break
-            retry = solve_posture_ik(robot, targets, q_start, ik)
-            retry_collisions = collider.colliding_pairs(retry.q)
-            if _rank(retry, retry_collisions) < _rank(result, collisions):
-                result, collisions = retry, retry_collisions
-        feasible = _reached(result, tol) and not collisions
+            retry = solve_posture_ik(robot, targets, q_start, ik, clearance)
+            retry_hits = collisions(retry.q)
+            if _rank(retry, bool(retry_hits)) < _rank(result, bool(hits)):
+                result, hits = retry, retry_hits
+        feasible = _reached(result, tol) and not hits
         checks.append(
             PostureCheck(
                 posture=posture,
@@ -191,9 +235,10 @@ def check_feasibility(
                     j for j in result.joints_at_limits if j.split(" ")[0] not in grippers
                 ),
                 com_margin_m=result.com_margin_m,
-                self_collisions=collisions,
+                self_collisions=hits.self_pairs,
                 q=result.q,
                 overloaded_joints=_overloaded(result),
+                object_intrusions=hits.intrusions,
             )
         )
         q_prev = result.q
@@ -252,6 +297,11 @@ def _explain(name: str, robot: str, checks: list[PostureCheck], tol: Feasibility
             shown = ", ".join(str(p) for p in c.self_collisions[:6])
             more = f" and {len(c.self_collisions) - 6} more" if len(c.self_collisions) > 6 else ""
             missed.append(f"links collide: {shown}{more}")
+        if c.object_intrusions:
+            shown = ", ".join(
+                f"{i.link} ({i.distance_m * 100:+.1f} cm)" for i in c.object_intrusions[:4]
+            )
+            missed.append(f"links that do not grasp run into the object: {shown}")
         limits = ", ".join(c.joints_at_limits) or "none"
         lines.append(f"  {c.posture}: {'; '.join(missed)}; joints at their limits: {limits}")
     return "\n".join(lines)

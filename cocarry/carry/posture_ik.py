@@ -18,6 +18,7 @@ configuration ``q`` and solves for a tangent step ``dq`` [rad, m]::
              c_lo - c_xy <= J_com_xy dq <= c_hi - c_xy   (CoM over the support box)
              q_lo - q <= dq_joints <= q_hi - q          (joint limits)
              |g_u(q) + dg_u/dq dq| <= r tau_max_u       (static torques of the upper body)
+             d_k + (-n_k)^T J_k dq >= margin            (links clear of the object, optional)
              |dq| <= step_max                           (trust region)
 
 The static torque rows keep the arms, torso and head joints able to hold the
@@ -29,6 +30,9 @@ without them and adds them only if its answer cannot be held, starting from
 it. In double support the legs' torques depend on how the weight splits
 between the feet, so they are not constrained here; the object's load is not
 included either.
+
+The clearance rows (:class:`~cocarry.carry.object_clearance.ObjectClearance`) keep
+the links that are not meant to touch the object out of it.
 
 The ``w_up`` terms keep the pelvis and the torso upright (their tilt from the
 vertical, as a world axis-angle, in x and y): the whole-body controller keeps the
@@ -58,6 +62,7 @@ import daqp
 import numpy as np
 import pinocchio as pin
 
+from cocarry.carry.object_clearance import ObjectClearance
 from cocarry.robot import SIDES, RobotModel
 
 logger = logging.getLogger(__name__)
@@ -233,6 +238,7 @@ def solve_posture_ik(
     targets: Mapping[str, pin.SE3],
     q_init: np.ndarray | None = None,
     params: IkParameters | None = None,
+    clearance: ObjectClearance | None = None,
 ) -> IkResult:
     """Solve for a standing configuration that puts grasp frames at their targets.
 
@@ -241,17 +247,20 @@ def solve_posture_ik(
         targets: Grasp frame name -> target pose in the world frame [m, rad].
         q_init: Starting configuration; defaults to ``robot.q_reference``.
         params: IK tuning; defaults to :class:`IkParameters`.
+        clearance: The object the other links keep clear of; None: not checked.
 
     Returns:
         An :class:`IkResult` with the final configuration and per-frame residuals.
     """
     params = params or IkParameters()
     if params.torque_ratio is not None:
-        free = solve_posture_ik(robot, targets, q_init, replace(params, torque_ratio=None))
+        free = solve_posture_ik(
+            robot, targets, q_init, replace(params, torque_ratio=None), clearance
+        )
         if max(free.static_torque_ratio.values(), default=0.0) <= 1.0:
             return free
-        return _solve(robot, targets, free.q, params, params.torque_ratio)
-    return _solve(robot, targets, q_init, params, None)
+        return _solve(robot, targets, free.q, params, params.torque_ratio, clearance)
+    return _solve(robot, targets, q_init, params, None, clearance)
 
 
 def _solve(
@@ -260,6 +269,7 @@ def _solve(
     q_init: np.ndarray | None,
     params: IkParameters,
     torque_ratio: float | None,
+    clearance: ObjectClearance | None,
 ) -> IkResult:
     """The sequential QP, with static torque rows when ``torque_ratio`` is given."""
     model = robot.model
@@ -347,8 +357,19 @@ def _solve(
             upper.append(np.maximum(tau_hold - g, -relax))
             lower.append(np.minimum(-tau_hold - g, relax))
             sense += [0] * iv_upper.size
+        if clearance is not None:
+            A_clear, lower_clear = clearance.rows(model, data)
+            rows.append(A_clear)
+            upper.append(np.full(lower_clear.size, _INF))
+            lower.append(lower_clear)
+            sense += [0] * lower_clear.size
         # simple bounds on dq first (daqp convention), then general rows
-        b_hi = np.full(nv, params.step_max)
+        # the trust region shrinks over the second half of the iterations: the clearance
+        # rows switch on and off as the links' nearest points move over their hulls, and
+        # a sequence that keeps stepping would end with the feet off by the last step's
+        # linearisation error
+        late = max(0, iterations - params.max_iterations // 2) if clearance is not None else 0
+        b_hi = np.full(nv, params.step_max * max(0.95**late, 0.01))
         b_lo = -b_hi
         b_hi[iv] = np.minimum(b_hi[iv], q_hi - q[iq])
         b_lo[iv] = np.maximum(b_lo[iv], q_lo - q[iq])

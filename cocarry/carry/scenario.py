@@ -30,7 +30,7 @@ Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
 
     name, description?, robot, lift_height_m
     [taxonomy]  grasp (hand|body), proximity (near|far), robot_view, human_view (front|side|back)
-    [object]    kind (box|carton|tall_carton|stretcher|bucket|table|pipe), mass_kg?,
+    [object]    kind (box|carton|tall_carton|rounded_carton|stretcher|bucket|table|pipe), mass_kg?,
                 position_m [x,y,z], yaw_deg? 0, supports? (centre|ends) centre
     [grasp]     type (hand|body), frames [...], squeeze_force_n? 5, release_force_n? 1,
                 reach_tolerance_m? 0.01, press_frames? []
@@ -108,6 +108,9 @@ OBJECT_KINDS: Mapping[str, ObjectKind] = MappingProxyType(
             ObjectKind("box", 15.0 / GRAVITY_MPS2, "carton box, 15 N as in the paper"),
             ObjectKind("carton", 15.0 / GRAVITY_MPS2, "the same box without handle bars"),
             ObjectKind("tall_carton", 15.0 / GRAVITY_MPS2, "a tall carton box, 15 N"),
+            ObjectKind(
+                "rounded_carton", 15.0 / GRAVITY_MPS2, "a carton with a rounded near end, 15 N"
+            ),
             ObjectKind("stretcher", 13.0 / GRAVITY_MPS2, "stretcher, 13 N as in the paper"),
             ObjectKind("bucket", 8.0 / GRAVITY_MPS2, "bucket, 8 N as in the paper"),
             ObjectKind("table", 2.5, "light table carried by its short edges"),

@@ -198,6 +198,7 @@ def _leader_path(segments: tuple) -> LeaderPath:
 
 SUPPORT_HALF_WIDTH_M = 0.12
 SUPPORT_CLEARANCE_M = 0.05
+"""Gap kept between a trestle put back under the object and the robot's soles [m]."""
 PLACE_GAP_M = 0.01
 """Gap left under the carried object when the trestle is brought back to put it down on [m]."""
 PLACE_LOWER_S = 1.0
@@ -205,7 +206,6 @@ PLACE_SPEED_MPS = 0.02
 PLACE_DESCENT_MAX_M = 0.06
 """Placing: after ``PLACE_LOWER_S`` [s] the object keeps going down at ``PLACE_SPEED_MPS``
 [m/s], at most ``PLACE_DESCENT_MAX_M`` [m] below its start height, until the support takes it."""
-"""Gap kept between a trestle put back under the object and the robot's soles [m]."""
 
 
 def _object_bottom_m(obj: ObjectSpec, within_m: float | None = None) -> float:
@@ -234,20 +234,31 @@ def _support_reach_m(layout: str) -> float | None:
     return SUPPORT_HALF_WIDTH_M if layout == "centre" else None
 
 
+def _half_length_m(obj: ObjectSpec) -> float:
+    """Half the object's extent along its x axis, centred on its frame [m] (the farther end)."""
+    ends = []
+    for part in obj.parts:
+        if part.shape == "box":
+            half = part.size_m[0] / 2
+        else:
+            half = part.size_m[2] / 2 if part.axis == "x" else part.size_m[0]
+        ends.append(abs(part.xyz_m[0]) + half)
+    return max(ends)
+
+
 def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Support, ...]:
     """What the object rests on at the start.
 
     ``"centre"``: one square pedestal from the floor to under the object's centre.
-    ``"ends"``: two small brackets under the ends of its x axis (its main part's
-    length), as on a shelf fixed to a wall, axis-aligned (use yaws that are multiples
-    of 90 deg)."""
+    ``"ends"``: two small brackets under the ends of its x axis, as on a shelf fixed to a
+    wall, axis-aligned (use yaws that are multiples of 90 deg)."""
     x, y, z = (float(v) for v in T_world_object.translation)
     width = 2 * SUPPORT_HALF_WIDTH_M
     top = z + _object_bottom_m(obj, _support_reach_m(layout))
     if layout == "centre":
         return (Support((width, width, top), (x, y, top / 2)),)
     depth, across, height = END_SUPPORT_SIZE_M
-    half_length = obj.parts[0].size_m[0] / 2 - depth / 2
+    half_length = _half_length_m(obj) - depth / 2
     axis = T_world_object.rotation[:, 0]
     size = (depth, across, height) if abs(axis[0]) >= abs(axis[1]) else (across, depth, height)
     return tuple(

@@ -175,6 +175,31 @@ def tall_carton() -> ObjectSpec:
     return _plain_box("tall_carton", 0.40, 0.54, 0.30)
 
 
+def rounded_carton() -> ObjectSpec:
+    """A 15 N carton with a rounded near end (0.44 x 0.44 x 0.30 m), for the front-wrap
+    body grasp: a half cylinder (radius 0.22 m, axis z) on the robot's side and a box on the
+    human's. Hugged against the chest, its round end stays clear of the upper arms and
+    elbows, which a square box as wide as the hanging forearms are apart runs into on
+    Talos (:mod:`cocarry.carry.object_clearance`); the forearms press its sides where
+    they round off. The far half of the cylinder lies inside the box and counts twice in
+    the mass distribution: the centre of mass sits 2 cm further from the robot than a
+    uniform carton's would."""
+    radius, height = 0.22, 0.30
+    return ObjectSpec(
+        name="rounded_carton",
+        mass_kg=15.0 / GRAVITY_M_S2,
+        parts=(
+            Part("cylinder", (radius, radius, height)),
+            Part("box", (radius, 2 * radius, height), (radius / 2, 0.0, 0.0)),
+        ),
+        handles={
+            "robot_chest": (-radius, 0.0, 0.0),
+            "robot_shoulder": (0.0, 0.0, -height / 2),
+            "human": (radius, 0.0, 0.0),
+        },
+    )
+
+
 def _plain_box(name: str, length_m: float, width_m: float, height_m: float) -> ObjectSpec:
     """A 15 N box of the given size [m]; the human holds the far end (object +x)."""
     return ObjectSpec(
@@ -269,6 +294,7 @@ _CATALOGUE: dict[str, Callable[[], ObjectSpec]] = {
     "box": box,
     "carton": carton,
     "tall_carton": tall_carton,
+    "rounded_carton": rounded_carton,
     "stretcher": stretcher,
     "bucket": bucket,
     "table": table,
