@@ -156,3 +156,17 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
     assert summary["load_share_robot"] is None
     placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
     assert "support carries" in str(placed["cause"])
+
+
+def test_front_wrap_box_squeezes_against_the_chest_and_lifts() -> None:
+    """front-wrap-box up to the lift (walking with it does not work yet: see the README's
+    status table): the chest and both forearms press the box and it comes up with them."""
+    sc = load_scenario("front-wrap-box", short=True)
+    result = CarryRun(sc, RunOptions(duration_s=5.2)).run()
+    summary = summarize(result)
+    assert summary["fell"] is False and summary["object_dropped"] is False
+    assert summary["fallbacks"] == 0
+    squeezed = next(e for e in result.fsm_log if e["target"] == str(CarryState.HOLD_LIFT))
+    assert "at every grasp frame" in str(squeezed["cause"])
+    lifted = next(e for e in result.fsm_log if e["target"] == str(CarryState.HOLD_STAND))
+    assert "object lifted" in str(lifted["cause"])
