@@ -215,7 +215,8 @@ class WalkingPatternGenerator:
         For a quasi-static motion the caller plans itself, such as reaching a planned
         grasp stance whose CoM is not over the feet's centre: the MPC then holds the
         CoM where the stance puts it instead of pulling it back. The point must lie
-        over the support (checked).
+        over the support (checked); one between the soles' edges and the ZMP bounds is
+        moved onto the bounds.
 
         Raises:
             InvalidValueError: while walking, or a point outside the feet's bounding box.
@@ -230,6 +231,11 @@ class WalkingPatternGenerator:
             raise InvalidValueError(
                 "p_world_com", np.asarray(p).tolist(), f"a point in the support box {lo} - {hi}"
             )
+        # the MPC must be able to hold it: a CoM beyond the ZMP bounds (the soles shrunk
+        # by the ZMP margins) is a state its own pendulum cannot recover from, and the
+        # first step would run away (a front-wrap stance put it 1 cm past the front bound)
+        margin = np.array([self.params.robot.zmp_margin_x_m, self.params.robot.zmp_margin_y_m])
+        p = np.clip(p, lo + margin, hi - margin)
         self._state[0] = p
         self._state[1] = np.asarray(v_world_com, dtype=float)
         self._state[2] = 0.0

@@ -158,15 +158,19 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
     assert "support carries" in str(placed["cause"])
 
 
-def test_front_wrap_box_squeezes_against_the_chest_and_lifts() -> None:
-    """front-wrap-box up to the lift (walking with it does not work yet: see the README's
-    status table): the chest and both forearms press the box and it comes up with them."""
+def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
+    """front-wrap-box end to end: the chest and both forearms press the box, it comes up
+    with them, the robot leads (3 steps in this short version) and puts it down."""
     sc = load_scenario("front-wrap-box", short=True)
-    result = CarryRun(sc, RunOptions(duration_s=5.2)).run()
+    result = CarryRun(sc).run()
     summary = summarize(result)
+    assert summary["completed"] is True
     assert summary["fell"] is False and summary["object_dropped"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
     assert summary["fallbacks"] == 0
+    assert summary["steps"] >= 2
+    assert summary["max_interaction_force_n"] <= sc.role.leader_max_force_n
     squeezed = next(e for e in result.fsm_log if e["target"] == str(CarryState.HOLD_LIFT))
     assert "at every grasp frame" in str(squeezed["cause"])
-    lifted = next(e for e in result.fsm_log if e["target"] == str(CarryState.HOLD_STAND))
-    assert "object lifted" in str(lifted["cause"])
+    placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
+    assert "support carries" in str(placed["cause"])
