@@ -101,6 +101,19 @@ def gen_jerk(refs, i: int) -> np.ndarray:
     return (refs[i].a_world_com[:2] - before) / dt
 
 
+def test_standing_com_past_the_zmp_bounds_is_moved_onto_them() -> None:
+    """A CoM between the sole's front edge and the ZMP bound is one the MPC's pendulum
+    cannot hold: it is put on the bound."""
+    gen = WalkingPatternGenerator(PARAMS, role="follower")
+    robot = PARAMS.robot
+    front_edge = robot.sole_length_m / 2  # the feet start side by side at x = 0
+    bound = front_edge - robot.zmp_margin_x_m
+    gen.move_standing_com(np.array([front_edge - 0.005, 0.0]), np.zeros(2))
+    ref = gen.update(np.zeros(6))
+    assert ref.p_world_com[0] == pytest.approx(bound, abs=1e-3)
+    assert not ref.walking
+
+
 def test_standing_com_can_be_moved_over_the_support_only_while_standing() -> None:
     from cocarry.errors import InvalidValueError
 
