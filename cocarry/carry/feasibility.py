@@ -202,8 +202,7 @@ def check_feasibility(
     for posture in POSTURES:
         which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
         targets = scenario.grasp_targets(which, lift)
-        T_world_object = scenario.object.T_world_object()
-        T_world_object.translation = T_world_object.translation + np.array([0.0, 0.0, lift])
+        T_world_object = scenario.object.T_world_object(lift)
         margin = tol.pregrasp_clearance_m if posture == "pregrasp" else tol.squeeze_clearance_m
         clearance = ObjectClearance(robot, obj, T_world_object, exempt, margin)
 

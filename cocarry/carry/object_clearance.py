@@ -29,15 +29,8 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from cocarry.robot import RobotModel, assets, load_robot
+from cocarry.robot import RobotModel, load_robot
 from cocarry.sim.objects import ObjectSpec
-
-_AXIS_ROTATION = {
-    "x": pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0),
-    "y": pin.rpy.rpyToMatrix(-np.pi / 2, 0.0, 0.0),
-    "z": np.eye(3),
-}
-"""Rotation taking a cylinder's own z axis onto the object axis it lies along."""
 
 
 @dataclass(frozen=True)
@@ -70,12 +63,7 @@ def _robot_hulls(robot_name: str) -> tuple[_Hull, ...]:
 
 
 def _hulls(robot: RobotModel) -> tuple[_Hull, ...]:
-    geom = pin.buildGeomFromUrdf(
-        robot.model,
-        str(assets.robot_file(robot.description.urdf)),
-        pin.GeometryType.COLLISION,
-        package_dirs=[str(assets.share_dir())],
-    )
+    geom = robot.collision_geometry()
     hulls = []
     for obj in geom.geometryObjects:
         shape = obj.geometry
@@ -91,13 +79,13 @@ def _object_shapes(obj: ObjectSpec) -> tuple[tuple[pin.SE3, coal.CollisionGeomet
     """The object's parts as coal shapes with their poses in the object frame."""
     shapes = []
     for part in obj.parts:
-        if part.shape == "box":
-            shape: coal.CollisionGeometry = coal.Box(*part.size_m)
-            R = np.eye(3)
-        else:
-            shape = coal.Cylinder(part.size_m[0], part.size_m[2])
-            R = _AXIS_ROTATION[part.axis]
-        shapes.append((pin.SE3(R, np.asarray(part.xyz_m, dtype=float)), shape))
+        shape: coal.CollisionGeometry = (
+            coal.Box(*part.size_m)
+            if part.shape == "box"
+            else coal.Cylinder(part.size_m[0], part.size_m[2])
+        )
+        T_object_part = pin.SE3(part.R_object_part, np.asarray(part.xyz_m, dtype=float))
+        shapes.append((T_object_part, shape))
     return tuple(shapes)
 
 

@@ -203,10 +203,10 @@ class ObjectSpec:
         """Weight [N]."""
         return self.mass_kg * GRAVITY_MPS2
 
-    def T_world_object(self) -> pin.SE3:
-        """Initial object pose in the world frame."""
+    def T_world_object(self, lift_m: float = 0.0) -> pin.SE3:
+        """Initial object pose in the world frame, raised by ``lift_m`` [m]."""
         R = pin.rpy.rpyToMatrix(0.0, 0.0, math.radians(self.yaw_deg))
-        return pin.SE3(R, np.asarray(self.position_m, float))
+        return pin.SE3(R, np.asarray(self.position_m, float) + np.array([0.0, 0.0, lift_m]))
 
 
 @dataclass(frozen=True)
@@ -461,8 +461,7 @@ class Scenario:
             lift_m: Height the object is raised above its start pose [m].
         """
         poses = {"pregrasp": self.grasp.pregrasp, "squeeze": self.grasp.squeeze}[which]
-        T_world_object = self.object.T_world_object()
-        T_world_object.translation = T_world_object.translation + np.array([0.0, 0.0, lift_m])
+        T_world_object = self.object.T_world_object(lift_m)
         return {frame: T_world_object * poses[frame].se3() for frame in self.grasp.frames}
 
     def shortened(self, time_scale: float | None = None) -> Scenario:

@@ -51,12 +51,7 @@ class SelfCollisionChecker:
     def __init__(self, robot: RobotModel) -> None:
         self.robot = robot
         desc = robot.description
-        self._geom = pin.buildGeomFromUrdf(
-            robot.model,
-            str(assets.robot_file(desc.urdf)),
-            pin.GeometryType.COLLISION,
-            package_dirs=[str(assets.share_dir())],
-        )
+        self._geom = robot.collision_geometry()
         self._geom.addAllCollisionPairs()
         if desc.srdf is not None:
             pin.removeCollisionPairs(robot.model, self._geom, str(assets.robot_file(desc.srdf)))

@@ -27,17 +27,31 @@ def min_jerk(s: float) -> tuple[float, float, float]:
     )
 
 
-def _timing(t_s: float, t_start_s: float, duration_s: float) -> tuple[float, float, float]:
-    """The minimum-jerk law of a motion at ``t_s`` and its time derivatives [-, 1/s, 1/s^2];
-    at rest before the start and after the end."""
-    s, ds, dds = min_jerk((t_s - t_start_s) / duration_s)
-    if t_s - t_start_s >= duration_s:
-        return s, 0.0, 0.0
-    return s, ds / duration_s, dds / duration_s**2
+class _Timed:
+    """The timing shared by the minimum-jerk motions: their dataclasses declare
+    ``t_start_s`` (start time [s]) and ``duration_s`` (duration [s], > 0)."""
+
+    t_start_s: float
+    duration_s: float
+
+    def __post_init__(self) -> None:
+        require_positive("duration_s", self.duration_s)
+
+    def _timing(self, t_s: float) -> tuple[float, float, float]:
+        """The minimum-jerk law at ``t_s`` and its time derivatives [-, 1/s, 1/s^2]; at
+        rest before the start and after the end."""
+        s, ds, dds = min_jerk((t_s - self.t_start_s) / self.duration_s)
+        if t_s - self.t_start_s >= self.duration_s:
+            return s, 0.0, 0.0
+        return s, ds / self.duration_s, dds / self.duration_s**2
+
+    def done(self, t_s: float) -> bool:
+        """Whether the motion is over at ``t_s``."""
+        return t_s >= self.t_start_s + self.duration_s
 
 
 @dataclass(frozen=True)
-class PoseTrajectory:
+class PoseTrajectory(_Timed):
     """A minimum-jerk motion between two world poses.
 
     Attributes:
@@ -51,9 +65,6 @@ class PoseTrajectory:
     T_end: pin.SE3
     t_start_s: float
     duration_s: float
-
-    def __post_init__(self) -> None:
-        require_positive("duration_s", self.duration_s)
 
     @staticmethod
     def between(
@@ -72,7 +83,7 @@ class PoseTrajectory:
 
     def sample(self, t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
         """Pose, velocity ``[v; omega]`` and acceleration ``[a; alpha]`` (world axes) at ``t_s``."""
-        s, ds, dds = _timing(t_s, self.t_start_s, self.duration_s)
+        s, ds, dds = self._timing(t_s)
         dp = self.T_end.translation - self.T_start.translation
         axis_angle = pin.log3(self.T_start.rotation.T @ self.T_end.rotation)
         R = self.T_start.rotation @ pin.exp3(s * axis_angle)
@@ -80,13 +91,9 @@ class PoseTrajectory:
         pose = pin.SE3(R, self.T_start.translation + s * dp)
         return pose, np.r_[ds * dp, ds * omega_world], np.r_[dds * dp, dds * omega_world]
 
-    def done(self, t_s: float) -> bool:
-        """Whether the motion is over at ``t_s``."""
-        return t_s >= self.t_start_s + self.duration_s
-
 
 @dataclass(frozen=True)
-class ConfigurationTrajectory:
+class ConfigurationTrajectory(_Timed):
     """A minimum-jerk motion between two configurations, along ``pin.interpolate``.
 
     Attributes:
@@ -102,9 +109,6 @@ class ConfigurationTrajectory:
     q_end: np.ndarray
     t_start_s: float
     duration_s: float
-
-    def __post_init__(self) -> None:
-        require_positive("duration_s", self.duration_s)
 
     @staticmethod
     def between(
@@ -122,10 +126,6 @@ class ConfigurationTrajectory:
 
     def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Configuration [m, -, rad] and generalised velocity [m/s, rad/s] at ``t_s``."""
-        s, ds, _ = _timing(t_s, self.t_start_s, self.duration_s)
+        s, ds, _ = self._timing(t_s)
         dq = pin.difference(self.model, self.q_start, self.q_end)
         return pin.interpolate(self.model, self.q_start, self.q_end, s), ds * dq
-
-    def done(self, t_s: float) -> bool:
-        """Whether the motion is over at ``t_s``."""
-        return t_s >= self.t_start_s + self.duration_s

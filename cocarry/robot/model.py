@@ -85,6 +85,16 @@ class RobotModel:
         """Centre of mass in the world frame [m]."""
         return np.array(pin.centerOfMass(self.model, self.data, q))
 
+    def collision_geometry(self) -> pin.GeometryModel:
+        """A new geometry model of the URDF's collision meshes, on this model's joints
+        (callers may add or remove collision pairs: each call builds its own)."""
+        return pin.buildGeomFromUrdf(
+            self.model,
+            str(assets.robot_file(self.description.urdf)),
+            pin.GeometryType.COLLISION,
+            package_dirs=[str(assets.share_dir())],
+        )
+
     # ------------------------------------------------------------- internals
     def _add_frame(self, name: str, spec: FrameSpec) -> None:
         parent = self.frame_id(spec.parent)

@@ -212,13 +212,11 @@ def _object_bottom_m(obj: ObjectSpec, within_m: float | None = None) -> float:
     """Lowest point of a level object below its frame origin [m]; with ``within_m``, only
     of the parts above the square of that half-width around the origin (what a pedestal
     under the object's centre touches)."""
-    lows = []
-    for part in obj.parts:
-        vertical = part.shape == "box" or part.axis == "z"
-        if within_m is not None and any(abs(part.xyz_m[i]) > within_m for i in (0, 1)):
-            continue
-        half = part.size_m[2] / 2 if vertical else part.size_m[0]
-        lows.append(part.xyz_m[2] - half)
+    lows = [
+        part.xyz_m[2] - part.half_extent_m("z")
+        for part in obj.parts
+        if within_m is None or all(abs(part.xyz_m[i]) <= within_m for i in (0, 1))
+    ]
     return float(min(lows)) if lows else 0.0
 
 
@@ -236,14 +234,7 @@ def _support_reach_m(layout: str) -> float | None:
 
 def _half_length_m(obj: ObjectSpec) -> float:
     """Half the object's extent along its x axis, centred on its frame [m] (the farther end)."""
-    ends = []
-    for part in obj.parts:
-        if part.shape == "box":
-            half = part.size_m[0] / 2
-        else:
-            half = part.size_m[2] / 2 if part.axis == "x" else part.size_m[0]
-        ends.append(abs(part.xyz_m[0]) + half)
-    return max(ends)
+    return max(abs(part.xyz_m[0]) + part.half_extent_m("x") for part in obj.parts)
 
 
 def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Support, ...]:

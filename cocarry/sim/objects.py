@@ -19,12 +19,14 @@ from types import MappingProxyType
 from typing import Literal
 
 import numpy as np
+import pinocchio as pin
 
 from cocarry.errors import InvalidValueError, UnknownNameError
 
 GRAVITY_M_S2 = 9.81
 
 PartShape = Literal["box", "cylinder"]
+_AXES = ("x", "y", "z")
 
 
 @dataclass(frozen=True)
@@ -50,6 +52,23 @@ class Part:
             return float(np.prod(self.size_m))
         return float(np.pi * self.size_m[0] ** 2 * self.size_m[2])
 
+    def half_extent_m(self, axis: Literal["x", "y", "z"]) -> float:
+        """Half the part's extent along an object axis, from its centre [m]."""
+        i = _AXES.index(axis)
+        if self.shape == "box":
+            return self.size_m[i] / 2
+        return self.size_m[2] / 2 if axis == self.axis else self.size_m[0]
+
+    @property
+    def R_object_part(self) -> np.ndarray:
+        """Rotation of the part's own frame in the object frame (a cylinder's own z axis
+        onto the object axis it lies along; identity for a box) [-]."""
+        if self.shape == "box" or self.axis == "z":
+            return np.eye(3)
+        if self.axis == "x":
+            return pin.rpy.rpyToMatrix(0.0, np.pi / 2, 0.0)
+        return pin.rpy.rpyToMatrix(-np.pi / 2, 0.0, 0.0)
+
     def inertia_about_own_centre(self, mass_kg: float) -> np.ndarray:
         """3x3 inertia of the part about its centre, object axes [kg m^2]."""
         if self.shape == "box":
@@ -59,9 +78,8 @@ class Part:
             r, _, h = self.size_m
             axial = 0.5 * mass_kg * r * r
             radial = mass_kg * (3 * r * r + h * h) / 12.0
-            order = {"x": 0, "y": 1, "z": 2}[self.axis]
             diag = np.full(3, radial)
-            diag[order] = axial
+            diag[_AXES.index(self.axis)] = axial
         return np.diag(diag)
 
 
@@ -192,11 +210,7 @@ def rounded_carton() -> ObjectSpec:
             Part("cylinder", (radius, radius, height)),
             Part("box", (radius, 2 * radius, height), (radius / 2, 0.0, 0.0)),
         ),
-        handles={
-            "robot_chest": (-radius, 0.0, 0.0),
-            "robot_shoulder": (0.0, 0.0, -height / 2),
-            "human": (radius, 0.0, 0.0),
-        },
+        handles=_end_handles(radius, height),
     )
 
 
@@ -206,12 +220,18 @@ def _plain_box(name: str, length_m: float, width_m: float, height_m: float) -> O
         name=name,
         mass_kg=15.0 / GRAVITY_M_S2,
         parts=(Part("box", (length_m, width_m, height_m)),),
-        handles={
-            "robot_chest": (-length_m / 2, 0.0, 0.0),
-            "robot_shoulder": (0.0, 0.0, -height_m / 2),
-            "human": (length_m / 2, 0.0, 0.0),
-        },
+        handles=_end_handles(length_m / 2, height_m),
     )
+
+
+def _end_handles(half_length_m: float, height_m: float) -> dict[str, tuple[float, float, float]]:
+    """Handles of a box-like object held at its ends [m]: the robot's chest on the near
+    end (object -x), its shoulder under the centre, the human on the far end (+x)."""
+    return {
+        "robot_chest": (-half_length_m, 0.0, 0.0),
+        "robot_shoulder": (0.0, 0.0, -height_m / 2),
+        "human": (half_length_m, 0.0, 0.0),
+    }
 
 
 def stretcher() -> ObjectSpec:

@@ -267,12 +267,7 @@ class World:
             else:
                 geom.type = mujoco.mjtGeom.mjGEOM_CYLINDER
                 geom.size = np.array([part.size_m[0], part.size_m[2] / 2, 0.0])
-                if part.axis != "z":
-                    geom.quat = (
-                        np.array([1.0, 0.0, 1.0, 0.0]) / np.sqrt(2)
-                        if part.axis == "x"
-                        else (np.array([1.0, -1.0, 0.0, 0.0]) / np.sqrt(2))
-                    )
+                geom.quat = quat_xyzw_to_wxyz(pin.Quaternion(part.R_object_part).coeffs())
             geom.contype = rs.OBJECT_BIT
             geom.conaffinity = rs.FLOOR_BIT | rs.FEET_BIT | rs.BODY_BIT
             geom.rgba = np.array(obj.rgba)
