@@ -135,9 +135,8 @@ def test_bucket_one_hand_follower_completes_and_shares_the_load() -> None:
 def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
     """The shoulder-box scenario end to end: grasped with the shoulder, lifted by standing
     up, carried as leader at the path's speed, put down on its brackets, released."""
-    sc = load_scenario("shoulder-box", short=True)
-    result = CarryRun(sc).run()
-    summary = summarize(result)
+    result, summary = _run("shoulder-box")
+    sc = result.scenario
     assert summary["completed"] is True
     assert summary["fell"] is False and summary["object_dropped"] is False
     assert summary["zmp_in_support_fraction"] >= 0.99
@@ -161,9 +160,8 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
 def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
     """front-wrap-box end to end: the chest and both forearms press the box, it comes up
     with them, the robot leads (3 steps in this short version) and puts it down."""
-    sc = load_scenario("front-wrap-box", short=True)
-    result = CarryRun(sc).run()
-    summary = summarize(result)
+    result, summary = _run("front-wrap-box")
+    sc = result.scenario
     assert summary["completed"] is True
     assert summary["fell"] is False and summary["object_dropped"] is False
     assert summary["zmp_in_support_fraction"] >= 0.99

@@ -5,43 +5,20 @@ from __future__ import annotations
 import numpy as np
 import pinocchio as pin
 import pytest
+from wbc_helpers import GRASPS, random_state, state_problems
 
 from cocarry.robot import RobotModel
 from cocarry.wbc import PointReference, PoseReference, WbcTargets, WholeBodyController
 from cocarry.wbc.reduced import ReducedSolver
 from cocarry.wbc.solver import kkt_residual, solve_plain
-from cocarry.wbc.states import (
-    StateProblem,
-    double_support,
-    grasp,
-    hold_lift_place,
-    hold_walk,
-    single_support,
-)
-
-GRASPS = ("left_grasp", "right_grasp")
+from cocarry.wbc.states import StateProblem, double_support, hold_lift_place
 
 
-def _cases() -> list[StateProblem]:
-    return [
-        double_support(),
-        single_support("left"),
-        single_support("right"),
-        grasp(GRASPS, "squeeze"),
-        hold_lift_place(GRASPS),
-        hold_walk(GRASPS, "double"),
-        hold_walk(GRASPS, "right"),
-    ]
-
-
-@pytest.mark.parametrize("problem", _cases(), ids=lambda p: p.name)
+@pytest.mark.parametrize("problem", state_problems(), ids=lambda p: p.name)
 def test_reduced_equals_plain(talos: RobotModel, problem: StateProblem) -> None:
     ctrl = WholeBodyController(talos)
     rng = np.random.default_rng(3)
-    q = pin.integrate(talos.model, talos.q_reference, 0.02 * rng.standard_normal(talos.model.nv))
-    lo, hi = talos.model.lowerPositionLimit[7:], talos.model.upperPositionLimit[7:]
-    q[7:] = np.clip(q[7:], lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
-    ctrl.reset(q, 0.05 * rng.standard_normal(talos.model.nv))
+    ctrl.reset(*random_state(talos, rng, 0.02, 0.05))
     ctrl.kin.update(ctrl.q_cmd, ctrl.v_cmd)
     p_com = ctrl.kin.com().p_world_com + np.array([0.01, -0.02, -0.01])
     T_grasp = ctrl.kin.frame("left_grasp").T_world_frame
@@ -103,7 +80,7 @@ def _random_targets(ctrl: WholeBodyController, rng: np.random.Generator) -> WbcT
 
 
 @pytest.mark.parametrize("seed", range(4))
-@pytest.mark.parametrize("problem", _cases(), ids=lambda p: p.name)
+@pytest.mark.parametrize("problem", state_problems(), ids=lambda p: p.name)
 def test_reduced_equals_plain_at_random_states(
     talos: RobotModel, problem: StateProblem, seed: int
 ) -> None:

@@ -4,12 +4,11 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+from wbc_helpers import GRASPS
 
 from cocarry.robot import RobotModel
 from cocarry.wbc import PointReference, SurfaceContact, WbcTargets, WholeBodyController
 from cocarry.wbc.states import StateProblem, double_support
-
-GRASPS = ("left_grasp", "right_grasp")
 
 
 def _conflicting_controller(

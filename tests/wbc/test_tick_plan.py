@@ -7,43 +7,27 @@ import dataclasses
 import numpy as np
 import pinocchio as pin
 import pytest
+from wbc_helpers import GRASPS, random_state, state_problems
 
 from cocarry.robot import RobotModel
 from cocarry.wbc import PointReference, PoseReference, WbcTargets, WholeBodyController
 from cocarry.wbc.plan import TickPlan
 from cocarry.wbc.solver import solve_plain
-from cocarry.wbc.states import (
-    StateProblem,
-    double_support,
-    grasp,
-    hold_lift_place,
-    hold_walk,
-    single_support,
-)
+from cocarry.wbc.states import StateProblem, double_support, grasp, hold_lift_place
 
-GRASPS = ("left_grasp", "right_grasp")
 BODY = ("left_forearm", "chest", "right_forearm")
 
 
 def _cases() -> list[StateProblem]:
     return [
-        double_support(),
-        single_support("left"),
-        single_support("right"),
-        grasp(GRASPS, "squeeze"),
+        *state_problems(),
         grasp(GRASPS, "pregrasp", axes="position"),
-        hold_lift_place(GRASPS),
-        hold_walk(GRASPS, "double"),
-        hold_walk(GRASPS, "right"),
         dataclasses.replace(hold_lift_place(BODY), hold_axes="position"),
     ]
 
 
 def _random_state(ctrl: WholeBodyController, talos: RobotModel, rng: np.random.Generator) -> None:
-    q = pin.integrate(talos.model, talos.q_reference, 0.03 * rng.standard_normal(talos.model.nv))
-    lo, hi = talos.model.lowerPositionLimit[7:], talos.model.upperPositionLimit[7:]
-    q[7:] = np.clip(q[7:], lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
-    ctrl.reset(q, 0.1 * rng.standard_normal(talos.model.nv))
+    ctrl.reset(*random_state(talos, rng, 0.03, 0.1))
 
 
 def _targets(ctrl: WholeBodyController, rng: np.random.Generator, load: bool) -> WbcTargets:

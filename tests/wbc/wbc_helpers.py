@@ -7,6 +7,14 @@ import pinocchio as pin
 
 from cocarry.control.trajectory import min_jerk
 from cocarry.robot import RobotModel
+from cocarry.wbc.states import (
+    StateProblem,
+    double_support,
+    grasp,
+    hold_lift_place,
+    hold_walk,
+    single_support,
+)
 
 _LWA = pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
 
@@ -74,3 +82,31 @@ class ContactSim:
 
 
 quintic = min_jerk  # minimum-jerk profile on [0, 1]: value and two derivatives in s
+
+
+GRASPS = ("left_grasp", "right_grasp")
+
+
+def state_problems() -> list[StateProblem]:
+    """The walking and two-hand states of the FSM (eq. 41-46), for per-state checks."""
+    return [
+        double_support(),
+        single_support("left"),
+        single_support("right"),
+        grasp(GRASPS, "squeeze"),
+        hold_lift_place(GRASPS),
+        hold_walk(GRASPS, "double"),
+        hold_walk(GRASPS, "right"),
+    ]
+
+
+def random_state(
+    robot: RobotModel, rng: np.random.Generator, q_spread: float, v_spread: float
+) -> tuple[np.ndarray, np.ndarray]:
+    """A configuration near the reference, joints kept 5 % inside their ranges, and a
+    velocity; normal spreads [rad or m, rad/s or m/s]."""
+    model = robot.model
+    q = pin.integrate(model, robot.q_reference, q_spread * rng.standard_normal(model.nv))
+    lo, hi = model.lowerPositionLimit[7:], model.upperPositionLimit[7:]
+    q[7:] = np.clip(q[7:], lo + 0.05 * (hi - lo), hi - 0.05 * (hi - lo))
+    return q, v_spread * rng.standard_normal(model.nv)
