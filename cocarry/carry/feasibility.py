@@ -40,7 +40,11 @@ from cocarry.carry.posture_ik import (
     upper_body_joints,
 )
 from cocarry.carry.scenario import Scenario
-from cocarry.carry.self_collision import CollisionPair, self_collision_checker
+from cocarry.carry.self_collision import (
+    CollisionPair,
+    SelfCollisionChecker,
+    self_collision_checker,
+)
 from cocarry.errors import CocarryError
 from cocarry.robot import RobotModel, load_robot
 from cocarry.sim.objects import get_object
@@ -181,6 +185,21 @@ class _Collisions:
         return bool(self.self_pairs or self.intrusions)
 
 
+def _collisions(
+    q: np.ndarray,
+    robot: RobotModel,
+    collider: SelfCollisionChecker,
+    clearance: ObjectClearance,
+    tol: FeasibilityTolerances,
+) -> _Collisions:
+    """The self-collisions at ``q`` and the links closer to the object than allowed."""
+    limit = clearance.margin_m - tol.clearance_tolerance_m
+    return _Collisions(
+        collider.colliding_pairs(q),
+        tuple(c for c in clearance.clearances(robot.model, q) if c.distance_m < limit),
+    )
+
+
 def check_feasibility(
     scenario: Scenario,
     robot_name: str | None = None,
@@ -206,22 +225,15 @@ def check_feasibility(
         margin = tol.pregrasp_clearance_m if posture == "pregrasp" else tol.squeeze_clearance_m
         clearance = ObjectClearance(robot, obj, T_world_object, exempt, margin)
 
-        def collisions(q: np.ndarray, clearance: ObjectClearance = clearance) -> _Collisions:
-            limit = clearance.margin_m - tol.clearance_tolerance_m
-            return _Collisions(
-                collider.colliding_pairs(q),
-                tuple(c for c in clearance.clearances(robot.model, q) if c.distance_m < limit),
-            )
-
         starts = [robot.q_reference] if q_prev is not robot.q_reference else []
         starts += [_random_start(robot, free, tol, rng) for _ in range(tol.restarts)]
         result = solve_posture_ik(robot, targets, q_prev, ik, clearance)
-        hits = collisions(result.q)
+        hits = _collisions(result.q, robot, collider, clearance, tol)
         for q_start in starts:
             if _reached(result, tol) and not hits:
                 break
             retry = solve_posture_ik(robot, targets, q_start, ik, clearance)
-            retry_hits = collisions(retry.q)
+            retry_hits = _collisions(retry.q, robot, collider, clearance, tol)
             if _rank(retry, bool(retry_hits)) < _rank(result, bool(hits)):
                 result, hits = retry, retry_hits
         feasible = _reached(result, tol) and not hits
