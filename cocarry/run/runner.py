@@ -76,6 +76,18 @@ IDLE_POSTURE_WEIGHT = 10.0
 """Posture-task weight of the joints that move neither a grasp frame nor a foot (a free
 arm, the head) [-]: at POSTURE_WEIGHT the QP swung shoulder-box's free arm at up to
 2.4 rad/s to help the CoM task while walking, into its shoulder roll limit."""
+BODY_OBJECT_WEIGHT = (1.0, 1.0, 100.0, 100.0, 100.0, 100.0)
+"""Object-task weights of a body grasp, per world axis (x, y, z, roll, pitch, yaw) [-].
+
+A body grasp's object frame rides on a body link (the chest, a shoulder pad), and
+the hold constraints lock the other grasp frames to it: the object task is then a
+pose task on the upper body itself. At the hand grasps' weight (100 on every axis)
+its horizontal target, which moves with the CoM reference, pins the upper body to
+that reference, and only the pelvis is left to absorb the swing leg's mass:
+front-wrap-box's first steps pitched the pelvis 16 deg back and yawed it 15 deg
+under an upright chest, and the robot fell after 7 steps. Weak horizontally, the
+object follows the body that the CoM task places; its height and orientation stay
+held."""
 STANCE_HEIGHT_TIME_S = 1.0
 """Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 
@@ -185,6 +197,15 @@ def _posture_weights(robot: RobotModel, frames: tuple[str, ...]) -> tuple[float,
         w = POSTURE_WEIGHT if j in used else IDLE_POSTURE_WEIGHT
         weights += [w] * model.joints[j].nv
     return tuple(weights)
+
+
+def _object_gains(grasp_type: str) -> TaskGains:
+    """The object task's gains for a grasp type: the controller's default for hands,
+    with BODY_OBJECT_WEIGHT for a body grasp."""
+    default = WbcParams().object
+    if grasp_type != "body":
+        return default
+    return dataclasses.replace(default, weight=BODY_OBJECT_WEIGHT)
 
 
 def _leader_path(segments: tuple) -> LeaderPath:
@@ -320,6 +341,7 @@ class CarryRun:
                 posture=TaskGains(
                     stiffness=10.0, weight=_posture_weights(self.robot, scenario.grasp.frames)
                 ),
+                object=_object_gains(scenario.grasp.type),
             ),
         )
         self.wbc.reset(self.robot.q_reference)

@@ -67,8 +67,8 @@ def test_side_carry_is_refused_before_the_run() -> None:
     assert "side-carry" in str(err.value)
 
 
-def _run(name: str) -> tuple[RunResult, dict]:
-    result = CarryRun(load_scenario(name, short=True), RunOptions()).run()
+def _run(name: str, short: bool = True) -> tuple[RunResult, dict]:
+    result = CarryRun(load_scenario(name, short=short), RunOptions()).run()
     return result, summarize(result)
 
 
@@ -158,16 +158,22 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
 
 
 def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
-    """front-wrap-box end to end: the chest and both forearms press the box, it comes up
-    with them, the robot leads (3 steps in this short version) and puts it down."""
-    result, summary = _run("front-wrap-box")
+    """front-wrap-box end to end, its full version (18 s simulated; the short one's three
+    steps would not show a walk that runs away after seven): the chest and both forearms
+    press the box, it comes up with them, the robot leads its 0.8 m path at the path's
+    speed and puts it down."""
+    result, summary = _run("front-wrap-box", short=False)
     sc = result.scenario
     assert summary["completed"] is True
     assert summary["fell"] is False and summary["object_dropped"] is False
     assert summary["zmp_in_support_fraction"] >= 0.99
     assert summary["fallbacks"] == 0
-    assert summary["steps"] >= 2
+    assert "safe" not in summary["fsm_states"]
+    assert summary["steps"] >= 8
+    speed = max(abs(s.speed_mps) for s in sc.leader_path)
+    assert abs(summary["mean_walking_speed_mps"] - speed) <= 0.1 * speed
     assert summary["max_interaction_force_n"] <= sc.role.leader_max_force_n
+    assert summary["leader_fraction"] > 0.99
     squeezed = next(e for e in result.fsm_log if e["target"] == str(CarryState.HOLD_LIFT))
     assert "at every grasp frame" in str(squeezed["cause"])
     placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
