@@ -90,6 +90,9 @@ class WpgMode(enum.StrEnum):
     """Keep the CoM over the feet, no steps (the follower stays compliant)."""
     WALKING = "walking"
     """Step, following the role's objective (leader (20), follower (17), blend (47))."""
+    HALT = "halt"
+    """Stop walking as soon as the step timing allows and stand, whatever the role (the
+    safe state: a leader does not keep walking its path)."""
 
 
 @dataclass(frozen=True)
@@ -98,7 +101,7 @@ class StateSpec:
 
     Attributes:
         wbc_problem: One of :data:`WBC_PROBLEMS`.
-        wpg_mode: Standing or walking.
+        wpg_mode: Standing, walking, or halted (the safe state).
         holding: Whether the object is held (hold constraints 44-46 on).
         grasp_targets: Which grasp poses the grasp frames are servoed to
             (``"pregrasp"``, ``"squeeze"``) or None.
@@ -144,7 +147,7 @@ STATE_SPECS: Mapping[CarryState, StateSpec] = MappingProxyType(
         CarryState.HOLD_PLACE: StateSpec("hold_place", _STANDING, holding=True),
         CarryState.RELEASE: StateSpec("release", _STANDING, grasp_targets="pregrasp"),
         CarryState.DONE: StateSpec("double_support", _STANDING),
-        CarryState.SAFE: StateSpec("safe", _STANDING),
+        CarryState.SAFE: StateSpec("safe", WpgMode.HALT),
     }
 )
 """State -> what it asks of the WPG and the WBC."""

@@ -611,6 +611,10 @@ class CarryRun:
         # the FSM decides when to walk (a pull above the trigger in hold_stand); while
         # it stands, the generator must not start stepping on its own
         walking_allowed = out is not None and out.wpg.mode == WpgMode.WALKING
+        if out is not None and out.wpg.mode == WpgMode.HALT:
+            self.wpg.halt()
+        else:
+            self.wpg.resume()
         h_used = h.copy()
         if not (self._carry_started and walking_allowed):
             h_used[:2] = 0.0

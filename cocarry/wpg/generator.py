@@ -13,6 +13,7 @@ record saying why.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -156,6 +157,7 @@ class WalkingPatternGenerator:
         self._last_t = 0.0
         self._swing: SwingFoot | None = None
         self._quiet_since: float | None = None
+        self._halted_at: float | None = None
         self._last_wrench = np.zeros(6)
         self.set_role(role, leader_weight=leader_weight, path=path)
 
@@ -196,10 +198,45 @@ class WalkingPatternGenerator:
         self._equilibrium = self._state[0].copy()
 
     def set_leader_path(self, path: LeaderPath) -> None:
-        """Use ``path`` as the leader's reference, starting now from the current CoM."""
+        """Use ``path`` as the leader's reference, starting now from the current CoM
+        (at :meth:`resume` if the generator is halted)."""
         self._path = path
         self._path_anchor = self._state[0].copy()
-        self._path_t0 = self.t_s
+        self._path_t0 = self.t_s if self._halted_at is None else self._halted_at
+
+    @property
+    def halted(self) -> bool:
+        """Whether :meth:`halt` holds the generator standing."""
+        return self._halted_at is not None
+
+    def halt(self) -> None:
+        """Stop walking as soon as the step timing allows and stand, whatever the role,
+        until :meth:`resume` (the carrying FSM's safe state).
+
+        The leader's path waits: its clock stops, and its reference holds still where
+        it was at the halt (zero velocity), so a leader does not keep stepping toward a
+        reference that runs on. The follower's objective is unchanged; a caller that
+        halts it also stops feeding it the partner's force. Idempotent.
+        """
+        if self._halted_at is None:
+            self._halted_at = self.t_s
+            log.info("t=%.3f s: walking halted", self._halted_at)
+
+    def resume(self) -> None:
+        """Undo :meth:`halt`: the leader's path goes on from where its clock stopped.
+        Idempotent."""
+        if self._halted_at is None:
+            return
+        self._path_t0 += self.t_s - self._halted_at
+        self._halted_at = None
+        log.info("t=%.3f s: walking resumed", self.t_s)
+
+    def _path_time(self, t_s: float) -> float:
+        """Time along the leader's path at generator time ``t_s`` [s]: the path's clock
+        stands still from the halt on."""
+        if self._halted_at is not None:
+            t_s = min(t_s, self._halted_at)
+        return t_s - self._path_t0
 
     def set_equilibrium(self, p_world_equilibrium: FloatArray) -> None:
         """Set the follower impedance equilibrium point c_eq (2,) [m] (eq. 16)."""
@@ -424,10 +461,11 @@ class WalkingPatternGenerator:
             self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s
         )
         horizon_s = p.timing.horizon_samples * p.timing.sample_period_s
-        leader_wants = self._path is not None and self._path.moving_between(
-            t_now - self._path_t0, t_now - self._path_t0 + horizon_s
-        )
-        if rho == 0.0:
+        tau = self._path_time(t_now)
+        leader_wants = self._path is not None and self._path.moving_between(tau, tau + horizon_s)
+        if self.halted:
+            wants = False
+        elif rho == 0.0:
             wants = follower_wants
         elif rho == 1.0:
             wants = leader_wants
@@ -436,7 +474,7 @@ class WalkingPatternGenerator:
         if machine.mode == "standing" and wants and (rho > 0.0 or pulled):
             direction = h[:2]
             if rho > 0.0 and leader_wants and self._path is not None:
-                direction = self._path.direction_at(t_now - self._path_t0 + horizon_s / 2)
+                direction = self._path.direction_at(tau + horizon_s / 2)
             lateral = direction[1]
             first: Side = "left" if lateral >= -0.5 * abs(direction[0]) else "right"
             if abs(lateral) > 0.5 * abs(direction[0]):
@@ -445,7 +483,7 @@ class WalkingPatternGenerator:
         elif machine.mode == "walking" and not wants:
             machine.stop()
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
-            heading = self._path.heading_at(t_now - self._path_t0 + horizon_s / 2)
+            heading = self._path.heading_at(tau + horizon_s / 2)
             if heading is not None:
                 machine.heading_rad = heading
 
@@ -459,7 +497,13 @@ class WalkingPatternGenerator:
             stand = box.p_world_centre - zmp_offset_m(h_last, p.robot.mass_kg, p.robot.com_height_m)
         reference = None
         if self._path is not None and self._role.leader_weight > 0.0:
-            reference = self._path.sample(sample_t - self._path_t0, self._path_anchor)
+            if self.halted:  # held still where the path was at the halt
+                tau = np.full_like(sample_t, self._path_time(float(sample_t[0])))
+                moving = self._path.sample(tau, self._path_anchor)
+                still = np.zeros_like(moving.v_world_com)
+                reference = dataclasses.replace(moving, v_world_com=still, a_world_com=still)
+            else:
+                reference = self._path.sample(sample_t - self._path_t0, self._path_anchor)
         return MpcObjective(
             leader_weight=self._role.leader_weight,
             standing=standing,

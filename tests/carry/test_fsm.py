@@ -252,7 +252,7 @@ def test_qp_failure_moves_to_safe_holding_still_and_resume_returns() -> None:
     entry = fsm.log[-1]
     assert "QP failure" in entry.cause and entry.source in ("hold_walk_left", "hold_walk_double")
     out = fsm.step(world.sense(outputs[-1], fsm))
-    assert out.wbc_problem == "safe" and out.holding and out.wpg.mode == WpgMode.STANDING
+    assert out.wbc_problem == "safe" and out.holding and out.wpg.mode == WpgMode.HALT
     # resume is refused while the QP still fails, accepted once it recovers
     fsm.request("resume")
     fsm.step(world.sense(out, fsm))

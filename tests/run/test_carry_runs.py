@@ -4,12 +4,14 @@ Each test runs a whole scenario (grasp, lift, carry, place, release) and asserts
 on its summary: physics and outcomes, not "it ran".
 """
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
 from cocarry.carry.fsm import CarryState
-from cocarry.carry.scenario import load_scenario
+from cocarry.carry.scenario import ScriptedEvent, load_scenario
 from cocarry.run.report import summarize
 from cocarry.run.runner import CarryRun, RunOptions, RunResult
 
@@ -178,3 +180,26 @@ def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
     assert "at every grasp frame" in str(squeezed["cause"])
     placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
     assert "support carries" in str(placed["cause"])
+
+
+def test_a_stop_halts_the_leader_mid_walk_and_resume_walks_on() -> None:
+    """Human input "stop" mid-walk sends the FSM to its safe state: the leader stops at
+    the end of its step and stands (it does not walk on along its path); "resume" takes
+    it back, and the carry completes."""
+    stop_s, resume_s = 6.8, 9.5  # the short shoulder-box walks from about 5.8 s
+    sc = load_scenario("shoulder-box", short=True)
+    sc = dataclasses.replace(
+        sc, events=(ScriptedEvent(stop_s, "stop"), ScriptedEvent(resume_s, "resume"))
+    )
+    result = CarryRun(sc, RunOptions()).run()
+    summary = summarize(result)
+    safe = next(e for e in result.fsm_log if e["target"] == str(CarryState.SAFE))
+    assert "stop" in str(safe["cause"]) and safe["source"].startswith("hold_walk")
+    s = result.signals
+    t, walking, com = s.array("t"), s.array("walking"), s.array("com")
+    halted = (t > stop_s + 1.0) & (t < resume_s)  # the step under way has ended
+    assert not np.any(walking[halted])
+    assert np.ptp(com[halted, 0]) < 0.02  # standing, not drifting along the path
+    assert np.any(walking[t > resume_s])
+    assert summary["completed"] is True and summary["fell"] is False
+    assert summary["object_dropped"] is False

@@ -126,3 +126,30 @@ def test_leader_turns_its_feet_with_the_path_heading() -> None:
     assert v[1] == pytest.approx(0.1, rel=0.05) and abs(v[0]) < 0.01
     assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
     assert_steps_in_bounds(log, PARAMS.robot)  # in each rotated preceding-foot frame
+
+
+def test_a_halted_leader_stops_and_its_path_waits_until_resumed() -> None:
+    """The safe state's halt: a leader stops at the end of its step and stands, its path
+    clock stopped; after resume it walks on at the path's speed, with no jump."""
+    path = LeaderPath.straight(0.1, 30.0)
+    gen = make_generator("leader", PARAMS, path=path)
+    profile = load_profile("none")
+    walking = simulate(gen, profile, 4.0)
+    gen.halt()
+    halted = simulate(gen, profile, 4.0, keep_references=True)
+    gen.resume()
+    resumed = simulate(gen, profile, 6.0, keep_references=True)
+    assert walking.qp_failures == halted.qp_failures == resumed.qp_failures == 0
+    # within two steps' time the feet are side by side and the CoM comes to rest
+    step_s = PARAMS.timing.single_support_s + PARAMS.timing.transition_s
+    late = halted.t_s >= halted.t_s[0] + 2.0 * step_s + 1.0
+    assert not any(r.walking for r, keep in zip(halted.references, late, strict=True) if keep)
+    assert np.abs(halted.v_world_com[late]).max() < 0.005
+    assert halted.zmp_violation_m.max() < 1e-9
+    # resumed: the path goes on from where it stopped, continuously
+    dt = PARAMS.timing.control_period_s
+    p = np.vstack((halted.p_world_com, resumed.p_world_com))
+    assert np.abs(np.diff(p, axis=0)).max() < 0.5 * dt
+    window = resumed.t_s >= resumed.t_s[0] + 2.0
+    assert resumed.v_world_com[window, 0].mean() == pytest.approx(0.1, rel=0.1)
+    assert any(r.walking for r in resumed.references)
