@@ -1,12 +1,13 @@
 """``cocarry bench wbc``: time per control tick of the whole-body QP against a C++ peer.
 
 Problem (the same on both sides): Talos in double support, CoM set-point 2 cm
-to the left, posture task, torso orientation task (upright), the two grasp
-frames held together (hold constraint), torque, joint position and velocity
-limits. (``--peer-without-torso`` drops the torso task on the peer's side only,
-as the benchmark had it first.) The contact models differ: cocarry's are the
-paper's friction-cone generator weights (eq. 24), PlaCo's its planar contacts. One tick is build +
-solve + integration (eq. 34). The peer is PlaCo's ``DynamicsSolver`` running in
+to the left, posture task, the torso's and the pelvis's orientation tasks
+(upright), the two grasp frames held together (hold constraint), torque, joint
+position and velocity limits. (``--peer-without-upright`` drops the two
+orientation tasks on the peer's side only, as the benchmark had it first.) The
+contact models differ: cocarry's are the paper's friction-cone generator weights
+(eq. 24), PlaCo's its planar contacts. One tick is build + solve + integration
+(eq. 34). The peer is PlaCo's ``DynamicsSolver`` running in
 its own virtual environment (PlaCo pins an older Pinocchio), created on first
 use under ``<checkout>/.venv-peers/placo`` with ``python3.11 -m venv`` and pip;
 it runs as a subprocess that answers "tick" requests with its own measured
@@ -30,6 +31,7 @@ import time
 from pathlib import Path
 
 import numpy as np
+import pinocchio as pin
 
 from cocarry.robot import assets, load_robot
 from cocarry.wbc import PointReference, WbcParams, WbcTargets, WholeBodyController
@@ -108,17 +110,24 @@ def _bench_problem() -> StateProblem:
     )
 
 
-def _peer_torso(robot, params: WbcParams) -> dict:
-    """The torso task for the peer: the same frame, gain and (roll/pitch) weight as ours."""
-    K, _, w = params.torso.resolve(6)
-    return {"frame": robot.description.torso.parent, "weight": float(w[3]), "kp": float(K[3])}
+def _peer_uprights(robot, params: WbcParams) -> list[dict]:
+    """The upright tasks for the peer, as ours: the torso's and the floating base's
+    links, each with its gain and (roll/pitch) weight."""
+    model = robot.model
+    root = next(f.name for f in model.frames if f.parentJoint == 1 and f.type == pin.FrameType.BODY)
+    tasks = []
+    for link, gains in ((robot.description.torso.parent, params.torso), (root, params.base)):
+        K, _, w = gains.resolve(6)
+        if w[3] > 0:
+            tasks.append({"frame": link, "weight": float(w[3]), "kp": float(K[3])})
+    return tasks
 
 
-def run(ticks: int, warmup: int, with_peer: bool, fast: bool, peer_torso: bool = True) -> dict:
+def run(ticks: int, warmup: int, with_peer: bool, fast: bool, peer_upright: bool = True) -> dict:
     """Run the benchmark; returns the summary (times in ms).
 
-    ``peer_torso``: give the peer the torso orientation task cocarry's problem has
-    (without it the peer solves a smaller problem).
+    ``peer_upright``: give the peer the torso and pelvis orientation tasks cocarry's
+    problem has (without them the peer solves a smaller problem).
     """
     robot = load_robot("talos")
     ctrl = WholeBodyController(robot, WbcParams(fast=fast))
@@ -135,7 +144,7 @@ def run(ticks: int, warmup: int, with_peer: bool, fast: bool, peer_torso: bool =
             "mu": ctrl.params.friction.mu,
             "foot": [foot.length_m, foot.width_m],
             "com_target": com_target.tolist(),
-            "torso": _peer_torso(robot, ctrl.params) if peer_torso else None,
+            "uprights": _peer_uprights(robot, ctrl.params) if peer_upright else [],
         }
         peer = PlacoPeer(ensure_placo_venv(), setup)
     ours, theirs, fallbacks, paths = [], [], 0, {"plain": 0, "reduced": 0}
@@ -168,7 +177,7 @@ def run(ticks: int, warmup: int, with_peer: bool, fast: bool, peer_torso: bool =
         "contact_fz_N": fz,
         "peer_contact_fz_N": fz_peer if peer is not None else None,
         "peer": PlacoPeer.name if peer is not None else None,
-        "peer_torso_task": peer_torso if peer is not None else None,
+        "peer_upright_tasks": peer_upright if peer is not None else None,
         "peer_median_ms": None,
         "peer_p99_ms": None,
         "ratio": None,
@@ -191,9 +200,9 @@ def main(argv: list[str]) -> int:
     parser.add_argument("--no-peer", action="store_true", help="time cocarry only")
     parser.add_argument("--plain", action="store_true", help="plain QP path (no elimination)")
     parser.add_argument(
-        "--peer-without-torso",
+        "--peer-without-upright",
         action="store_true",
-        help="leave the torso orientation task out of the peer's problem (a smaller problem)",
+        help="leave the orientation tasks out of the peer's problem (a smaller problem)",
     )
     args = parser.parse_args(argv)
     summary = run(
@@ -201,7 +210,7 @@ def main(argv: list[str]) -> int:
         args.warmup,
         not args.no_peer,
         fast=not args.plain,
-        peer_torso=not args.peer_without_torso,
+        peer_upright=not args.peer_without_upright,
     )
     if args.json:
         print(json.dumps(summary))

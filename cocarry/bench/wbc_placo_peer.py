@@ -5,7 +5,7 @@ as a subprocess of :mod:`cocarry.bench.wbc`; it imports nothing from cocarry.
 Protocol over stdin/stdout, one JSON object per line:
 
 * first line in: ``{"urdf": path, "q": [...], "dt": s, "mu": -, "foot": [length, width],
-  "com_target": [x, y, z], "torso": {"frame": link, "weight": -, "kp": 1/s^2} or null}``;
+  "com_target": [x, y, z], "uprights": [{"frame": link, "weight": -, "kp": 1/s^2}...]}``;
   answer ``{"ready": true}``;
 * then ``tick`` -> ``{"t": seconds, "fz": newtons}`` (PlaCo's own tick time:
   update the kinematics, build and solve, integrate; and the vertical contact
@@ -13,9 +13,10 @@ Protocol over stdin/stdout, one JSON object per line:
 
 Problem: two planar foot contacts, CoM task, posture task, the two wrists held
 together by a hard relative-frame task, torque, joint and velocity limits, and
-(``"torso"`` given) an orientation task keeping the torso upright, as cocarry's
-controller has. PlaCo's contacts are its own planar-contact formulation (a 6D
-wrench with ZMP and friction constraints), not the paper's generator weights.
+one orientation task per ``"uprights"`` entry keeping its link upright (the torso
+and the pelvis, as cocarry's controller has). PlaCo's contacts are its own
+planar-contact formulation (a 6D wrench with ZMP and friction constraints), not
+the paper's generator weights.
 """
 
 import json
@@ -68,12 +69,11 @@ def main() -> None:
     hold = solver.add_relative_frame_task(a, b, robot.get_T_a_b(a, b))
     hold.configure("hold", "hard", 1.0, 1.0)
     keep += [com, posture, hold]
-    torso = setup.get("torso")
-    if torso:
-        upright = robot.get_T_world_frame(torso["frame"])[:3, :3]
-        orientation = solver.add_orientation_task(torso["frame"], upright)
-        orientation.configure("torso", "soft", torso["weight"])
-        orientation.kp = torso["kp"]
+    for task in setup.get("uprights", []):
+        upright = robot.get_T_world_frame(task["frame"])[:3, :3]
+        orientation = solver.add_orientation_task(task["frame"], upright)
+        orientation.configure(task["frame"], "soft", task["weight"])
+        orientation.kp = task["kp"]
         keep.append(orientation)
     print(json.dumps({"ready": True}), flush=True)
     for line in sys.stdin:

@@ -2,9 +2,9 @@
 
 :class:`RobotModel` is the one place where URDF link names are resolved. It adds
 cocarry's operational frames (soles, grasp frames, wrist F/T frames, body
-surfaces, torso) to the Pinocchio model, so controllers address frames by
-cocarry names, and it holds the reference configuration with the soles on the
-ground.
+surfaces, torso, and ``base`` on the floating base) to the Pinocchio model, so
+controllers address frames by cocarry names, and it holds the reference
+configuration with the soles on the ground.
 
 Pinocchio conventions are kept as they are: ``q = [p_world_base (3),
 quat_world_base (x, y, z, w), joint angles]``, ``v = [base linear velocity in the
@@ -22,6 +22,10 @@ from cocarry.errors import UnknownNameError
 from cocarry.robot import assets
 from cocarry.robot.description import SIDES, FrameSpec, RobotDescription
 from cocarry.robot.robots import get_description
+
+BASE_FRAME = "base"
+"""Operational frame on the floating base, at its joint (the pose ``q[:7]``): the
+root link (the pelvis) of any robot, without a description entry."""
 
 
 class RobotModel:
@@ -43,6 +47,8 @@ class RobotModel:
         self.model.armature[6:] = description.armature_kg_m2
         for name, spec in description.operational_frames().items():
             self._add_frame(name, spec)
+        root = pin.Frame(BASE_FRAME, 1, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
+        self.model.addFrame(root, False)
         self.data: pin.Data = self.model.createData()
         self.mass_kg = float(pin.computeTotalMass(self.model))
         self.q_reference = self._reference_configuration()

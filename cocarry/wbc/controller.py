@@ -45,6 +45,7 @@ import pinocchio as pin
 
 from cocarry.errors import InvalidValueError, UnknownNameError, require_choice, require_positive
 from cocarry.robot import SIDES, RobotModel
+from cocarry.robot.model import BASE_FRAME
 from cocarry.wbc import states
 from cocarry.wbc.constraints import (
     Constraint,
@@ -103,6 +104,14 @@ class WbcParams:
             axis (six entries, the last three for roll, pitch, yaw). Without it the
             QP reaches for far grasp targets by pitching the whole upper body, which
             a position-controlled humanoid does not survive. Zero weights switch it off.
+        base: Base orientation task on the floating base (the pelvis), the same kind:
+            level, its yaw free (weights per world axis, as ``torso``). The torso task
+            alone leaves the pelvis to weak posture terms, and the QP tilts it to help
+            the other tasks: 37 deg while reaching down for the stretcher's handles,
+            20 deg while releasing a hugged box. Weak (1): the stretcher's low handles
+            need a hip hinge (at 3 the hands no longer get the stretcher down onto its
+            trestle); at 1 the tilts are 18 and 7 deg, and at most 4 deg while
+            walking. Zero weights switch it off.
         force_weight: Weight of ``||lambda||^2`` (35) [1/N^2].
         hold_stiffness: Stabilising stiffness of the hold constraints [1/s^2].
         contact_damping_1_s: Velocity gain of the contact constraints (31, 32)
@@ -130,6 +139,9 @@ class WbcParams:
     posture: TaskGains = field(default_factory=lambda: TaskGains(stiffness=10.0, weight=0.1))
     torso: TaskGains = field(
         default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 10.0, 10.0, 1.0))
+    )
+    base: TaskGains = field(
+        default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 1.0, 1.0, 0.0))
     )
     force_weight: float = 1e-6
     hold_stiffness: float = 400.0
@@ -282,7 +294,14 @@ class WholeBodyController:
         self.torso_task = FrameTask(
             "torso_upright", "torso", params.torso, mode="orientation", upright=True
         )
-        self._torso_on = bool(np.any(np.asarray(params.torso.weight) > 0))
+        self.base_task = FrameTask(
+            "base_upright", BASE_FRAME, params.base, mode="orientation", upright=True
+        )
+        self._upright_tasks = [
+            task
+            for task, gains in ((self.torso_task, params.torso), (self.base_task, params.base))
+            if np.any(np.asarray(gains.weight) > 0)
+        ]
         self._frame_tasks: dict[tuple[str, str, str], FrameTask] = {}
         self._object_task: FrameTask | None = None
         # one hold per frame pair and kind (pose or position), made once: the per-state
@@ -370,8 +389,7 @@ class WholeBodyController:
             self.robot.q_reference if targets.posture is None else targets.posture
         )
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
-        if self._torso_on:
-            tasks.append(self.torso_task)
+        tasks += self._upright_tasks
         for servo in problem.frames:
             task = self._frame_task(servo)
             ref = targets.swing_foot if servo.role == "swing" else targets.frames.get(servo.frame)
@@ -423,7 +441,7 @@ class WholeBodyController:
         self._tick = tick
         self._built = (tuple(tasks), constraints)
         # The structure is fixed by the state problem, the contacts' registry and
-        # whether the object task runs (the torso task is on or off for good).
+        # whether the object task runs (the upright tasks are on or off for good).
         structure = ("controller", self._epoch, problem, len(costs))
         return QpProblem(layout, costs, blocks, bounds, self.params.regularisation, structure)
 

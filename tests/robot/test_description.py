@@ -1,6 +1,7 @@
 """Robot descriptions and the Pinocchio model built from them."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from cocarry.errors import UnknownNameError
@@ -21,6 +22,17 @@ def test_reference_posture_puts_soles_on_the_ground(name: str) -> None:
     # the CoM projects between the feet, within 5 cm of their midpoint
     assert np.linalg.norm(com[:2] - 0.5 * (left + right)[:2]) < 0.05
     assert com[2] > 0.4
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_base_frame_is_the_floating_base_pose(name: str) -> None:
+    robot = load_robot(name)
+    q = robot.q_reference.copy()
+    q[:3] = (0.3, -0.2, 0.9)
+    q[3:7] = pin.Quaternion(pin.rpy.rpyToMatrix(0.1, -0.2, 0.7)).coeffs()
+    T = robot.frame_pose(q, "base")
+    assert np.allclose(T.translation, q[:3])
+    assert np.allclose(T.rotation, pin.Quaternion(q[3:7]).toRotationMatrix())
 
 
 def test_talos_mass_matches_the_urdf() -> None:

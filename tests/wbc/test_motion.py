@@ -7,8 +7,10 @@ import pinocchio as pin
 import pytest
 
 from cocarry.robot import RobotModel
+from cocarry.robot.model import base_tilt_deg
 from cocarry.wbc import PointReference, PoseReference, WbcParams, WbcTargets, WholeBodyController
-from cocarry.wbc.states import double_support, hold_lift_place
+from cocarry.wbc.states import double_support, grasp, hold_lift_place
+from cocarry.wbc.tasks import TaskGains
 
 STEP_Y = 0.03  # [m]
 
@@ -117,3 +119,40 @@ def test_torque_bound_that_binds_is_respected(talos: RobotModel) -> None:
     assert abs(res.tau[iv]) <= limit + 1e-6
     assert abs(res.tau[iv]) == pytest.approx(limit, rel=1e-6)  # it binds
     assert np.max(np.abs(res.tau_floating_base)) < 1e-6
+
+
+def _reach_tilt(talos: RobotModel, base_weight: float | None) -> tuple[float, float]:
+    """Both hands reach 20 cm forward for 3 s, the CoM held: the base's tilt [deg] and
+    the hands' largest distance to their targets [m]."""
+    params = WbcParams()
+    if base_weight is not None:
+        w = base_weight
+        params = WbcParams(base=TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, w, w, 0.0)))
+    ctrl = WholeBodyController(talos, params)
+    q = talos.q_reference
+    frames = ("left_grasp", "right_grasp")
+    goals = {}
+    for f in frames:
+        T = talos.frame_pose(q, f)
+        goals[f] = PoseReference(pin.SE3(T.rotation, T.translation + np.array([0.2, 0.0, 0.0])))
+    targets = WbcTargets(com=PointReference(talos.com(q)), frames=goals)
+    for _ in range(600):
+        assert not ctrl.step(grasp(frames), targets).fallback
+    reach = max(
+        float(np.linalg.norm(talos.frame_pose(ctrl.q_cmd, f).translation - g.p_world_target))
+        for f, g in goals.items()
+    )
+    return base_tilt_deg(ctrl.q_cmd), reach
+
+
+def test_base_task_keeps_the_pelvis_level_against_a_reach(talos: RobotModel) -> None:
+    """Without the base orientation task the QP reaches forward by tilting the pelvis
+    (the torso task keeps only the chest upright); the task trades most of it away for
+    a few millimetres of reach, more so as its weight grows."""
+    tilt_off, reach_off = _reach_tilt(talos, 0.0)
+    tilt_default, reach_default = _reach_tilt(talos, None)
+    tilt_stiff, _ = _reach_tilt(talos, 10.0)
+    assert tilt_off > 10.0
+    assert tilt_default < 0.5 * tilt_off
+    assert tilt_stiff < 2.0
+    assert reach_default < reach_off + 0.005
