@@ -85,9 +85,9 @@ pose task on the upper body itself. At the hand grasps' weight (100 on every axi
 its horizontal target, which moves with the CoM reference, pins the upper body to
 that reference, and only the pelvis is left to absorb the swing leg's mass:
 front-wrap-box's first steps pitched the pelvis 16 deg back and yawed it 15 deg
-under an upright chest, and the robot fell after 7 steps. Weak horizontally, the
-object follows the body that the CoM task places; its height and orientation stay
-held."""
+under an upright chest, and the robot fell after 7 steps (with the base orientation
+task on, after 5). Weak horizontally, the object follows the body that the CoM task
+places; its height and orientation stay held."""
 STANCE_HEIGHT_TIME_S = 1.0
 """Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 
