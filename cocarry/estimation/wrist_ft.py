@@ -35,6 +35,9 @@ from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel
 
 GRAVITY_WORLD_M_S2 = np.array([0.0, 0.0, -9.81])
+CALIBRATION_RCOND = 0.05
+"""Directions of the hand CoM fit whose singular value is below this fraction of the
+largest keep the prior (a truncated least squares) [-]."""
 
 
 class LowPassFilter:
@@ -99,19 +102,29 @@ def calibrate_hand_load(
     readings: Sequence[WristReading],
     R_world_sensor: Sequence[np.ndarray],
     with_offsets: bool = False,
+    prior_com_sensor_m: np.ndarray | None = None,
 ) -> HandLoad:
     """Identify the hand beyond a sensor from static readings with an empty hand.
 
     Model: ``f_s = -m R^T g + f_0`` and ``n_s = r x f_hand + n_0``. With one
-    orientation the mass and the CoM components across gravity are identified
-    (the component along gravity is set to its minimum-norm value); with
-    several distinct orientations everything is, and offsets may be identified
-    too (``with_offsets``, needs at least three orientations).
+    orientation the mass and the CoM components across gravity are identified;
+    with several distinct orientations everything is, and offsets may be
+    identified too (``with_offsets``, needs at least three orientations).
+
+    The CoM is fitted as a correction to ``prior_com_sensor_m`` (the robot model's
+    hand, :func:`model_hand_load`; the origin without one) along the directions the
+    readings excite (singular values above ``CALIBRATION_RCOND`` times the
+    largest): a direction they barely excite keeps the prior. Standing still, the along-gravity
+    direction is excited only by the robot's settling sway, and a plain least
+    squares solution amplified the sensor noise there into CoMs 0.1 to 0.8 m from
+    the sensor, a different one for every noise seed (a torque error of several
+    N m once the hand turns over the object).
 
     Args:
         readings: Filtered static readings, empty hand.
         R_world_sensor: Orientation of the sensor frame for each reading.
         with_offsets: Also identify constant force/torque offsets.
+        prior_com_sensor_m: Prior CoM in the sensor frame [m], or None.
     """
     if len(readings) == 0 or len(readings) != len(R_world_sensor):
         raise InvalidValueError(
@@ -141,13 +154,59 @@ def calibrate_hand_load(
             row.append(np.eye(3))
         A_n.append(np.hstack(row))
         b_n.append(reading.torque_nm)
-    x_n = np.linalg.lstsq(np.vstack(A_n), np.concatenate(b_n), rcond=None)[0]
+    A, b = np.vstack(A_n), np.concatenate(b_n)
+    prior = np.zeros(A.shape[1])
+    if prior_com_sensor_m is not None:
+        prior[:3] = prior_com_sensor_m
+    # the correction to the prior along the directions the readings excite
+    x_n = prior + np.linalg.lstsq(A, b - A @ prior, rcond=CALIBRATION_RCOND)[0]
     return HandLoad(
         mass_kg=mass,
         com_sensor_m=x_n[:3],
         force_offset_n=f0,
         torque_offset_nm=x_n[3:6] if with_offsets else np.zeros(3),
     )
+
+
+def model_hand_load(robot: RobotModel, side: Side) -> HandLoad:
+    """The hand beyond ``side``'s wrist sensor as the robot model has it: the links
+    below the description's ``ft_link`` (the inertias Pinocchio keeps on the frames
+    of fixed joints, and the subtrees of moving joints such as the gripper's; the
+    ``ft_link``'s own inertia sits on the fixed joint frame above it), at the
+    reference configuration; no offsets."""
+    model, data = robot.model, robot.model.createData()
+    q = robot.q_reference
+    pin.forwardKinematics(model, data, q)
+    pin.updateFramePlacements(model, data)
+    root = robot.frame_id(robot.description.hands[side].ft_link)
+
+    own = model.frames[root].parentFrame  # the fixed joint carrying ft_link's inertia
+
+    def below(i: int) -> bool:
+        if i == own and model.frames[i].type == pin.FrameType.FIXED_JOINT:
+            return True
+        while i != 0:
+            if i == root:
+                return True
+            i = model.frames[i].parentFrame
+        return False
+
+    mass, moment = 0.0, np.zeros(3)
+    for i, frame in enumerate(model.frames):
+        if not below(i):
+            continue
+        if frame.type == pin.FrameType.FIXED_JOINT and frame.inertia.mass > 0:
+            mass += frame.inertia.mass
+            moment += frame.inertia.mass * data.oMf[i].act(frame.inertia.lever)
+        elif frame.type == pin.FrameType.JOINT:
+            for j in range(frame.parentJoint, model.njoints):
+                if frame.parentJoint in model.supports[j]:
+                    inertia = model.inertias[j]
+                    mass += inertia.mass
+                    moment += inertia.mass * data.oMi[j].act(inertia.lever)
+    sensor = data.oMf[robot.frame_id(f"{side}_wrist_ft")]
+    com = sensor.actInv(moment / mass) if mass > 0 else np.zeros(3)
+    return HandLoad(mass, com, np.zeros(3), np.zeros(3))
 
 
 def external_wrench_on_hand(
@@ -245,7 +304,12 @@ class WristWrenchEstimator:
                 per_side[side][0].append(readings[side])
                 per_side[side][1].append(rotations[side])
         self.loads = {
-            side: calibrate_hand_load(r, R, with_offsets=with_offsets)
+            side: calibrate_hand_load(
+                r,
+                R,
+                with_offsets=with_offsets,
+                prior_com_sensor_m=model_hand_load(self.robot, side).com_sensor_m,
+            )
             for side, (r, R) in per_side.items()
         }
         return self.loads

@@ -35,6 +35,13 @@ from cocarry.wpg.trajectories import SwingFoot, SwingReference
 
 log = logging.getLogger(__name__)
 
+STANDING_RECOVERY_MARGIN_M = 0.015
+"""How far inside its ZMP bounds :meth:`WalkingPatternGenerator.move_standing_com` puts
+a standing CoM [m]. On a bound the MPC's ZMP cannot get ahead of the CoM to bring it
+back, and the slightest velocity outward runs away (a front-wrap stance with its CoM
+on the front bound walked off within 1 s of lifting); 1.5 cm inside, the ZMP can pull
+it back at ``g / h * 0.015`` (0.17 m/s^2)."""
+
 
 @dataclass(frozen=True)
 class QpReport:
@@ -252,8 +259,8 @@ class WalkingPatternGenerator:
         For a quasi-static motion the caller plans itself, such as reaching a planned
         grasp stance whose CoM is not over the feet's centre: the MPC then holds the
         CoM where the stance puts it instead of pulling it back. The point must lie
-        over the support (checked); one between the soles' edges and the ZMP bounds is
-        moved onto the bounds.
+        over the support (checked); one closer to the soles' edges than
+        ``STANDING_RECOVERY_MARGIN_M`` inside the ZMP bounds is moved to that margin.
 
         Raises:
             InvalidValueError: while walking, or a point outside the feet's bounding box.
@@ -268,10 +275,11 @@ class WalkingPatternGenerator:
             raise InvalidValueError(
                 "p_world_com", np.asarray(p).tolist(), f"a point in the support box {lo} - {hi}"
             )
-        # the MPC must be able to hold it: a CoM beyond the ZMP bounds (the soles shrunk
-        # by the ZMP margins) is a state its own pendulum cannot recover from, and the
-        # first step would run away (a front-wrap stance put it 1 cm past the front bound)
+        # the MPC must be able to hold it: a CoM on or beyond the ZMP bounds (the soles
+        # shrunk by the ZMP margins) is a state its own pendulum cannot recover from (a
+        # front-wrap stance put it 1 cm past the front bound and it ran away)
         margin = np.array([self.params.robot.zmp_margin_x_m, self.params.robot.zmp_margin_y_m])
+        margin = margin + STANDING_RECOVERY_MARGIN_M
         p = np.clip(p, lo + margin, hi - margin)
         self._state[0] = p
         self._state[1] = np.asarray(v_world_com, dtype=float)

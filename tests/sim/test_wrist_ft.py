@@ -1,6 +1,7 @@
 """Wrist F/T sensors: calibration, compensation, and the wrench at the CoM (eq. 3's h)."""
 
 import numpy as np
+import pinocchio as pin
 import pytest
 
 from cocarry.demos.hold import HoldSummary, run_hold
@@ -10,10 +11,11 @@ from cocarry.estimation.wrist_ft import (
     LowPassFilter,
     calibrate_hand_load,
     external_wrench_on_hand,
+    model_hand_load,
     shift_wrench,
 )
 from cocarry.interface import WristReading
-from cocarry.robot import SIDES
+from cocarry.robot import SIDES, load_robot
 from cocarry.sim.world import World, WorldConfig
 
 
@@ -101,3 +103,54 @@ def test_hand_load_weight() -> None:
     assert HandLoad(0.7136, np.zeros(3), np.zeros(3), np.zeros(3)).weight_n == pytest.approx(
         7.0, abs=1e-3
     )
+
+
+def test_model_hand_is_the_simulated_subtree() -> None:
+    """The calibration's prior: the hand beyond the sensor from the robot model's
+    inertias agrees with MuJoCo's body subtree, mass and CoM in the sensor frame."""
+    robot = load_robot("talos")
+    world = World(WorldConfig())
+    m, d = world.model, world.data
+    for side in SIDES:
+        prior = model_hand_load(robot, side)
+        root = m.body(world.elements.hand_bodies[side]).id
+        bodies = [b for b in range(m.nbody) if _descends(m, b, root)]
+        mass = sum(m.body_mass[b] for b in bodies)
+        assert prior.mass_kg == pytest.approx(mass, rel=1e-3)
+        com_world = sum(m.body_mass[b] * d.xipos[b] for b in bodies) / mass
+        T = robot.frame_pose(world.read().q, f"{side}_wrist_ft")
+        np.testing.assert_allclose(prior.com_sensor_m, T.actInv(com_world), atol=1e-4)
+
+
+def _descends(model, body: int, root: int) -> bool:
+    while body > 0:
+        if body == root:
+            return True
+        body = model.body_parentid[body]
+    return False
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_standing_calibration_keeps_the_prior_where_the_readings_say_nothing(seed: int) -> None:
+    """Standing still, the readings excite the CoM's along-gravity direction only
+    through a sway of a few millidegrees: it keeps the model's value instead of
+    amplifying the sensor noise (a plain least squares put the CoM 0.1-0.8 m away,
+    differently for every noise seed); the directions across gravity come from the
+    readings, whatever the prior says there."""
+    rng = np.random.default_rng(seed)
+    mass, com = 1.28, np.array([0.006, -0.003, -0.078])
+    prior = com + np.array([0.01, -0.01, 0.0])  # the model wrong across gravity only
+    readings, rotations = [], []
+    for _ in range(40):
+        R = pin.exp3(rng.normal(0.0, 5e-5, 3))  # a settling sway of about 3 mdeg [rad]
+        f_hand = -mass * (R.T @ np.array([0, 0, -9.81]))
+        readings.append(
+            WristReading(
+                force_n=f_hand + rng.normal(0.0, 0.02, 3),
+                torque_nm=np.cross(com, f_hand) + rng.normal(0.0, 0.002, 3),
+            )
+        )
+        rotations.append(R)
+    load = calibrate_hand_load(readings, rotations, prior_com_sensor_m=prior)
+    assert load.mass_kg == pytest.approx(mass, rel=1e-3)
+    np.testing.assert_allclose(load.com_sensor_m, com, atol=1e-3)

@@ -4,6 +4,7 @@ import numpy as np
 import pytest
 
 from cocarry.wpg import FootPose, WalkingParams, WalkingPatternGenerator
+from cocarry.wpg.generator import STANDING_RECOVERY_MARGIN_M
 
 PARAMS = WalkingParams()
 PULL = np.array([10.0, 0, 0, 0, 0, 0])
@@ -101,17 +102,22 @@ def gen_jerk(refs, i: int) -> np.ndarray:
     return (refs[i].a_world_com[:2] - before) / dt
 
 
-def test_standing_com_past_the_zmp_bounds_is_moved_onto_them() -> None:
-    """A CoM between the sole's front edge and the ZMP bound is one the MPC's pendulum
-    cannot hold: it is put on the bound."""
+def test_standing_com_near_the_zmp_bounds_is_moved_inside_them_and_held() -> None:
+    """A CoM on (or past) a ZMP bound is one the MPC's pendulum cannot hold: the ZMP
+    cannot get ahead of it, and a slight outward velocity runs away. It is put
+    STANDING_RECOVERY_MARGIN_M inside the bound, from where the standing MPC brings
+    it back over the feet, drifting outward at first included."""
     gen = WalkingPatternGenerator(PARAMS, role="follower")
     robot = PARAMS.robot
     front_edge = robot.sole_length_m / 2  # the feet start side by side at x = 0
     bound = front_edge - robot.zmp_margin_x_m
-    gen.move_standing_com(np.array([front_edge - 0.005, 0.0]), np.zeros(2))
-    ref = gen.update(np.zeros(6))
-    assert ref.p_world_com[0] == pytest.approx(bound, abs=1e-3)
-    assert not ref.walking
+    gen.move_standing_com(np.array([front_edge - 0.005, 0.0]), np.array([0.01, 0.0]))
+    refs = [gen.update(np.zeros(6)) for _ in range(400)]  # 2 s
+    x = np.array([r.p_world_com[0] for r in refs])
+    assert x[0] == pytest.approx(bound - STANDING_RECOVERY_MARGIN_M, abs=1e-3)
+    assert x.max() < bound
+    assert x[-1] < 0.5 * x[0]  # on its way back over the feet
+    assert all(not r.walking for r in refs) and all(r.qp.ok for r in refs)
 
 
 def test_standing_com_can_be_moved_over_the_support_only_while_standing() -> None:
