@@ -68,6 +68,11 @@ log = logging.getLogger(__name__)
 FALL_DROP_M = 0.25
 RISK_DIVERGENCE_DEG = 8.0
 """Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
+QP_FAILURE_S = 0.1
+"""A QP failure for the FSM (its safe state): the whole-body QP has returned its fallback
+command this long in a row [s]. Shorter failures are bridged by the fallback command,
+logged and counted (the 40 N pushes of sustained-force saturate the left shoulder roll
+and wrist for up to 60 ms)."""
 CALIBRATION_S = 0.4
 POSTURE_WEIGHT = 0.3
 """Posture-task weight of the carrying runs [-]: at the controller's default (0.1) the
@@ -380,6 +385,7 @@ class CarryRun:
         self._pull_sum = np.zeros(2)
         self._pull_mean = np.zeros(2)
         self._pull_tare = np.zeros(2)
+        self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
 
     # ----------------------------------------------------------------- run
     def run(self, progress: Callable[[float, float], None] | None = None) -> RunResult:
@@ -413,6 +419,7 @@ class CarryRun:
             wbc_ms.append((time.perf_counter() - t0) * 1e3)
             fallbacks += int(result.fallback)
             qp_failures += int(result.fallback)
+            self._fallback_s = self._fallback_s + self.dt if result.fallback else 0.0
             self.world.send(JointCommand(q_set_rad=result.joint_setpoints))
             self.world.step()
             if recorder is not None:
@@ -538,7 +545,7 @@ class CarryRun:
             walking=ref.walking,
             object_height_m=self._robot_end_height(),
             support_force_n=self.world.support_force_n(),
-            wbc_ok=True,
+            wbc_ok=self._fallback_s < QP_FAILURE_S - 1e-9,
             fall_risk=divergence > RISK_DIVERGENCE_DEG,
         )
 

@@ -13,7 +13,7 @@ from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
 from cocarry.carry.fsm import CarryState
 from cocarry.carry.scenario import ScriptedEvent, load_scenario
 from cocarry.run.report import summarize
-from cocarry.run.runner import CarryRun, RunOptions, RunResult
+from cocarry.run.runner import QP_FAILURE_S, CarryRun, RunOptions, RunResult
 
 
 @pytest.fixture(scope="module")
@@ -203,3 +203,26 @@ def test_a_stop_halts_the_leader_mid_walk_and_resume_walks_on() -> None:
     assert np.any(walking[t > resume_s])
     assert summary["completed"] is True and summary["fell"] is False
     assert summary["object_dropped"] is False
+
+
+def test_a_lasting_qp_failure_sends_the_fsm_to_its_safe_state() -> None:
+    """The whole-body QP failing mid-walk (its fallback command injected for 0.2 s) is a
+    QP failure once it lasts QP_FAILURE_S: the FSM goes to its safe state, the walk
+    halts, and the robot stands without falling."""
+    run = CarryRun(load_scenario("shoulder-box", short=True), RunOptions(duration_s=10.0))
+    step = run.wbc.step
+    fail_from_s, fail_to_s = 6.8, 7.0
+
+    def failing(problem, targets=None, measured=None):
+        if fail_from_s <= run.world.time_s < fail_to_s:
+            return run.wbc._fallback(problem, None, "injected by the test")
+        return step(problem, targets, measured)
+
+    run.wbc.step = failing  # type: ignore[method-assign]
+    result = run.run()
+    safe = next(e for e in result.fsm_log if e["target"] == str(CarryState.SAFE))
+    assert "whole-body QP failure" in str(safe["cause"])
+    assert fail_from_s + QP_FAILURE_S - 0.01 <= float(safe["time_s"]) <= fail_to_s
+    t, walking = result.signals.array("t"), result.signals.array("walking")
+    assert not np.any(walking[t > fail_to_s + 1.0])
+    assert result.fell is False and result.completed is False
