@@ -113,12 +113,12 @@ def calibrate_hand_load(
 
     The CoM is fitted as a correction to ``prior_com_sensor_m`` (the robot model's
     hand, :func:`model_hand_load`; the origin without one) along the directions the
-    readings excite (singular values above ``CALIBRATION_RCOND`` times the
-    largest): a direction they barely excite keeps the prior. Standing still, the along-gravity
-    direction is excited only by the robot's settling sway, and a plain least
-    squares solution amplified the sensor noise there into CoMs 0.1 to 0.8 m from
-    the sensor, a different one for every noise seed (a torque error of several
-    N m once the hand turns over the object).
+    readings excite (singular values above ``CALIBRATION_RCOND`` times the largest):
+    a direction they barely excite keeps the prior. Standing still, the
+    along-gravity direction is excited only by the robot's settling sway, and a
+    plain least squares solution amplified the sensor noise there into CoMs 0.1 to
+    0.8 m from the sensor, a different one for every noise seed (a torque error of
+    several N m once the hand turns over the object).
 
     Args:
         readings: Filtered static readings, empty hand.
@@ -169,22 +169,22 @@ def calibrate_hand_load(
 
 
 def model_hand_load(robot: RobotModel, side: Side) -> HandLoad:
-    """The hand beyond ``side``'s wrist sensor as the robot model has it: the links
-    below the description's ``ft_link`` (the inertias Pinocchio keeps on the frames
-    of fixed joints, and the subtrees of moving joints such as the gripper's; the
-    ``ft_link``'s own inertia sits on the fixed joint frame above it), at the
-    reference configuration; no offsets."""
+    """The hand beyond ``side``'s wrist sensor as the robot model has it, at the
+    reference configuration, without offsets.
+
+    The links below the description's ``ft_link``: on the sensor's own joint, the
+    inertias Pinocchio keeps on the fixed-joint frames (``ft_link``'s own one sits
+    on the fixed-joint frame just above it); below a moving joint (the gripper's),
+    that joint's subtree, whose inertias already hold its fixed links.
+    """
     model, data = robot.model, robot.model.createData()
-    q = robot.q_reference
-    pin.forwardKinematics(model, data, q)
+    pin.forwardKinematics(model, data, robot.q_reference)
     pin.updateFramePlacements(model, data)
     root = robot.frame_id(robot.description.hands[side].ft_link)
-
+    sensor_joint = model.frames[root].parentJoint
     own = model.frames[root].parentFrame  # the fixed joint carrying ft_link's inertia
 
     def below(i: int) -> bool:
-        if i == own and model.frames[i].type == pin.FrameType.FIXED_JOINT:
-            return True
         while i != 0:
             if i == root:
                 return True
@@ -193,12 +193,11 @@ def model_hand_load(robot: RobotModel, side: Side) -> HandLoad:
 
     mass, moment = 0.0, np.zeros(3)
     for i, frame in enumerate(model.frames):
-        if not below(i):
-            continue
-        if frame.type == pin.FrameType.FIXED_JOINT and frame.inertia.mass > 0:
-            mass += frame.inertia.mass
-            moment += frame.inertia.mass * data.oMf[i].act(frame.inertia.lever)
-        elif frame.type == pin.FrameType.JOINT:
+        if frame.type == pin.FrameType.FIXED_JOINT and frame.parentJoint == sensor_joint:
+            if i == own or below(i):
+                mass += frame.inertia.mass
+                moment += frame.inertia.mass * data.oMf[i].act(frame.inertia.lever)
+        elif frame.type == pin.FrameType.JOINT and below(i):
             for j in range(frame.parentJoint, model.njoints):
                 if frame.parentJoint in model.supports[j]:
                     inertia = model.inertias[j]
