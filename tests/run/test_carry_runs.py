@@ -1,4 +1,6 @@
-"""Closed-loop carrying runs (issue 4): short versions of the shipped scenarios in MuJoCo.
+"""Closed-loop carrying runs (issue 4): the shipped scenarios in MuJoCo, short versions
+(front-wrap-box's full one: its short walk would not show a walk that runs away), and
+the safe state reached by human input and by a lasting QP failure.
 
 Each test runs a whole scenario (grasp, lift, carry, place, release) and asserts
 on its summary: physics and outcomes, not "it ran".
