@@ -238,11 +238,11 @@ class WalkingPatternGenerator:
         self._halted_at = None
         log.info("t=%.3f s: walking resumed", self.t_s)
 
-    def _path_time(self, t_s: float) -> float:
-        """Time along the leader's path at generator time ``t_s`` [s]: the path's clock
+    def _path_time(self, t_s: FloatArray) -> FloatArray:
+        """Time along the leader's path at generator times ``t_s`` [s]: the path's clock
         stands still from the halt on."""
         if self._halted_at is not None:
-            t_s = min(t_s, self._halted_at)
+            t_s = np.minimum(t_s, self._halted_at)
         return t_s - self._path_t0
 
     def set_equilibrium(self, p_world_equilibrium: FloatArray) -> None:
@@ -469,7 +469,7 @@ class WalkingPatternGenerator:
             self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s
         )
         horizon_s = p.timing.horizon_samples * p.timing.sample_period_s
-        tau = self._path_time(t_now)
+        tau = float(self._path_time(np.asarray(t_now)))
         leader_wants = self._path is not None and self._path.moving_between(tau, tau + horizon_s)
         if self.halted:
             wants = False
@@ -505,13 +505,10 @@ class WalkingPatternGenerator:
             stand = box.p_world_centre - zmp_offset_m(h_last, p.robot.mass_kg, p.robot.com_height_m)
         reference = None
         if self._path is not None and self._role.leader_weight > 0.0:
+            reference = self._path.sample(self._path_time(sample_t), self._path_anchor)
             if self.halted:  # held still where the path was at the halt
-                tau = np.full_like(sample_t, self._path_time(float(sample_t[0])))
-                moving = self._path.sample(tau, self._path_anchor)
-                still = np.zeros_like(moving.v_world_com)
-                reference = dataclasses.replace(moving, v_world_com=still, a_world_com=still)
-            else:
-                reference = self._path.sample(sample_t - self._path_t0, self._path_anchor)
+                still = np.zeros_like(reference.v_world_com)
+                reference = dataclasses.replace(reference, v_world_com=still, a_world_com=still)
         return MpcObjective(
             leader_weight=self._role.leader_weight,
             standing=standing,
