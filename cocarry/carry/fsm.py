@@ -456,7 +456,7 @@ PLACED_LOAD_FRACTION = 0.3
 
 def _placed(fsm: CarryFsm, s: SensedState) -> str | None:
     """The support carries the object (a part of its weight): it can be let go."""
-    weight = fsm.scenario.object.weight_n
+    weight = fsm.scenario.object.controller_weight_n
     if s.support_force_n >= PLACED_LOAD_FRACTION * weight:
         return (
             f"the support carries {s.support_force_n:.1f} N of the object's {weight:.1f} N "

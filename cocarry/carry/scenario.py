@@ -31,7 +31,8 @@ Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
     name, description?, robot, lift_height_m
     [taxonomy]  grasp (hand|body), proximity (near|far), robot_view, human_view (front|side|back)
     [object]    kind (box|carton|tall_carton|rounded_carton|stretcher|bucket|table|pipe), mass_kg?,
-                position_m [x,y,z], yaw_deg? 0, supports? (centre|ends) centre
+                believed_mass_kg? (= mass_kg), position_m [x,y,z], yaw_deg? 0,
+                supports? (centre|ends) centre
     [grasp]     type (hand|body), frames [...], squeeze_force_n? 5, release_force_n? 1,
                 reach_tolerance_m? 0.01, press_frames? []
     [grasp.pregrasp.FRAME], [grasp.squeeze.FRAME]   position_m [x,y,z], rpy_deg? [0,0,0]
@@ -47,7 +48,13 @@ Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
     [durations] settle_s? 0.5, carry_s, place_settle_s? 0.5
     [timeouts]  approach_s? 60, pregrasp_s? 5, squeeze_s? 5, lift_s? 5, place_s? 5, release_s? 5
     [[events]]  time_s, event (start|place|stop|resume|lead|follow)
-    [gains.wpg], [gains.wbc]   NAME = number (checked by the controller that receives them)
+    [[pushes]]  time_s, duration_s, force_n, heading_deg? 0, ramp_s? 0
+                (a force on the object from outside the pair, from the carry start)
+    [world]     floor_friction? 1.0
+    [gains.wpg], [gains.wbc]   DOTTED.NAME = number or string, e.g.
+                ``impedance.damping_ns_per_m = 40``, ``predictor = "linear"``
+                (applied to WalkingParams / WbcParams, each value checked by the
+                parameter set that receives it: :mod:`cocarry.run.settings`)
     [short]     time_scale? 0.3   (the CI version, :meth:`Scenario.shortened`)
 
 Errors are :class:`ScenarioError`: they name the file, the dotted key and what
@@ -190,6 +197,9 @@ class ObjectSpec:
             (two small brackets under the ends of its x axis, as on a wall shelf,
             leaving room below and between them, e.g. for the robot's arm under a box
             it takes on its shoulder).
+        believed_mass_kg: The mass the controller believes [kg] (None: ``mass_kg``);
+            a campaign sets it off the true mass to test the controller's robustness
+            to a wrong belief.
     """
 
     kind: str
@@ -197,6 +207,20 @@ class ObjectSpec:
     position_m: tuple[float, float, float]
     yaw_deg: float
     supports: str = "centre"
+    believed_mass_kg: float | None = None
+
+    @property
+    def controller_mass_kg(self) -> float:
+        """The mass the controller believes the object has [kg] (``believed_mass_kg``,
+        or the simulated ``mass_kg`` when none is given). It sets what the FSM waits
+        for before letting go (the support's share of this weight) and the object's
+        weight in the feasibility check; the world simulates ``mass_kg``."""
+        return self.mass_kg if self.believed_mass_kg is None else self.believed_mass_kg
+
+    @property
+    def controller_weight_n(self) -> float:
+        """Weight of :attr:`controller_mass_kg` [N]."""
+        return self.controller_mass_kg * GRAVITY_MPS2
 
     @property
     def weight_n(self) -> float:
@@ -405,6 +429,31 @@ class ScriptedEvent:
 
 
 @dataclass(frozen=True)
+class Push:
+    """A horizontal force on the object from outside the pair (a bump, a gust, a third
+    person), applied at the object's centre of mass.
+
+    Attributes:
+        time_s: Start, from the start of the carry [s].
+        duration_s: How long it lasts, ramps included [s]; None: until the end of the
+            carry time (``durations.carry_s``), a sustained force.
+        force_n: Magnitude [N].
+        heading_deg: Direction in the world frame [deg] (0 = +x, 90 = +y).
+        ramp_s: Rise (and fall) time at each end [s]; 0 for a step.
+    """
+
+    time_s: float
+    duration_s: float | None
+    force_n: float
+    heading_deg: float
+    ramp_s: float = 0.0
+
+    def end_s(self, carry_s: float) -> float:
+        """End of the push from the start of the carry [s] (``carry_s``: the carry time)."""
+        return self.time_s + self.duration_s if self.duration_s is not None else carry_s
+
+
+@dataclass(frozen=True)
 class Scenario:
     """A complete carrying scenario.
 
@@ -425,8 +474,10 @@ class Scenario:
         durations: Durations of the run.
         timeouts: Timeouts of the grasp states.
         events: Scripted human input, in time order.
-        gains: Controller name (``wpg``, ``wbc``) -> parameter -> value overrides;
-            names are validated by the controller that receives them.
+        pushes: Forces on the object from outside the pair, in time order.
+        floor_friction: Sliding friction coefficient between the floor and the feet [-].
+        gains: Controller name (``wpg``, ``wbc``) -> dotted parameter name -> value
+            overrides (:mod:`cocarry.run.settings` applies and checks them).
         short_time_scale: Factor applied to walking durations by :meth:`shortened`
             to get the CI version [-].
     """
@@ -446,7 +497,9 @@ class Scenario:
     durations: Durations
     timeouts: Timeouts
     events: tuple[ScriptedEvent, ...]
-    gains: Mapping[str, Mapping[str, float]] = field(default_factory=dict)
+    pushes: tuple[Push, ...] = ()
+    floor_friction: float = 1.0
+    gains: Mapping[str, Mapping[str, float | str]] = field(default_factory=dict)
     short_time_scale: float = 0.3
 
     def robot_pose(self) -> AgentPose:
@@ -468,7 +521,9 @@ class Scenario:
         """The CI version: walking durations, switch and event times scaled by ``time_scale``.
 
         Speeds, the lift and the grasp timing are unchanged, so the walk is shorter
-        but keeps its structure (walk, stop, walk; follower then leader...).
+        but keeps its structure (walk, stop, walk; follower then leader...). Pushes
+        start at the scaled time and keep their duration (a bump stays a bump); a
+        sustained one still lasts to the end of the (scaled) carry time.
         ``time_scale`` defaults to the file's ``short.time_scale``.
         """
         k = self.short_time_scale if time_scale is None else time_scale
@@ -499,6 +554,7 @@ class Scenario:
             ),
             durations=dataclasses.replace(self.durations, carry_s=self.durations.carry_s * k),
             events=tuple(dataclasses.replace(e, time_s=e.time_s * k) for e in self.events),
+            pushes=tuple(dataclasses.replace(p, time_s=p.time_s * k) for p in self.pushes),
         )
 
 
@@ -858,6 +914,40 @@ def _human(t: _Table) -> HumanSpec:
     return spec
 
 
+PUSH_MAX_N = 500.0
+"""Largest push a scenario may script [N] (the 2026 humanoid push benchmarks' largest)."""
+
+
+def _push(t: _Table) -> Push:
+    duration = t.number("duration_s", None, positive=True) if "duration_s" in t.data else None
+    push = Push(
+        time_s=t.number("time_s", minimum=0.0),
+        duration_s=duration,
+        force_n=t.number("force_n", minimum=0.0, maximum=PUSH_MAX_N),
+        heading_deg=t.number("heading_deg", 0.0, minimum=-360.0, maximum=360.0),
+        ramp_s=t.number("ramp_s", 0.0, minimum=0.0),
+    )
+    if duration is not None and 2 * push.ramp_s > duration:
+        raise t.error("ramp_s", f"{push.ramp_s!r} s: two ramps exceed duration_s {duration!r} s")
+    t.done()
+    return push
+
+
+def _settings(t: _Table, prefix: str = "") -> dict[str, float | str]:
+    """A ``[gains.*]`` table flattened to dotted names (``impedance.damping_ns_per_m``)
+    with number or string values; what they name is checked where they are applied."""
+    flat: dict[str, float | str] = {}
+    for name, value in t.data.items():
+        if isinstance(value, dict):
+            flat.update(_settings(t.table(name), f"{prefix}{name}."))
+        elif isinstance(value, str):
+            flat[prefix + name] = t.string(name)
+        else:
+            flat[prefix + name] = t.number(name)
+    t.done()
+    return flat
+
+
 _DEFAULT_TIMEOUTS_S = {"approach_s": 60.0, "pregrasp_s": 10.0, "release_s": 10.0}
 """Timeouts a scenario does not set [s] (the hands reach over the object along two legs)."""
 
@@ -875,6 +965,9 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
         position_m=obj_t.vec3("position_m"),
         yaw_deg=obj_t.number("yaw_deg", 0.0),
         supports=obj_t.choice("supports", SUPPORT_LAYOUTS, "centre"),
+        believed_mass_kg=obj_t.number("believed_mass_kg", None, positive=True)
+        if "believed_mass_kg" in obj_t.data
+        else None,
     )
     obj_t.done()
     grasp = _grasp(top.table("grasp"), robot)
@@ -907,6 +1000,7 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     approach = _path(approach_t.tables("path", required=False))
     approach_t.done()
     lift = top.number("lift_height_m", positive=True, maximum=0.5)
+    pushes = [_push(p) for p in top.tables("pushes", required=False)]
     dur_t = top.table("durations", required=False)
     durations = Durations(
         settle_s=dur_t.number("settle_s", 0.5, minimum=0.0),
@@ -914,6 +1008,15 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
         place_settle_s=dur_t.number("place_settle_s", 0.5, minimum=0.0),
     )
     dur_t.done()
+    for i, push in enumerate(pushes):  # file order, before sorting
+        if push.duration_s is None and push.time_s >= durations.carry_s:
+            raise ScenarioError(
+                source,
+                f"pushes[{i}].time_s",
+                f"{push.time_s!r} s: a push without duration_s lasts to the end of the carry "
+                f"and must start before durations.carry_s = {durations.carry_s!r} s",
+            )
+    pushes.sort(key=lambda p: p.time_s)
     to_t = top.table("timeouts", required=False)
     timeouts = Timeouts(
         **{
@@ -929,12 +1032,13 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
         )
         e.done()
     events.sort(key=lambda e: e.time_s)
+    world_t = top.table("world", required=False)
+    friction = world_t.number("floor_friction", 1.0, minimum=0.05, maximum=3.0)
+    world_t.done()
     gains_t = top.table("gains", required=False)
-    gains: dict[str, Mapping[str, float]] = {}
+    gains: dict[str, Mapping[str, float | str]] = {}
     for controller in ("wpg", "wbc"):
-        sub = gains_t.table(controller, required=False)
-        gains[controller] = MappingProxyType({k: sub.number(k) for k in list(sub.data)})
-        sub.done()
+        gains[controller] = MappingProxyType(_settings(gains_t.table(controller, required=False)))
     gains_t.done()
     short_t = top.table("short", required=False)
     short_scale = short_t.number("time_scale", 0.3, positive=True, maximum=1.0)
@@ -956,6 +1060,8 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
         durations=durations,
         timeouts=timeouts,
         events=tuple(events),
+        pushes=tuple(pushes),
+        floor_friction=friction,
         gains=MappingProxyType(gains),
         short_time_scale=short_scale,
     )

@@ -13,7 +13,8 @@ Files written into the output folder:
 * ``fsm_log.json``: every FSM transition and role change with its cause.
 * ``fig06_com_zmp.png`` (CoM and ZMP, reference vs achieved), ``fig10_follower.png``
   (CoM / ZMP with the pulling force), ``fig11_wrists.png`` (wrist F/T per hand),
-  ``fig12_roles.png`` (role and interaction force), as in the paper.
+  ``fig12_roles.png`` (role and interaction force), as in the paper;
+  ``fig13_collaboration.png`` (the partner's force and speeds, :mod:`cocarry.run.metrics`).
 * ``summary.json`` (see :func:`summarize`).
 """
 
@@ -29,14 +30,14 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
-from cocarry.carry.fsm import CarryState
-from cocarry.run.runner import RunResult, Signals
-
-WALKING_STATES = [
-    list(CarryState).index(s)
-    for s in (CarryState.HOLD_WALK_DOUBLE, CarryState.HOLD_WALK_LEFT, CarryState.HOLD_WALK_RIGHT)
-]
-CARRY_STATES = [*WALKING_STATES, list(CarryState).index(CarryState.HOLD_STAND)]
+from cocarry.run.metrics import (
+    CARRY_STATES,
+    WALKING_STATES,
+    CollaborationMetrics,
+    collaboration_metrics,
+    outcome,
+)
+from cocarry.run.runner import CALIBRATION_S, RunResult, Signals
 
 
 def _stats_ms(values: list[float]) -> dict[str, float]:
@@ -76,12 +77,17 @@ def summarize(result: RunResult) -> dict[str, object]:
         speed = float(np.linalg.norm(com[last, :2] - com[first, :2]) / (t[last] - t[first]))
     h = s.array("h")
     leader = s.array("leader")
+    collaboration = _collaboration(s)
     return {
         "scenario": sc.name,
         "robot": result.robot,
         "role": str(sc.role.default),
         "grasp": str(sc.grasp.type),
         "taxonomy": sc.taxonomy.label(),
+        "outcome": outcome(
+            result.completed, result.fell, result.object_dropped, result.refused is not None
+        ),
+        "outcome_cause": result.fsm_cause,
         "refused": result.refused,
         "completed": result.completed,
         "fell": result.fell,
@@ -104,11 +110,25 @@ def summarize(result: RunResult) -> dict[str, object]:
         else 0.0,
         "mean_walking_speed_mps": speed,
         "leader_fraction": float(np.mean(leader[carrying])) if carrying.any() else 0.0,
+        **collaboration.as_dict(),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallbacks,
         "wbc_tick_ms": _stats_ms(result.wbc_tick_ms),
         "wpg_solve_ms": _stats_ms(result.wpg_solve_ms),
     }
+
+
+def _collaboration(s: Signals) -> CollaborationMetrics:
+    return collaboration_metrics(
+        s.array("t"),
+        s.array("state"),
+        s.array("human_force"),
+        s.array("human_vel"),
+        s.array("human_intent"),
+        s.array("com"),
+        s.array("zmp_margin"),
+        CALIBRATION_S,
+    )
 
 
 def write_log(signals: Signals, path: Path) -> None:
@@ -198,6 +218,46 @@ def plot_wrists(signals: Signals, path: Path, title: str) -> None:
     _finish(fig, axes, path)
 
 
+def plot_collaboration(signals: Signals, path: Path, title: str) -> None:
+    """The partner's side of the carry (beside the paper's figures): the horizontal
+    force the human applies, and its intended and achieved speeds against the robot's."""
+    t, state = signals.array("t"), signals.array("state")
+    m = _collaboration(signals)
+    fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
+    for ax in axes:
+        _phase_shading(ax, t, state)
+    force = signals.array("human_force")[:, :2]
+    axes[0].plot(t, np.linalg.norm(force, axis=1), "C1", lw=0.8, label="partner force |f_xy|")
+    push = signals.array("push")
+    if np.any(push):
+        axes[0].plot(t, np.linalg.norm(push, axis=1), "C4", lw=0.8, label="push on the object")
+    axes[0].set_ylabel("force [N]")
+    axes[0].legend(fontsize=8)
+    axes[0].set_title(
+        f"{title}: partner effort mean {m.partner_effort_mean_n:.2f} N, "
+        f"speed ratio {m.partner_speed_ratio:.2f}, lag {m.follower_lag_s:.2f} s",
+        fontsize=10,
+    )
+    com = signals.array("com")[:, :2]
+    v_robot = np.linalg.norm(np.gradient(com, t, axis=0), axis=1) if len(t) > 1 else t * 0
+    window = max(1, round(0.8 / float(np.median(np.diff(t))))) if len(t) > 1 else 1
+    v_robot = np.convolve(v_robot, np.ones(window) / window, mode="same")
+    axes[1].plot(
+        t,
+        np.linalg.norm(signals.array("human_intent"), axis=1),
+        "k--",
+        lw=0.8,
+        label="partner intended speed",
+    )
+    axes[1].plot(
+        t, np.linalg.norm(signals.array("human_vel"), axis=1), "C1", lw=0.8, label="partner speed"
+    )
+    axes[1].plot(t, v_robot, "C0", lw=0.8, label="robot CoM speed (one-step average)")
+    axes[1].set_ylabel("speed [m/s]")
+    axes[1].legend(fontsize=8)
+    _finish(fig, axes, path)
+
+
 def plot_roles(signals: Signals, path: Path, title: str) -> None:
     """Fig. 12: the role, the CoM reference and the interaction force."""
     t = signals.array("t")
@@ -238,4 +298,5 @@ def write_report(result: RunResult, out: Path) -> dict[str, object]:
         plot_follower(result.signals, out / "fig10_follower.png", title)
         plot_wrists(result.signals, out / "fig11_wrists.png", title)
         plot_roles(result.signals, out / "fig12_roles.png", title)
+        plot_collaboration(result.signals, out / "fig13_collaboration.png", title)
     return summary

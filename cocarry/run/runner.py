@@ -43,6 +43,8 @@ from cocarry.estimation.wrist_ft import ExternalWrench, WristWrenchEstimator, sh
 from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
+from cocarry.run.settings import apply_settings
+from cocarry.sim.disturbance import ObjectPush
 from cocarry.sim.human import ForceRamp, HumanParams
 from cocarry.sim.human import PathSegment as HumanSegment
 from cocarry.sim.objects import ObjectSpec, get_object
@@ -66,6 +68,8 @@ from cocarry.wpg.timing import FootPose
 log = logging.getLogger(__name__)
 
 FALL_DROP_M = 0.25
+CONTAINMENT_TOLERANCE_M = 1e-3
+"""A measured CoP this far outside the support polygon still counts as inside it [m]."""
 RISK_DIVERGENCE_DEG = 8.0
 """Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
 QP_FAILURE_S = 0.1
@@ -171,6 +175,18 @@ class RunResult:
     wpg_solve_ms: list[float]
     object_weight_n: float
     refused: str | None = None
+    fsm_cause: str | None = None
+    """Why the FSM last went to its safe state, or None if it never did."""
+
+
+def _pushes(scenario: Scenario) -> tuple[ObjectPush, ...]:
+    """The scenario's pushes as the world applies them (force vectors, end times)."""
+    pushes = []
+    for p in scenario.pushes:
+        heading = np.radians(p.heading_deg)
+        force = (p.force_n * float(np.cos(heading)), p.force_n * float(np.sin(heading)), 0.0)
+        pushes.append(ObjectPush(p.time_s, p.end_s(scenario.durations.carry_s), force, p.ramp_s))
+    return tuple(pushes)
 
 
 def _robot_params(robot: RobotModel) -> RobotParams:
@@ -335,19 +351,21 @@ class CarryRun:
                 for f in sc.human.force_profile
             ),
         )
-        self.config = WorldConfig(robot=self.robot_name)
-        self.world = World(self.config, self.object, T_obj, human, supports=supports)
+        self.config = WorldConfig(robot=self.robot_name, floor_friction=sc.floor_friction)
+        self.world = World(
+            self.config, self.object, T_obj, human, supports=supports, pushes=_pushes(sc)
+        )
         self.dt = self.config.control_period_s
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
-        self.wbc = WholeBodyController(
-            self.robot,
-            WbcParams(
-                dt_s=self.dt,
-                posture=TaskGains(
-                    stiffness=10.0, weight=_posture_weights(self.robot, scenario.grasp.frames)
-                ),
-                object=_object_gains(scenario.grasp.type),
+        wbc_params = WbcParams(
+            dt_s=self.dt,
+            posture=TaskGains(
+                stiffness=10.0, weight=_posture_weights(self.robot, scenario.grasp.frames)
             ),
+            object=_object_gains(scenario.grasp.type),
+        )
+        self.wbc = WholeBodyController(
+            self.robot, apply_settings(wbc_params, sc.gains.get("wbc", {}), "wbc")
         )
         self.wbc.reset(self.robot.q_reference)
         rp = _robot_params(self.robot)
@@ -357,8 +375,9 @@ class CarryRun:
         for side in SIDES:
             T = self.robot.frame_pose(q, f"{side}_sole")
             feet[side] = FootPose(float(T.translation[0]), float(T.translation[1]), 0.0)
+        wpg_params = dataclasses.replace(WalkingParams(), robot=rp)
         self.wpg = WalkingPatternGenerator(
-            dataclasses.replace(WalkingParams(), robot=rp), feet=feet
+            apply_settings(wpg_params, sc.gains.get("wpg", {}), "wpg"), feet=feet
         )
         self.fsm = CarryFsm(scenario)
         self.frames = scenario.grasp.frames
@@ -460,6 +479,7 @@ class CarryRun:
             wbc_tick_ms=wbc_ms,
             wpg_solve_ms=wpg_ms,
             object_weight_n=self.object.weight_n,
+            fsm_cause=_last_safe_cause(self.fsm.log_records()),
         )
 
     def _natural_duration(self) -> float:
@@ -639,8 +659,7 @@ class CarryRun:
         self._pull_tare = np.zeros(2)
         self._com_at_carry = self.wpg.state[0].copy()
         self.wpg.set_equilibrium(self.wpg.state[0].copy())
-        if self.world.human is not None:
-            self.world.human.start(self.world.time_s)
+        self.world.start_carry(self.world.time_s)
         log.info("t=%.2f s: carry starts", self.world.time_s)
 
     def _update_role(self, out: FsmOutput) -> None:
@@ -1008,6 +1027,7 @@ class CarryRun:
         else:
             cop = np.full(2, np.nan)
         human = self.world.human
+        margin = self._cop_margin_m(sensors, cop)
         state_index = list(CarryState).index(out.state)
         signals.add(
             t=sensors.time_s,
@@ -1020,7 +1040,8 @@ class CarryRun:
             com=data.com[0],
             zmp_ref=ref.p_world_zmp,
             zmp=cop,
-            zmp_in_support=float(self._cop_in_support(sensors, cop)),
+            zmp_in_support=float(margin >= -CONTAINMENT_TOLERANCE_M),
+            zmp_margin=margin,
             h=wrench.at_com if wrench is not None else np.zeros(6),
             pull=self._pull_mean,
             wrist_left=_reading(wrench, "left"),
@@ -1029,6 +1050,9 @@ class CarryRun:
             hand_right_world=wrench.hands_world["right"] if wrench is not None else np.zeros(6),
             human_force=human.force_on_object_n if human is not None else np.zeros(3),
             human_body=human.p_world_body_m if human is not None else np.zeros(2),
+            human_vel=human.v_world_body_mps if human is not None else np.zeros(2),
+            human_intent=human.intent(sensors.time_s) if human is not None else np.zeros(2),
+            push=self.world.push_n[:2],
             object=self.world.object_pose().translation,
             base=sensors.q[:3],
             tilt_deg=base_tilt_deg(sensors.q),
@@ -1039,10 +1063,11 @@ class CarryRun:
             foot_fz_right=fz["right"],
         )
 
-    def _cop_in_support(self, sensors: RobotSensors, cop: np.ndarray) -> bool:
-        """Whether the measured CoP lies in the convex hull of the loaded soles."""
+    def _cop_margin_m(self, sensors: RobotSensors, cop: np.ndarray) -> float:
+        """Signed distance of the measured CoP inside the convex hull of the loaded soles
+        [m]: positive inside, negative outside, NaN without a CoP (no foot loaded)."""
         if not np.all(np.isfinite(cop)):
-            return False
+            return float("nan")
         model, data = self.robot.model, self._data
         pin.framesForwardKinematics(model, data, sensors.q)
         corners = []
@@ -1056,7 +1081,13 @@ class CarryRun:
                     corners.append(
                         T.act(np.array([sx * foot.length_m, sy * foot.width_m, 0.0]))[:2]
                     )
-        return _in_convex_hull(np.array(corners), cop, tolerance_m=1e-3) if corners else False
+        return _hull_margin_m(np.array(corners), cop) if corners else float("nan")
+
+
+def _last_safe_cause(records: list[dict[str, object]]) -> str | None:
+    """The cause of the FSM's last transition to its safe state, or None."""
+    causes = [str(r["cause"]) for r in records if r.get("target") == CarryState.SAFE]
+    return causes[-1] if causes else None
 
 
 def _xyz(vector: np.ndarray) -> tuple[float, float, float]:
@@ -1126,10 +1157,11 @@ def _angle_deg(q_a: np.ndarray, q_b: np.ndarray) -> float:
     return float(np.degrees(np.linalg.norm(pin.log3(R_a.T @ R_b))))
 
 
-def _in_convex_hull(points: np.ndarray, p: np.ndarray, tolerance_m: float) -> bool:
-    """Whether ``p`` (2,) lies inside the convex hull of ``points`` (n, 2), within a tolerance."""
+def _hull_margin_m(points: np.ndarray, p: np.ndarray) -> float:
+    """Signed distance of ``p`` (2,) inside the convex hull of ``points`` (n, 2) [m]:
+    the smallest distance to a facet's line, negative outside."""
     from scipy.spatial import ConvexHull
 
     hull = ConvexHull(points)
-    # each facet: normal . x + offset <= 0 inside
-    return bool(np.all(hull.equations[:, :2] @ p + hull.equations[:, 2] <= tolerance_m))
+    # each facet: unit normal . x + offset <= 0 inside; -(that) is the distance inside
+    return float(-np.max(hull.equations[:, :2] @ p + hull.equations[:, 2]))

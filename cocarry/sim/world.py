@@ -30,6 +30,7 @@ from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, load_robot
 from cocarry.sim import robot_spec as rs
 from cocarry.sim.conventions import StateMap, quat_xyzw_to_wxyz
+from cocarry.sim.disturbance import ObjectPush, push_force_n
 from cocarry.sim.human import ForceRamp, HumanParams, HumanPartner, PathSegment
 from cocarry.sim.objects import ObjectSpec
 
@@ -137,6 +138,7 @@ class World:
         human: HumanSetup | None = None,
         q_initial: np.ndarray | None = None,
         supports: tuple[Support, ...] = (),
+        pushes: tuple[ObjectPush, ...] = (),
     ) -> None:
         """Build and compile the world, robot at ``q_initial`` (default: reference posture).
 
@@ -147,12 +149,20 @@ class World:
             human: The human partner (requires ``obj``), or None.
             q_initial: Initial robot configuration (Pinocchio convention).
             supports: Fixed boxes (tables, pedestals).
+            pushes: Forces on the object from outside the pair (requires ``obj``),
+                timed from :meth:`start_carry`.
         """
         if human is not None and obj is None:
             raise InvalidValueError("World human", human, "a world with an object to hold")
         if obj is not None and T_world_object is None:
             raise InvalidValueError("World T_world_object", None, "an initial pose for the object")
+        if pushes and obj is None:
+            raise InvalidValueError("World pushes", pushes, "a world with an object to push")
         self.config = config
+        self.pushes = pushes
+        self._carry_start_s: float | None = None
+        self.push_n = np.zeros(3)
+        """The pushes' force on the object now, world frame [N]."""
         self.robot: RobotModel = load_robot(config.robot)
         self.object_spec = obj
         spec, self.elements = rs.robot_spec(self.robot, config.actuators)
@@ -559,12 +569,23 @@ class World:
             ctrl = command.tau_ff_nm
         self.data.ctrl[acts] = ctrl
 
+    def start_carry(self, t_s: float) -> None:
+        """The carry starts at ``t_s`` [s]: the partner's intention and the pushes' clock."""
+        self._carry_start_s = t_s
+        if self.human is not None:
+            self.human.start(t_s)
+
     def step(self) -> None:
-        """Advance one control period (the human and its force updated every physics step)."""
+        """Advance one control period (the human, its force and the pushes updated every
+        physics step)."""
         dt = self.config.timestep_s
         for _ in range(self.config.substeps):
+            if self.pushes and self._carry_start_s is not None:
+                self.push_n = push_force_n(self.pushes, float(self.data.time) - self._carry_start_s)
             if self.human is not None:
                 self._apply_human_force(self.human, dt)
+            elif self.pushes:
+                self.data.xfrc_applied[self._object_body, :3] = self.push_n
             mujoco.mj_step(self.model, self.data)
         if self.human is not None:
             self._update_avatar()
@@ -651,7 +672,7 @@ class World:
         force = human.step(float(self.data.time), dt, p_grip, self._site_velocity(sid))
         b = self._object_body
         r = p_grip - self.data.xipos[b]
-        self.data.xfrc_applied[b, :3] = force
+        self.data.xfrc_applied[b, :3] = force + self.push_n  # pushes act at the CoM
         # torque about the object's CoM, r x f (np.cross costs 40 us here; this is hot)
         self.data.xfrc_applied[b, 3] = r[1] * force[2] - r[2] * force[1]
         self.data.xfrc_applied[b, 4] = r[2] * force[0] - r[0] * force[2]

@@ -127,7 +127,7 @@ class WalkingPatternGenerator:
         role: Initial role (``"follower"``, ``"leader"``, ``"blend"``).
         leader_weight: Leader share for ``"blend"`` in [0, 1].
         path: Leader reference path (required before leading).
-        predictor: Wrench predictor name (``"constant"``, ``"linear"``) or object.
+        predictor: Wrench predictor object; default: the one ``params.predictor`` names.
 
     Raises:
         InvalidValueError, UnknownNameError: bad setup (never during updates).
@@ -140,7 +140,7 @@ class WalkingPatternGenerator:
         role: str = "follower",
         leader_weight: float | None = None,
         path: LeaderPath | None = None,
-        predictor: str | WrenchPredictor = "constant",
+        predictor: str | WrenchPredictor | None = None,
     ) -> None:
         self.params = params if params is not None else WalkingParams()
         p = self.params
@@ -151,6 +151,8 @@ class WalkingPatternGenerator:
             raise InvalidValueError("feet", sorted(feet), "a pose for both 'left' and 'right'")
         self.machine = WalkingStateMachine(p.robot, p.timing, dict(feet))
         self.mpc = WalkingMpc(p)
+        if predictor is None:
+            predictor = p.predictor
         self.predictor = make_predictor(predictor) if isinstance(predictor, str) else predictor
         mid = 0.5 * (feet["left"].p_world_foot + feet["right"].p_world_foot)
         self._state = np.zeros((3, 2))

@@ -324,6 +324,9 @@ class WalkingParams:
             fastest walk the step bounds allow (forward, backward, sideways); the
             ZMP model (eq. 3) always gets the full wrench. Without it a large
             pull asks for a speed no footstep can follow and the CoM diverges.
+        predictor: How the wrench is predicted over the horizon
+            (:mod:`cocarry.wpg.predictors`): ``"constant"``, the paper's last
+            measurement held, or ``"linear"``, a faded linear extrapolation.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -336,11 +339,16 @@ class WalkingParams:
     stop_delay_s: float = 0.3
     leader_wrench_reference: str = "predicted"
     follower_speed_fraction: float = 0.8
+    predictor: str = "constant"
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
+        from cocarry.wpg.predictors import PREDICTORS  # predictors -> model -> params
+
+        if self.predictor not in PREDICTORS:
+            raise InvalidValueError("predictor", self.predictor, f"one of {PREDICTORS}")
         if self.leader_wrench_reference not in ("predicted", "zero"):
             raise InvalidValueError(
                 "leader_wrench_reference",

@@ -286,3 +286,59 @@ def test_press_frames_and_supports_are_validated() -> None:
         STRETCHER_TEXT.replace('kind = "stretcher"', 'kind = "stretcher"\nsupports = "wall"')
     )
     assert err.key == "object.supports" and "ends" in err.valid
+
+
+PUSHES_TEXT = (
+    STRETCHER_TEXT.replace("[durations]", "[world]\nfloor_friction = 0.6\n\n[durations]").replace(
+        "yaw_deg = 0.0\n\n[grasp]", "yaw_deg = 0.0\nbelieved_mass_kg = 1.6\n\n[grasp]"
+    )
+    + """
+[[pushes]]
+time_s = 4.0
+duration_s = 0.2
+force_n = 40.0
+heading_deg = 90.0
+[[pushes]]
+time_s = 1.0
+force_n = 20.0
+heading_deg = -90.0
+ramp_s = 1.0
+
+[gains.wpg]
+predictor = "linear"
+impedance.damping_ns_per_m = 40
+"""
+)
+
+
+def test_pushes_friction_belief_and_gains_are_read() -> None:
+    s = parse_scenario(PUSHES_TEXT, "pushes.toml")
+    assert s.floor_friction == 0.6
+    assert s.object.controller_mass_kg == 1.6 and s.object.mass_kg == pytest.approx(1.325)
+    assert [p.time_s for p in s.pushes] == [1.0, 4.0]  # in time order
+    sustained, bump = s.pushes
+    assert sustained.duration_s is None and sustained.end_s(s.durations.carry_s) == 19.0
+    assert bump.end_s(19.0) == pytest.approx(4.2)
+    assert dict(s.gains["wpg"]) == {"predictor": "linear", "impedance.damping_ns_per_m": 40.0}
+    short = s.shortened(0.5)
+    # a push starts at the scaled time and keeps its duration
+    assert [p.time_s for p in short.pushes] == [0.5, 2.0]
+    assert short.pushes[1].duration_s == 0.2
+
+
+@pytest.mark.parametrize(
+    ("old", "new", "key"),
+    [
+        ("force_n = 40.0", "force_n = 900.0", "pushes[0].force_n"),
+        ("force_n = 40.0", "force_n = -5.0", "pushes[0].force_n"),
+        ("duration_s = 0.2\n", "duration_s = 0.2\nramp_s = 0.5\n", "pushes[0].ramp_s"),
+        ("floor_friction = 0.6", "floor_friction = 0.0", "world.floor_friction"),
+        ("believed_mass_kg = 1.6", "believed_mass_kg = 0", "object.believed_mass_kg"),
+        ("time_s = 1.0\nforce_n", "time_s = 30.0\nforce_n", "pushes[1].time_s"),
+        ('predictor = "linear"', "predictor = [1]", "gains.wpg.predictor"),
+    ],
+)
+def test_bad_pushes_friction_belief_and_gains_are_refused(old: str, new: str, key: str) -> None:
+    assert old in PUSHES_TEXT
+    err = _error(PUSHES_TEXT.replace(old, new))
+    assert err.key == key, str(err)

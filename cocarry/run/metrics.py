@@ -1,0 +1,164 @@
+"""Collaboration metrics of a run and its outcome class.
+
+What users of collaborative carrying report (DESIGN.md sec. 7): how hard the partner
+works (its force and work on the object), whether the pair walks at the partner's
+pace, how late the robot follows, and how close the robot came to losing balance.
+Every metric is computed from the run's log (:class:`cocarry.run.runner.Signals`),
+over the carrying states (standing or walking while holding after the lift). A metric
+a run does not have (no carry, a partner that never intends to walk) is NaN, written
+as null in ``summary.json``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cocarry.carry.fsm import CarryState
+
+WALKING_STATES = [
+    list(CarryState).index(s)
+    for s in (CarryState.HOLD_WALK_DOUBLE, CarryState.HOLD_WALK_LEFT, CarryState.HOLD_WALK_RIGHT)
+]
+CARRY_STATES = [*WALKING_STATES, list(CarryState).index(CarryState.HOLD_STAND)]
+
+OUTCOMES: tuple[str, ...] = ("completed", "fell", "dropped", "refused", "timed_out", "crashed")
+"""Outcome classes of a run: completed (the FSM reached ``done``); fell; dropped (the
+object reached the floor while held); refused (infeasible before the run); timed_out
+(an FSM state that never ended: a state timeout or the run's time limit); crashed (an
+exception: a defect)."""
+
+INTENT_MIN_MPS = 1e-3
+"""The partner intends to walk when its intended speed exceeds this [m/s]."""
+LAG_MAX_S = 4.0
+"""Longest lag the cross-correlation looks for [s]."""
+VELOCITY_WINDOW_S = 0.8
+"""Moving-average window of the robot's CoM velocity (one step: removes the sway) [s]."""
+
+
+def outcome(completed: bool, fell: bool, dropped: bool, refused: bool) -> str:
+    """The outcome class (:data:`OUTCOMES`) of a run that did not raise."""
+    if refused:
+        return "refused"
+    if fell:
+        return "fell"
+    if dropped:
+        return "dropped"
+    if completed:
+        return "completed"
+    return "timed_out"
+
+
+@dataclass(frozen=True)
+class CollaborationMetrics:
+    """How the pair carried.
+
+    Attributes:
+        partner_effort_mean_n: Mean horizontal force the human applies to the object
+            while carrying [N].
+        partner_effort_max_n: Largest such force [N].
+        partner_work_j: Work of the human's horizontal force on its own motion while
+            carrying, ``integral f_xy . v_body dt`` [J].
+        partner_speed_ratio: The human's mean achieved speed over its mean intended
+            speed, over the carrying ticks where it intends to walk [-].
+        follower_lag_s: Delay of the robot's horizontal CoM velocity behind the human's,
+            at the peak of their cross-correlation while carrying [s].
+        zmp_margin_min_m: Smallest signed distance of the measured CoP inside the
+            support polygon of the loaded soles after the hand calibration [m]
+            (negative: it left the polygon).
+    """
+
+    partner_effort_mean_n: float
+    partner_effort_max_n: float
+    partner_work_j: float
+    partner_speed_ratio: float
+    follower_lag_s: float
+    zmp_margin_min_m: float
+
+    def as_dict(self) -> dict[str, float]:
+        """The metrics by name."""
+        return dict(self.__dict__)
+
+
+def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
+    """Centred moving average of ``x`` (len, k) over ``n`` samples (edges shrink)."""
+    if n <= 1 or len(x) == 0:
+        return x
+    kernel = np.ones(n)
+    counts = np.convolve(np.ones(len(x)), kernel, mode="same")
+    return np.column_stack(
+        [np.convolve(x[:, i], kernel, mode="same") / counts for i in range(x.shape[1])]
+    )
+
+
+def lag_s(v_lead: np.ndarray, v_follow: np.ndarray, dt_s: float) -> float:
+    """Delay of ``v_follow`` (n, 2) behind ``v_lead`` (n, 2) [s]: the shift in
+    [-LAG_MAX_S, LAG_MAX_S] that maximises their normalised cross-correlation (summed
+    over both axes, means removed; negative: the follower is ahead); NaN when either
+    hardly moves."""
+    a = v_lead - v_lead.mean(axis=0)
+    b = v_follow - v_follow.mean(axis=0)
+    if len(a) < 4 or np.sum(a * a) < 1e-8 or np.sum(b * b) < 1e-8:
+        return float("nan")
+    n = len(a)
+    max_shift = min(n // 2, round(LAG_MAX_S / dt_s))
+    shifts = np.arange(-max_shift, max_shift + 1)
+    scores = [
+        float(np.sum(a[: n - k] * b[k:])) / (n - k)
+        if k >= 0
+        else float(np.sum(a[-k:] * b[: n + k])) / (n + k)
+        for k in shifts
+    ]
+    return float(shifts[int(np.argmax(scores))]) * dt_s
+
+
+def collaboration_metrics(
+    t_s: np.ndarray,
+    state: np.ndarray,
+    human_force_n: np.ndarray,
+    human_vel_mps: np.ndarray,
+    human_intent_mps: np.ndarray,
+    p_world_com_m: np.ndarray,
+    zmp_margin_m: np.ndarray,
+    calibration_s: float,
+) -> CollaborationMetrics:
+    """The metrics from the logged signals (one row per control tick).
+
+    Args:
+        t_s: (n,) time [s].
+        state: (n,) FSM state index (:class:`cocarry.carry.fsm.CarryState` order).
+        human_force_n: (n, >=2) the human's force on the object, world [N].
+        human_vel_mps: (n, 2) the human's body velocity, world [m/s].
+        human_intent_mps: (n, 2) its intended velocity, world [m/s].
+        p_world_com_m: (n, >=2) measured CoM of the robot [m].
+        zmp_margin_m: (n,) signed CoP margin in the support polygon [m] (NaN: no CoP).
+        calibration_s: Time before which the margin is not counted [s].
+    """
+    nan = float("nan")
+    carrying = np.isin(state, CARRY_STATES)
+    margins = zmp_margin_m[(t_s >= calibration_s) & np.isfinite(zmp_margin_m)]
+    margin_min = float(np.min(margins)) if margins.size else nan
+    if not carrying.any() or len(t_s) < 2:
+        return CollaborationMetrics(nan, nan, nan, nan, nan, margin_min)
+    dt = float(np.median(np.diff(t_s)))
+    f_xy = human_force_n[:, :2]
+    effort = np.linalg.norm(f_xy, axis=1)[carrying]
+    work = float(np.sum(np.sum(f_xy * human_vel_mps, axis=1)[carrying]) * dt)
+    intent_speed = np.linalg.norm(human_intent_mps, axis=1)
+    intends = carrying & (intent_speed > INTENT_MIN_MPS)
+    ratio = nan
+    if intends.any():
+        achieved = np.linalg.norm(human_vel_mps, axis=1)[intends]
+        ratio = float(np.mean(achieved) / np.mean(intent_speed[intends]))
+    v_com = np.gradient(p_world_com_m[:, :2], t_s, axis=0)
+    v_com = _moving_average(v_com, round(VELOCITY_WINDOW_S / dt))
+    lag = lag_s(human_vel_mps[carrying], v_com[carrying], dt)
+    return CollaborationMetrics(
+        partner_effort_mean_n=float(np.mean(effort)),
+        partner_effort_max_n=float(np.max(effort)),
+        partner_work_j=work,
+        partner_speed_ratio=ratio,
+        follower_lag_s=lag,
+        zmp_margin_min_m=margin_min,
+    )

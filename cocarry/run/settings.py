@@ -1,0 +1,107 @@
+"""Controller settings overridden by name: a scenario's ``[gains.wpg]`` / ``[gains.wbc]``
+tables and a campaign's ``--set wpg.NAME=VALUE``.
+
+A setting is a dotted path into a frozen parameter dataclass
+(:class:`cocarry.wpg.params.WalkingParams` for ``wpg``,
+:class:`cocarry.wbc.controller.WbcParams` for ``wbc``), for example
+``impedance.damping_ns_per_m`` or ``predictor``. :func:`apply_settings` rebuilds
+the dataclasses along the path with :func:`dataclasses.replace`, so every value
+goes through the ``__post_init__`` check of the parameter set that receives it: a
+bad value is refused with that set's own message (its valid range), an unknown
+name with the list of the names that exist at that level.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Mapping
+from typing import Any, TypeVar
+
+from cocarry.errors import CocarryError
+
+P = TypeVar("P")
+
+CONTROLLERS: tuple[str, ...] = ("wpg", "wbc")
+"""Controllers whose parameters a setting may name."""
+
+
+class SettingError(CocarryError, ValueError):
+    """A controller setting that names nothing or has a value its parameter set refuses."""
+
+
+def parse_assignment(text: str) -> tuple[str, str, float | str]:
+    """``"wpg.impedance.damping_ns_per_m=40"`` -> ``("wpg", "impedance.damping_ns_per_m", 40.0)``.
+
+    The value is a number when it reads as a finite one, a string otherwise."""
+    name, sep, raw = text.partition("=")
+    controller, dot, path = name.strip().partition(".")
+    if not sep or not dot or not path or controller not in CONTROLLERS or not raw.strip():
+        raise SettingError(
+            f"setting {text!r}: expected CONTROLLER.NAME=VALUE with CONTROLLER one of "
+            f"{', '.join(CONTROLLERS)} (e.g. wpg.predictor=linear)"
+        )
+    value: float | str
+    try:
+        value = float(raw)
+    except ValueError:
+        value = raw.strip()
+    if isinstance(value, float) and not math.isfinite(value):
+        raise SettingError(f"setting {text!r}: {raw.strip()!r} is not a finite number")
+    return controller, path.strip(), value
+
+
+def _converted(owner: str, current: Any, value: float | str) -> Any:
+    """``value`` in the type of the field it replaces (numbers stay numbers, etc.)."""
+    if isinstance(current, bool):
+        if isinstance(value, str) and value.lower() in ("true", "false"):
+            return value.lower() == "true"
+        raise SettingError(f"{owner}: {value!r} is not true or false")
+    if isinstance(current, int):
+        if isinstance(value, float) and value.is_integer():
+            return int(value)
+        raise SettingError(f"{owner}: {value!r} is not an integer")
+    if isinstance(current, float):
+        if isinstance(value, float):
+            return value
+        raise SettingError(f"{owner}: {value!r} is not a number")
+    if isinstance(current, str):
+        if isinstance(value, str):
+            return value
+        raise SettingError(f"{owner}: {value!r} is not a name")
+    if isinstance(current, tuple) and isinstance(value, float):
+        return tuple(value for _ in current)  # a per-axis or per-joint weight, set on all
+    raise SettingError(f"{owner}: a {type(current).__name__} cannot be set from {value!r}")
+
+
+def _replace(params: Any, path: list[str], value: float | str, owner: str) -> Any:
+    if not dataclasses.is_dataclass(params) or isinstance(params, type):
+        raise SettingError(f"{owner}: {type(params).__name__} has no fields to set")
+    names = [f.name for f in dataclasses.fields(params)]
+    head = path[0]
+    if head not in names:
+        raise SettingError(f"{owner}: unknown name {head!r}; valid: {', '.join(names)}")
+    current = getattr(params, head)
+    where = f"{owner}.{head}" if owner else head
+    new = (
+        _replace(current, path[1:], value, where)
+        if len(path) > 1
+        else _converted(where, current, value)
+    )
+    try:
+        return dataclasses.replace(params, **{head: new})
+    except CocarryError as err:
+        raise SettingError(f"{where} = {value!r}: {err}") from None
+
+
+def apply_settings(params: P, settings: Mapping[str, float | str], controller: str) -> P:
+    """``params`` with every dotted ``name -> value`` of ``settings`` applied.
+
+    Args:
+        params: A frozen parameter dataclass.
+        settings: Dotted field path -> number or name.
+        controller: The controller's name, for the error messages (``"wpg"``).
+    """
+    for name, value in settings.items():
+        params = _replace(params, name.split("."), value, controller)
+    return params

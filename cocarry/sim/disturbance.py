@@ -1,0 +1,60 @@
+"""Forces on the carried object from outside the pair: a bump, a gust, a third person.
+
+A :class:`ObjectPush` is a horizontal force at the object's centre of mass over a
+time window, with linear ramps at both ends. The world applies the sum of the active
+pushes every physics step, on top of the partner's force (``data.xfrc_applied``);
+their clock starts with the carry (:meth:`cocarry.sim.world.World.start_carry`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from cocarry.errors import InvalidValueError
+
+
+@dataclass(frozen=True)
+class ObjectPush:
+    """One push.
+
+    Attributes:
+        start_s: Start, from the start of the carry [s].
+        end_s: End, from the start of the carry [s].
+        force_world_n: (3,) Force at full strength, world frame [N].
+        ramp_s: Rise and fall time at each end [s] (0: a step).
+    """
+
+    start_s: float
+    end_s: float
+    force_world_n: tuple[float, float, float]
+    ramp_s: float = 0.0
+
+    def __post_init__(self) -> None:
+        if not self.end_s > self.start_s >= 0.0:
+            raise InvalidValueError(
+                "ObjectPush.end_s", self.end_s, f"> start_s = {self.start_s} >= 0 [s]"
+            )
+        if not 0.0 <= 2 * self.ramp_s <= self.end_s - self.start_s:
+            raise InvalidValueError(
+                "ObjectPush.ramp_s", self.ramp_s, "in [0, (end_s - start_s) / 2] [s]"
+            )
+
+    def scale(self, t_s: float) -> float:
+        """Strength at ``t_s`` [s from the carry start], in [0, 1]."""
+        if not self.start_s <= t_s < self.end_s:
+            return 0.0
+        if self.ramp_s <= 0.0:
+            return 1.0
+        return float(min(1.0, (t_s - self.start_s) / self.ramp_s, (self.end_s - t_s) / self.ramp_s))
+
+
+def push_force_n(pushes: tuple[ObjectPush, ...], t_s: float) -> np.ndarray:
+    """(3,) Sum of the pushes at ``t_s`` [s from the carry start], world frame [N]."""
+    total = np.zeros(3)
+    for push in pushes:
+        s = push.scale(t_s)
+        if s > 0.0:
+            total += s * np.asarray(push.force_world_n)
+    return total
