@@ -21,6 +21,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "demo": ("cocarry.demos.cli", "simulation demos: the robot holding an object with a human"),
     "scenarios": ("cocarry.carry.cli", "list the carrying scenarios with their taxonomy class"),
     "wpg": ("cocarry.wpg.cli", "run the walking MPC alone under a wrench profile"),
+    "campaign": ("cocarry.campaign.cli", "randomized variants of the scenarios on Ray"),
     "bench": ("cocarry.bench.cli", "benchmarks: wpg, wbc, sim"),
 }
 

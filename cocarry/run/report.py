@@ -284,8 +284,9 @@ def _json_ready(value: object) -> object:
     return value
 
 
-def write_report(result: RunResult, out: Path) -> dict[str, object]:
-    """Write every output file of a run into ``out`` and return the summary."""
+def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, object]:
+    """Write every output file of a run into ``out`` and return the summary (without
+    ``plots``: the summary, the FSM log and the signal log only, as campaigns do)."""
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(result)
     # strict JSON: a figure that does not exist for this run (NaN) is written as null
@@ -293,6 +294,7 @@ def write_report(result: RunResult, out: Path) -> dict[str, object]:
     (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2))
     if result.signals.columns:
         write_log(result.signals, out / "log.csv.gz")
+    if result.signals.columns and plots:
         title = f"{result.scenario.name} ({result.robot})"
         plot_com_zmp(result.signals, out / "fig06_com_zmp.png", title)
         plot_follower(result.signals, out / "fig10_follower.png", title)
