@@ -26,6 +26,7 @@ SHIPPED = (
     "side-carry",
     "role-switch",
     "sustained-force",
+    "blend",
 )
 STRETCHER_TEXT = shipped_scenario_path("stretcher").read_text()
 

@@ -228,3 +228,16 @@ def test_a_lasting_qp_failure_sends_the_fsm_to_its_safe_state() -> None:
     t, walking = result.signals.array("t"), result.signals.array("walking")
     assert not np.any(walking[t > fail_to_s + 1.0])
     assert result.fell is False and result.completed is False
+
+
+def test_blend_role_walks_with_its_partner() -> None:
+    """The blended role (eq. 47) in closed loop: both carriers mean to walk forward; the
+    robot walks with the partner, the interaction force within the leader's bound."""
+    result, summary = _run("blend")
+    assert summary["completed"] is True and summary["fell"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    assert result.fsm_log and any(str(e["target"]) == "hold_walk_double" for e in result.fsm_log)
+    s = result.signals
+    assert s.array("object")[-1, 0] - s.array("object")[0, 0] > 0.15
+    assert summary["max_interaction_force_n"] <= load_scenario("blend").role.leader_max_force_n
+    assert summary["partner_effort_mean_n"] < 10.0
