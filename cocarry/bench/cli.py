@@ -5,7 +5,12 @@ from __future__ import annotations
 import importlib
 import sys
 
-BENCHMARKS = {"wpg": "cocarry.bench.wpg", "wbc": "cocarry.bench.wbc", "sim": "cocarry.bench.sim"}
+BENCHMARKS = {
+    "wpg": "cocarry.bench.wpg",
+    "wbc": "cocarry.bench.wbc",
+    "sim": "cocarry.bench.sim",
+    "campaign": "cocarry.bench.campaign",
+}
 
 
 def main(argv: list[str]) -> int:

@@ -50,7 +50,7 @@ def _positive_int(text: str, name: str, maximum: int) -> int:
     return value
 
 
-def _families(names: list[str], robot: str | None) -> tuple[list[str], dict[str, str]]:
+def families_to_run(names: list[str], robot: str | None) -> tuple[list[str], dict[str, str]]:
     """The families to run, and the shipped ones ``all`` left out (name -> why)."""
     shipped = scenario_names()
     unknown = [n for n in names if n != "all" and n not in shipped]
@@ -186,7 +186,7 @@ def main(argv: list[str]) -> int:
     try:
         spec = load_campaign(args.file)
         settings = _settings(args.set)
-        families, excluded = _families(args.families, args.robot)
+        families, excluded = families_to_run(args.families, args.robot)
     except (CocarryError, SettingError) as err:
         print(f"cocarry campaign: {err}", file=sys.stderr)
         return 2
