@@ -27,7 +27,7 @@ import numpy as np
 from cocarry.campaign.execute import RayPool, RunJob, warm_worker
 from cocarry.campaign.report import summarize_campaign, write_campaign
 from cocarry.campaign.spec import PARAMETERS, CampaignSpec, load_campaign
-from cocarry.campaign.variants import Variant, variant_toml
+from cocarry.campaign.variants import Variant, shortened_data, variant_toml
 from cocarry.carry.feasibility import check_feasibility
 from cocarry.carry.scenario import load_scenario, scenario_names, shipped_scenario_path
 from cocarry.errors import CocarryError
@@ -93,6 +93,8 @@ def draw_variants(
     data = {
         f: tomllib.loads(shipped_scenario_path(f).read_text(encoding="utf-8")) for f in families
     }
+    if short:
+        data = {f: shortened_data(d) for f, d in data.items()}
     scales = {f: load_scenario(f).short_time_scale if short else 1.0 for f in families}
     variants = []
     for i in range(runs):

@@ -214,6 +214,26 @@ def apply_values(
     return out
 
 
+def shortened_data(data: Mapping[str, Any], time_scale: float | None = None) -> dict[str, Any]:
+    """A scenario's TOML data as its short version: the walking durations, switch,
+    event and push times scaled by ``time_scale`` (default: the file's
+    ``short.time_scale``), exactly as :meth:`cocarry.carry.scenario.Scenario.shortened`
+    does (a test holds the two together). Variants of a ``--short`` campaign start
+    from it, so that a variant file runs as written."""
+    out = copy.deepcopy(dict(data))
+    k = float(out.get("short", {}).get("time_scale", 0.3)) if time_scale is None else time_scale
+    for keys in (("human", "path"), ("human", "force"), ("leader", "path"), ("approach", "path")):
+        for seg in _segments(out, *keys):
+            seg["duration_s"] = float(seg["duration_s"]) * k
+    timed: tuple[tuple[str, ...], ...] = (("role", "switch"), ("events",), ("pushes",))
+    for where in timed:
+        for item in _segments(out, *where):
+            item["time_s"] = float(item["time_s"]) * k
+    durations = out.setdefault("durations", {})
+    durations["carry_s"] = float(durations["carry_s"]) * k
+    return out
+
+
 def with_settings(
     data: Mapping[str, Any], settings: Mapping[str, Mapping[str, float | str]]
 ) -> dict[str, Any]:

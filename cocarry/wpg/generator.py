@@ -490,12 +490,24 @@ class WalkingPatternGenerator:
             if abs(lateral) > 0.5 * abs(direction[0]):
                 first = "left" if lateral > 0 else "right"
             machine.start(first)
-        elif machine.mode == "walking" and not wants:
+        elif machine.mode == "walking" and not wants and self._capturable():
             machine.stop()
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
             heading = self._path.heading_at(tau + horizon_s / 2)
             if heading is not None:
                 machine.heading_rad = heading
+
+    def _capturable(self) -> bool:
+        """Whether the walk may stop now: the CoM's capture offset ``|c_dot| / omega``
+        (the DCM's lead on the CoM, omega = sqrt(g / c_z)) is within
+        ``stop_capture_fraction`` of the ZMP box's half-length. A faster CoM cannot be
+        brought to rest over a stance of feet side by side: the walk keeps stepping,
+        its footsteps free, while the objective slows it down (a leader stopping from
+        0.18 m/s after one step tipped forward over its final stance)."""
+        p = self.params
+        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        offset_m = float(np.hypot(*self._state[1])) / omega
+        return offset_m <= p.stop_capture_fraction * p.robot.zmp_half_length_m
 
     def _objective(
         self, sample_t: FloatArray, h_last: FloatArray, box: SupportBox | None

@@ -324,6 +324,10 @@ class WalkingParams:
             fastest walk the step bounds allow (forward, backward, sideways); the
             ZMP model (eq. 3) always gets the full wrench. Without it a large
             pull asks for a speed no footstep can follow and the CoM diverges.
+        stop_capture_fraction: A walk stops (feet side by side) only once the CoM's
+            capture offset ``|c_dot| / omega`` is within this fraction of the ZMP
+            box's half-length [-]; faster, it keeps stepping while it slows down
+            (:meth:`~cocarry.wpg.generator.WalkingPatternGenerator._capturable`).
         predictor: How the wrench is predicted over the horizon
             (:mod:`cocarry.wpg.predictors`): ``"constant"``, the paper's last
             measurement held, or ``"linear"``, a faded linear extrapolation.
@@ -339,12 +343,14 @@ class WalkingParams:
     stop_delay_s: float = 0.3
     leader_wrench_reference: str = "predicted"
     follower_speed_fraction: float = 0.8
+    stop_capture_fraction: float = 0.5
     predictor: str = "constant"
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
+        require_positive("stop_capture_fraction", self.stop_capture_fraction)
         from cocarry.wpg.predictors import PREDICTORS  # predictors -> model -> params
 
         if self.predictor not in PREDICTORS:

@@ -132,3 +132,20 @@ def test_settings_reach_the_variant_files() -> None:
     (v,) = draw_variants(ENVELOPE, ["stretcher"], 1, 0, True, settings)
     s = parse_scenario(v.toml, v.name)
     assert dict(s.gains["wpg"]) == settings["wpg"]
+
+
+@pytest.mark.parametrize("name", ["stretcher", "role-switch", "sustained-force", "shoulder-box"])
+def test_short_data_is_the_short_scenario(name: str) -> None:
+    """The TOML-level short version equals Scenario.shortened (the variants of a --short
+    campaign start from it)."""
+    import dataclasses
+
+    from cocarry.campaign.variants import shortened_data
+
+    data = tomllib.loads(shipped_scenario_path(name).read_text())
+    text = __import__("tomli_w").dumps(shortened_data(data))
+    from_data = parse_scenario(text, "x")
+    shipped = load_scenario(name, short=True)
+    assert dataclasses.replace(from_data, name=shipped.name, source="x") == dataclasses.replace(
+        shipped, source="x"
+    )

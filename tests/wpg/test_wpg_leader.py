@@ -1,5 +1,7 @@
 """Leader (eq. 19-22), blend (eq. 47) and role switching."""
 
+import itertools
+
 import numpy as np
 import pytest
 from wpg_helpers import assert_steps_in_bounds, max_jump
@@ -153,3 +155,63 @@ def test_a_halted_leader_stops_and_its_path_waits_until_resumed() -> None:
     window = resumed.t_s >= resumed.t_s[0] + 2.0
     assert resumed.v_world_com[window, 0].mean() == pytest.approx(0.1, rel=0.1)
     assert any(r.walking for r in resumed.references)
+
+
+def _stop_and_go(params: WalkingParams):
+    """A leader at 0.18 m/s that stops dead after 0.9 s, for 1.6 s, then walks on."""
+    path = LeaderPath(
+        (
+            VelocitySegment(0.18, 0.0, 0.9),
+            VelocitySegment(0.0, 0.0, 1.6),
+            VelocitySegment(0.18, 0.0, 0.9),
+        )
+    )
+    return simulate(make_generator("leader", params, path=path), load_profile("none"), 6.0)
+
+
+def test_a_fast_leader_stops_only_once_it_can() -> None:
+    """The walk stops (feet side by side) only when the CoM's capture offset fits the
+    final stance: otherwise it keeps stepping while it slows down, its ZMP in bounds."""
+    log = _stop_and_go(PARAMS)
+    omega = np.sqrt(9.81 / PARAMS.robot.com_height_m)
+    speed = np.linalg.norm(log.v_world_com, axis=1)
+    standing = np.array([s == "double" for s in log.support])
+    assert log.zmp_violation_m.max() < 1e-6
+    assert log.qp_failures == 0
+    # whenever the walk has stopped (double support after the last landing of a walk),
+    # the CoM is slow enough to be caught over the feet
+    last_landing = max(t for t, _, _ in log.touchdowns)
+    rest = (log.t_s > last_landing + 0.2) & standing
+    assert rest.any()
+    assert (
+        speed[rest].max() / omega <= PARAMS.stop_capture_fraction * PARAMS.robot.zmp_half_length_m
+    )
+    assert speed[-1] < 0.01  # at rest at the end
+
+
+def _stop_offsets_m(log) -> list[float]:
+    """Largest capture offset |v| / omega while standing after each stop of a walk [m]."""
+    omega = np.sqrt(9.81 / PARAMS.robot.com_height_m)
+    speed = np.linalg.norm(log.v_world_com, axis=1)
+    standing = np.array([s == "double" for s in log.support])
+    times = [t for t, _, _ in log.touchdowns] + [np.inf]
+    out = []
+    for t0, t1 in itertools.pairwise(times):
+        rest = standing & (log.t_s > t0 + 0.2) & (log.t_s < t1)
+        if rest.any() and t1 - t0 > 0.85:  # a stop, not the transition of a step
+            out.append(float(speed[rest].max() / omega))
+    return out
+
+
+def test_without_the_capture_check_the_walk_stops_fast() -> None:
+    """With the check all but off, the walk stops after two steps with the CoM's capture
+    offset beyond the bound: what tipped a shoulder-box leader over its final stance."""
+    import dataclasses
+
+    bound = PARAMS.stop_capture_fraction * PARAMS.robot.zmp_half_length_m
+    unchecked = _stop_offsets_m(
+        _stop_and_go(dataclasses.replace(PARAMS, stop_capture_fraction=100.0))
+    )
+    checked = _stop_offsets_m(_stop_and_go(PARAMS))
+    assert max(unchecked) > bound
+    assert checked and max(checked) <= bound
