@@ -2,12 +2,15 @@
 refused, and a small campaign on Ray (2 jobs, short runs) writes its table and
 classifies every run."""
 
+import contextlib
 import csv
 import json
 import os
 import subprocess
 import sys
 from pathlib import Path
+
+import pytest
 
 from cocarry.campaign.cli import draw_variants
 from cocarry.campaign.execute import METRICS, RunJob, run_job
@@ -103,3 +106,38 @@ def test_a_small_campaign_on_ray(tmp_path: Path) -> None:
         assert run["outcome"] == r["outcome"]
         if r["outcome"] == "completed":  # a completed carry moved the partner along
             assert run["partner_effort_mean_n"] is not None
+
+
+@pytest.mark.parametrize(
+    ("args", "needle"),
+    [
+        (["nosuch", "--runs", "2"], "unknown family 'nosuch'; valid: all,"),
+        (["table", "--runs", "0"], "--runs 0 is not in [1, 100000]"),
+        (["table", "--runs", "2", "--jobs", "x"], "--jobs 'x' is not an integer"),
+        (["table", "--runs", "2", "--set", "wpg.predictor=cubic"], "'constant', 'linear'"),
+        (["table", "--runs", "2", "--set", "predictor=linear"], "CONTROLLER.NAME=VALUE"),
+        (["table", "--runs", "2", "--file", "nosuch.toml"], "nosuch.toml: <top level>: no such"),
+        (["table", "--runs", "2", "--seed", "-1"], "--seed -1 must be >= 0"),
+        (["table"], "FAMILY... and --runs N are required"),
+    ],
+)
+def test_bad_campaign_arguments_are_refused_before_anything_runs(args, needle, capsys) -> None:
+    from cocarry.campaign.cli import main
+
+    with (
+        pytest.raises(SystemExit)
+        if needle.startswith(("--", "FAMILY"))
+        else contextlib.nullcontext()
+    ):
+        code = main(args)
+        assert code == 2
+    assert needle in capsys.readouterr().err
+
+
+def test_an_out_that_is_a_file_is_refused(tmp_path, capsys) -> None:
+    from cocarry.campaign.cli import main
+
+    target = tmp_path / "file"
+    target.write_text("x")
+    assert main(["table", "--runs", "1", "--out", str(target)]) == 2
+    assert "is a file, not a folder" in capsys.readouterr().err
