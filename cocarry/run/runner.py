@@ -405,6 +405,8 @@ class CarryRun:
         self._pull_mean = np.zeros(2)
         self._pull_tare = np.zeros(2)
         self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
+        self._hull_key = b""  # the loaded soles' corners [mm] of the hull below
+        self._hull_equations = np.zeros((0, 3))
 
     # ----------------------------------------------------------------- run
     def run(self, progress: Callable[[float, float], None] | None = None) -> RunResult:
@@ -1081,7 +1083,16 @@ class CarryRun:
                     corners.append(
                         T.act(np.array([sx * foot.length_m, sy * foot.width_m, 0.0]))[:2]
                     )
-        return _hull_margin_m(np.array(corners), cop) if corners else float("nan")
+        if not corners:
+            return float("nan")
+        # the loaded soles move only when a foot lands: their hull is made again only when
+        # a corner moved by more than a millimetre
+        points = np.array(corners)
+        key = np.round(points * 1e3).astype(int).tobytes()
+        if self._hull_key != key:
+            self._hull_key = key
+            self._hull_equations = _hull_equations(points)
+        return float(-np.max(self._hull_equations[:, :2] @ cop + self._hull_equations[:, 2]))
 
 
 def _last_safe_cause(records: list[dict[str, object]]) -> str | None:
@@ -1157,11 +1168,10 @@ def _angle_deg(q_a: np.ndarray, q_b: np.ndarray) -> float:
     return float(np.degrees(np.linalg.norm(pin.log3(R_a.T @ R_b))))
 
 
-def _hull_margin_m(points: np.ndarray, p: np.ndarray) -> float:
-    """Signed distance of ``p`` (2,) inside the convex hull of ``points`` (n, 2) [m]:
-    the smallest distance to a facet's line, negative outside."""
+def _hull_equations(points: np.ndarray) -> np.ndarray:
+    """The facets of the convex hull of ``points`` (n, 2): rows ``[a, b, c]`` with a unit
+    normal, ``a x + b y + c <= 0`` inside; ``-(a x + b y + c)`` is the distance inside
+    the facet's line [m]."""
     from scipy.spatial import ConvexHull
 
-    hull = ConvexHull(points)
-    # each facet: unit normal . x + offset <= 0 inside; -(that) is the distance inside
-    return float(-np.max(hull.equations[:, :2] @ p + hull.equations[:, 2]))
+    return np.asarray(ConvexHull(points).equations)

@@ -203,9 +203,9 @@ class World:
                 pin.Quaternion(T_world_object.rotation).coeffs()
             )
         mujoco.mj_forward(self.model, self.data)
-        self._gain_kp = np.array(
-            [self.robot.description.gains_for(j).kp for j in self.robot.joint_names]
-        )
+        gains = [self.robot.description.gains_for(j) for j in self.robot.joint_names]
+        self._gain_kp = np.array([g.kp for g in gains])
+        self._gain_kv = np.array([g.kd for g in gains])
         self.send(JointCommand(q_set_rad=q0[7:].copy()))
         self.human: HumanPartner | None = None
         if human is not None and obj is not None:
@@ -561,9 +561,9 @@ class World:
         """Apply joint set-points (position mode) or torques (torque mode)."""
         acts = self.state_map.actuators
         if self.config.actuators == "position":
-            kv = np.array([self.robot.description.gains_for(j).kd for j in self.robot.joint_names])
             ctrl = (
-                command.q_set_rad + (kv * command.v_set_rad_s + command.tau_ff_nm) / self._gain_kp
+                command.q_set_rad
+                + (self._gain_kv * command.v_set_rad_s + command.tau_ff_nm) / self._gain_kp
             )
         else:
             ctrl = command.tau_ff_nm
