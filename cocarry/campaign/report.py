@@ -37,6 +37,7 @@ import matplotlib.pyplot as plt
 import numpy as np
 
 from cocarry.run.metrics import OUTCOMES
+from cocarry.run.report import json_ready
 
 BINS = 5
 """Bins of a real-valued parameter in the success plots."""
@@ -125,16 +126,6 @@ def summarize_campaign(
     }
 
 
-def _json_ready(value: Any) -> Any:
-    if isinstance(value, float) and not math.isfinite(value):
-        return None
-    if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
-    if isinstance(value, list | tuple):
-        return [_json_ready(v) for v in value]
-    return value
-
-
 def plot_success(rows: Sequence[Mapping[str, Any]], parameters: Sequence[str], path: Path) -> None:
     """Success rate against each drawn parameter: per value for integers and choices,
     per bin for real numbers; the number of runs above each bar."""
@@ -186,7 +177,7 @@ def write_campaign(
     """Every campaign file into ``out`` (module docstring); ``rows`` in run order."""
     write_runs_csv(rows, out / "runs.csv")
     (out / "campaign.json").write_text(
-        json.dumps(_json_ready(dict(summary)), indent=2, allow_nan=False)
+        json.dumps(json_ready(dict(summary)), indent=2, allow_nan=False)
     )
     plot_success(rows, parameters, out / "success_vs_parameters.png")
     failures = out / "failures"

@@ -273,14 +273,14 @@ def plot_roles(signals: Signals, path: Path, title: str) -> None:
     _finish(fig, axes, path)
 
 
-def _json_ready(value: object) -> object:
+def json_ready(value: object) -> object:
     """``value`` with every non-finite float replaced by None (recursively)."""
     if isinstance(value, float) and not np.isfinite(value):
         return None
     if isinstance(value, dict):
-        return {k: _json_ready(v) for k, v in value.items()}
+        return {k: json_ready(v) for k, v in value.items()}
     if isinstance(value, list | tuple):
-        return [_json_ready(v) for v in value]
+        return [json_ready(v) for v in value]
     return value
 
 
@@ -290,7 +290,7 @@ def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, 
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(result)
     # strict JSON: a figure that does not exist for this run (NaN) is written as null
-    (out / "summary.json").write_text(json.dumps(_json_ready(summary), indent=2, allow_nan=False))
+    (out / "summary.json").write_text(json.dumps(json_ready(summary), indent=2, allow_nan=False))
     (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2))
     if result.signals.columns:
         write_log(result.signals, out / "log.csv.gz")

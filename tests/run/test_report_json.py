@@ -3,12 +3,12 @@
 import json
 import math
 
-from cocarry.run.report import _json_ready
+from cocarry.run.report import json_ready
 
 
 def test_non_finite_figures_become_null() -> None:
     summary = {"load_share_robot": math.nan, "wbc_tick_ms": {"median": 0.2, "p99": math.inf}}
-    text = json.dumps(_json_ready(summary), allow_nan=False)
+    text = json.dumps(json_ready(summary), allow_nan=False)
     assert json.loads(text) == {
         "load_share_robot": None,
         "wbc_tick_ms": {"median": 0.2, "p99": None},
