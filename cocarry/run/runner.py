@@ -405,6 +405,8 @@ class CarryRun:
         self._pull_mean = np.zeros(2)
         self._pull_tare = np.zeros(2)
         self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
+        self._measured_com = (np.zeros(3), np.zeros(3))
+        """This tick's measured CoM position [m] and velocity [m/s], world frame."""
         self._hull_key = b""  # the loaded soles' corners [mm] of the hull below
         self._hull_equations = np.zeros((0, 3))
 
@@ -425,6 +427,8 @@ class CarryRun:
         ticks = round(duration / self.dt)
         for tick in range(ticks):
             sensors = self._noisy(self.world.read())
+            pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)
+            self._measured_com = (self._data.com[0].copy(), self._data.vcom[0].copy())
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
             h[:2] = self._pull_average(h[:2] - self._pull_tare)
@@ -637,17 +641,20 @@ class CarryRun:
             self._start_carry()
         if out is not None and self._carry_started:
             self._update_role(out)
-        # the FSM decides when to walk (a pull above the trigger in hold_stand); while
-        # it stands, the generator must not start stepping on its own
+        # the FSM decides when to walk (a pull above the trigger in hold_stand); while it
+        # stands, the generator starts stepping on its own only for a recovery step
         walking_allowed = out is not None and out.wpg.mode == WpgMode.WALKING
         if out is not None and out.wpg.mode == WpgMode.HALT:
             self.wpg.halt()
         else:
             self.wpg.resume()
+        # the ZMP model (eq. 3) gets the partner's wrench whenever the robot carries,
+        # standing too (it leans against it); whether it may start walking on it is the
+        # FSM's decision
         h_used = h.copy()
-        if not (self._carry_started and walking_allowed):
+        if not self._carry_started:
             h_used[:2] = 0.0
-        return self.wpg.update(h_used)
+        return self.wpg.update(h_used, may_start=walking_allowed)
 
     def _start_carry(self) -> None:
         """The carry starts: the partner's intention starts, the pull estimate is tared
@@ -712,8 +719,7 @@ class CarryRun:
         out: FsmOutput,
     ) -> WbcResult:
         problem = self._problem(out, ref)
-        pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)
-        c_meas, v_meas = self._data.com[0].copy(), self._data.vcom[0].copy()
+        c_meas, v_meas = self._measured_com
         c_target = self.stabilizer.target(ref.p_world_com, ref.v_world_com, c_meas, v_meas)
         swing = None
         if ref.swing is not None:
@@ -1020,8 +1026,6 @@ class CarryRun:
         out: FsmOutput,
         result: WbcResult,
     ) -> None:
-        model, data = self.robot.model, self._data
-        pin.centerOfMass(model, data, sensors.q, sensors.v)
         fz = {side: sensors.feet[side].force_world_n[2] for side in SIDES}
         total = sum(fz.values())
         if total > 1.0:
@@ -1039,7 +1043,7 @@ class CarryRun:
             touchdown=float(ref.touchdown is not None),
             com_ref=ref.p_world_com,
             com_vel_ref=ref.v_world_com,
-            com=data.com[0],
+            com=self._measured_com[0],
             zmp_ref=ref.p_world_zmp,
             zmp=cop,
             zmp_in_support=float(margin >= -CONTAINMENT_TOLERANCE_M),

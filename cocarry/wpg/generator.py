@@ -30,7 +30,7 @@ from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
 from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
 from cocarry.wpg.predictors import WrenchPredictor, make_predictor
 from cocarry.wpg.roles import LeaderPath, Role
-from cocarry.wpg.timing import FootPose, SupportBox, WalkingStateMachine
+from cocarry.wpg.timing import FootPose, SupportBox, WalkingStateMachine, double_support_box
 from cocarry.wpg.trajectories import SwingFoot, SwingReference
 
 log = logging.getLogger(__name__)
@@ -168,6 +168,7 @@ class WalkingPatternGenerator:
         self._quiet_since: float | None = None
         self._halted_at: float | None = None
         self._last_wrench = np.zeros(6)
+        self._recovering = False  # walking because the stance could not hold the DCM
         self.set_role(role, leader_weight=leader_weight, path=path)
 
     # ----- configuration (any tick) -----------------------------------------
@@ -299,7 +300,10 @@ class WalkingPatternGenerator:
 
     # ----- the per-tick update --------------------------------------------
     def update(
-        self, h_world_com: FloatArray, anchor: Mapping[Side, FootPose] | None = None
+        self,
+        h_world_com: FloatArray,
+        anchor: Mapping[Side, FootPose] | None = None,
+        may_start: bool = True,
     ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
@@ -308,6 +312,9 @@ class WalkingPatternGenerator:
             anchor: Optional measured poses of feet on the ground (typically the
                 stance foot right after a touchdown); the plan is re-anchored on
                 them before solving (see :meth:`anchor_foot`).
+            may_start: Whether a standing robot may start walking on the partner's
+                force or the leader's path (the carrying FSM's decision); it always
+                may for a recovery step (:meth:`_outside_stance`).
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -320,7 +327,7 @@ class WalkingPatternGenerator:
         h = self._usable_wrench(h_world_com, reasons)
         t_now = self.t_s
         self.predictor.update(t_now, h)
-        self._decide_walking(h, t_now)
+        self._decide_walking(h, t_now, may_start)
 
         tps = timing.ticks_per_sample
         dt = timing.control_period_s
@@ -458,7 +465,27 @@ class WalkingPatternGenerator:
         local_y = np.clip(-s * f[:, 0] + c * f[:, 1], -scale * side, scale * side)
         return np.column_stack((c * local_x - s * local_y, s * local_x + c * local_y))
 
-    def _decide_walking(self, h: FloatArray, t_now: float) -> None:
+    def _outside_stance(self) -> FloatArray | None:
+        """The direction (2,) of a step the model needs to stand, or None.
+
+        The standing CoM can be held only while the ZMP that holds its DCM still,
+        ``xi + offset(h)`` (``xi = c + c_dot / omega``, the wrench's offset of eq. 3),
+        stays inside the ZMP box of the feet. A steady wrench is held by leaning (the
+        standing CoM moves to the centre minus that offset); a sudden one moves the
+        point out of the box faster than a lean can follow, and the robot must step
+        (the paper's footstep variables, standing). Returns the point's offset from
+        the box's centre."""
+        p = self.params
+        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        # where the ZMP must be to hold the DCM still under the wrench (eq. 3)
+        xi = self._state[0] + self._state[1] / omega
+        xi = xi + zmp_offset_m(self._last_wrench, p.robot.mass_kg, p.robot.com_height_m)
+        box = double_support_box(self.machine.feet, p.robot)
+        if box.violation_m(xi) <= 0.0:
+            return None
+        return xi - box.p_world_centre
+
+    def _decide_walking(self, h: FloatArray, t_now: float, may_start: bool = True) -> None:
         p, machine = self.params, self.machine
         rho = self._role.leader_weight
         force = float(math.hypot(h[0], h[1]))
@@ -481,7 +508,15 @@ class WalkingPatternGenerator:
             wants = leader_wants
         else:
             wants = follower_wants or leader_wants
-        if machine.mode == "standing" and wants and (rho > 0.0 or pulled):
+        outside = self._outside_stance()
+        if self._recovering and machine.mode != "standing" and outside is None:
+            self._recovering = False  # the feet now hold it: the walk may stop
+        wants = wants or self._recovering
+        if machine.mode == "standing" and outside is not None and not self.halted:
+            self._recovering = True
+            machine.start("left" if float(outside[1]) > 0 else "right")
+            log.info("walking MPC at t = %.3f s: recovery step (DCM outside the stance)", t_now)
+        elif machine.mode == "standing" and wants and may_start and (rho > 0.0 or pulled):
             direction = h[:2]
             if rho > 0.0 and leader_wants and self._path is not None:
                 direction = self._path.direction_at(tau + horizon_s / 2)

@@ -150,3 +150,32 @@ def test_an_infeasible_qp_names_the_zmp_constraints_it_cannot_meet() -> None:
     assert not result.ok and "infeasible" in result.status
     assert result.diagnosis and any("next tick" in d or "sample 1 " in d for d in result.diagnosis)
     assert "violated if softened" in result.status
+
+
+def _sideways(force_n: float, ramp_s: float) -> ForceProfile:
+    """A sideways force on a standing robot, ramped in over ``ramp_s`` (0: at once)."""
+    t = np.array([0.0, max(ramp_s, 1e-3), 30.0])
+    h = np.zeros((3, 6))
+    h[1:, 1] = force_n
+    return ForceProfile(name="sideways", t_s=t, h=h)
+
+
+@pytest.mark.parametrize(
+    ("force_n", "ramp_s", "steps"), [(60.0, 0.0, False), (150.0, 3.0, False), (200.0, 0.0, True)]
+)
+def test_a_standing_robot_steps_only_when_no_lean_can_hold_the_force(force_n, ramp_s, steps):
+    """A standing leader with no path (it does not mean to walk) under a sideways force.
+    A steady force is held by leaning (eq. 3: 0.87 m x 150 N / 885 N = 15 cm of lean),
+    60 N even at once; 200 N at once moves the point that would hold the DCM still out
+    of the stance faster than a lean follows, and it steps toward the force."""
+    gen = make_generator("leader", PARAMS, path=LeaderPath.straight(0.0, 30.0))
+    log = simulate(gen, _sideways(force_n, ramp_s), 5.0)
+    assert log.qp_failures == 0
+    assert bool(log.touchdowns) is steps
+    if steps:  # the left foot, on the side the force pushes to, lands farther out
+        outward = [p.y_m for _, side, p in log.touchdowns if side == "left"]
+        assert max(outward) > log.initial_feet["left"].y_m + 0.05
+        assert gen._outside_stance() is None  # and its feet now hold it
+    else:  # it leaned into the force, its ZMP within the stance
+        assert log.p_world_com[-1, 1] < -0.5 * 0.87 * force_n / (PARAMS.robot.mass_kg * 9.81)
+        assert log.zmp_violation_measured_m[round(1.0 / 0.005) :].max() < 1e-6
