@@ -98,8 +98,8 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
                 0.0,
                 200.0,
                 False,
-                "a sustained lateral force on the object from 1 s into the carry to its end, "
-                "ramped in over 1 s [N]",
+                "the partner's sustained sideways push on the object from 1 s into the "
+                "carry to its end, ramped in over 1 s [N]",
             ),
             Parameter(
                 "sustained_force_side",
@@ -108,7 +108,13 @@ PARAMETERS: Mapping[str, Parameter] = MappingProxyType(
                 True,
                 "its direction: +1 toward the robot's left (+y), -1 toward its right [-]",
             ),
-            Parameter("push_force_n", 0.0, 500.0, False, "a short push on the object [N]"),
+            Parameter(
+                "push_force_n",
+                0.0,
+                500.0,
+                False,
+                "a short push on the object, by the environment [N]",
+            ),
             Parameter("push_heading_deg", -360.0, 360.0, False, "its direction, world frame [deg]"),
             Parameter("push_duration_s", 0.01, 5.0, False, "its duration [s]"),
             Parameter(

@@ -18,10 +18,12 @@ checks. What each drawn parameter (:data:`cocarry.campaign.spec.PARAMETERS`) cha
   of it (a switch just before the end of the walk stays just before it), a later one
   keeps its distance to the walk's end.
 * **The partner**: its admittance damping and mass.
-* **Forces on the object** (``[[pushes]]``): a sustained lateral force
-  (``sustained_force_n`` toward ``sustained_force_side``) from 1 s into the carry to
-  its end, ramped in over 1 s; a push of ``push_force_n`` along ``push_heading_deg``
-  for ``push_duration_s``, at ``push_time_fraction`` of the carry time.
+* **Forces on the object** (``[[pushes]]``): the partner's sustained lateral force
+  (``sustained_force_n`` toward ``sustained_force_side``, ``by = "partner"``: the
+  human pushes sideways and keeps its course) from 1 s into the carry to its end,
+  ramped in over 1 s; a push by the environment of ``push_force_n`` along
+  ``push_heading_deg`` for ``push_duration_s``, at ``push_time_fraction`` of the carry
+  time.
 * **The object**: its simulated mass (``object_mass_scale`` times the family's) and
   the controller's belief of it (off by ``mass_belief_error``).
 * **The world**: the floor friction. ``noise_seed`` is the run's ``--seed``.
@@ -190,6 +192,7 @@ def apply_values(
                 "force_n": sustained,
                 "heading_deg": 90.0 * side,
                 "ramp_s": SUSTAINED_FORCE_START_S,
+                "by": "partner",
             }
         )
     if float(values.get("push_force_n", 0.0)) > 0.0:

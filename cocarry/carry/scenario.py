@@ -48,8 +48,9 @@ Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
     [durations] settle_s? 0.5, carry_s, place_settle_s? 0.5
     [timeouts]  approach_s? 60, pregrasp_s? 5, squeeze_s? 5, lift_s? 5, place_s? 5, release_s? 5
     [[events]]  time_s, event (start|place|stop|resume|lead|follow)
-    [[pushes]]  time_s, duration_s, force_n, heading_deg? 0, ramp_s? 0
-                (a force on the object from outside the pair, from the carry start)
+    [[pushes]]  time_s, duration_s?, force_n, heading_deg? 0, ramp_s? 0,
+                by? (environment|partner) environment  (a force on the object, from the
+                carry start; without duration_s, to the end of the carry)
     [world]     floor_friction? 1.0
     [gains.wpg], [gains.wbc]   DOTTED.NAME = number or string, e.g.
                 ``impedance.damping_ns_per_m = 40``, ``predictor = "linear"``
@@ -88,6 +89,7 @@ from cocarry.carry.taxonomy import (
 )
 from cocarry.errors import CocarryError
 from cocarry.robot import get_description, robot_names
+from cocarry.sim.disturbance import PUSHERS
 
 GRAVITY_MPS2 = 9.81
 """Gravity used to convert the paper's object weights [N] to masses [kg] [m/s^2]."""
@@ -430,8 +432,8 @@ class ScriptedEvent:
 
 @dataclass(frozen=True)
 class Push:
-    """A horizontal force on the object from outside the pair (a bump, a gust, a third
-    person), applied at the object's centre of mass.
+    """A horizontal force on the object: a bump, a gust, a third person (the
+    environment), or a sideways push of the partner's.
 
     Attributes:
         time_s: Start, from the start of the carry [s].
@@ -440,6 +442,9 @@ class Push:
         force_n: Magnitude [N].
         heading_deg: Direction in the world frame [deg] (0 = +x, 90 = +y).
         ramp_s: Rise (and fall) time at each end [s]; 0 for a step.
+        by: ``"environment"`` (at the object's centre of mass: both carriers may be
+            pushed along) or ``"partner"`` (the human's hand adds it, the human keeps
+            its course), :mod:`cocarry.sim.disturbance`.
     """
 
     time_s: float
@@ -447,6 +452,7 @@ class Push:
     force_n: float
     heading_deg: float
     ramp_s: float = 0.0
+    by: str = "environment"
 
     def end_s(self, carry_s: float) -> float:
         """End of the push from the start of the carry [s] (``carry_s``: the carry time)."""
@@ -926,6 +932,7 @@ def _push(t: _Table) -> Push:
         force_n=t.number("force_n", minimum=0.0, maximum=PUSH_MAX_N),
         heading_deg=t.number("heading_deg", 0.0, minimum=-360.0, maximum=360.0),
         ramp_s=t.number("ramp_s", 0.0, minimum=0.0),
+        by=t.choice("by", PUSHERS, "environment"),
     )
     if duration is not None and 2 * push.ramp_s > duration:
         raise t.error("ramp_s", f"{push.ramp_s!r} s: two ramps exceed duration_s {duration!r} s")

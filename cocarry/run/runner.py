@@ -185,7 +185,8 @@ def _pushes(scenario: Scenario) -> tuple[ObjectPush, ...]:
     for p in scenario.pushes:
         heading = np.radians(p.heading_deg)
         force = (p.force_n * float(np.cos(heading)), p.force_n * float(np.sin(heading)), 0.0)
-        pushes.append(ObjectPush(p.time_s, p.end_s(scenario.durations.carry_s), force, p.ramp_s))
+        end = p.end_s(scenario.durations.carry_s)
+        pushes.append(ObjectPush(p.time_s, end, force, p.ramp_s, by=p.by))
     return tuple(pushes)
 
 
@@ -1058,7 +1059,7 @@ class CarryRun:
             human_body=human.p_world_body_m if human is not None else np.zeros(2),
             human_vel=human.v_world_body_mps if human is not None else np.zeros(2),
             human_intent=human.intent(sensors.time_s) if human is not None else np.zeros(2),
-            push=self.world.push_n[:2],
+            push=self.world.push_n[:2] + (human.push_n[:2] if human is not None else 0.0),
             object=self.world.object_pose().translation,
             base=sensors.q[:3],
             tilt_deg=base_tilt_deg(sensors.q),

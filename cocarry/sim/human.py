@@ -20,6 +20,10 @@ body every physics step. The model has two layers:
   of the weight and goes along when the robot raises or lowers its end (before,
   the hand holds its height: the object rests, the robot squeezes and lifts).
 
+* **A deliberate push** (optional, :attr:`HumanPartner.push_n`): the hand adds a
+  force to its grip force while the legs take its reaction (the body's admittance
+  does not feel it): the human pushes sideways and keeps its course.
+
 * **Force mode** (optional). With a force profile (segments ramping a
   horizontal force, for sustained pushes and pulls) the human applies that
   force exactly: its hand follows the grip (no horizontal spring) and the
@@ -201,6 +205,9 @@ class HumanPartner:
         self.hand_offset_m = np.append(body_offset_m * facing, 0.0)
         self.hand_height_m = float(p_world_grip_m[2])
         self.force_on_object_n = np.zeros(3)
+        self.push_n = np.zeros(3)
+        """A deliberate push the hand adds to its grip force, world frame [N]; the legs
+        take its reaction, so the body keeps its course (set by the world)."""
         self.log = HumanLog()
         self._stiffness = np.asarray(params.hand_stiffness_n_per_m, dtype=float)
         self._damping = np.asarray(params.hand_damping_n_s_per_m, dtype=float)
@@ -238,6 +245,7 @@ class HumanPartner:
         force = self._stiffness * (self.p_world_hand_m - p_world_grip_m)
         force += self._damping * (v_hand - v_world_grip_mps)
         force[2] += self._support_n
+        force += self.push_n
         if self.force_profile:
             force[:2] = profile_force(self.force_profile, t_s - self.start_s)
         norm = float(np.sqrt(force @ force))
@@ -247,8 +255,10 @@ class HumanPartner:
         v_intent = self.intent(t_s)
         if self.force_profile:
             v_intent = self.v_world_body_mps
+        # the reaction of the grip force moves the body, but for the deliberate push
+        reaction = force[:2] - self.push_n[:2]
         accel = (
-            p.admittance_damping_n_s_per_m * (v_intent - self.v_world_body_mps) - force[:2]
+            p.admittance_damping_n_s_per_m * (v_intent - self.v_world_body_mps) - reaction
         ) / p.admittance_mass_kg
         self.v_world_body_mps = self.v_world_body_mps + accel * dt_s
         self.p_world_body_m = self.p_world_body_m + self.v_world_body_mps * dt_s

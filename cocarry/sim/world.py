@@ -149,8 +149,8 @@ class World:
             human: The human partner (requires ``obj``), or None.
             q_initial: Initial robot configuration (Pinocchio convention).
             supports: Fixed boxes (tables, pedestals).
-            pushes: Forces on the object from outside the pair (requires ``obj``),
-                timed from :meth:`start_carry`.
+            pushes: Forces on the object, by the environment or the partner (requires
+                ``obj``, and ``human`` for the partner's), timed from :meth:`start_carry`.
         """
         if human is not None and obj is None:
             raise InvalidValueError("World human", human, "a world with an object to hold")
@@ -158,11 +158,14 @@ class World:
             raise InvalidValueError("World T_world_object", None, "an initial pose for the object")
         if pushes and obj is None:
             raise InvalidValueError("World pushes", pushes, "a world with an object to push")
+        if any(p.by == "partner" for p in pushes) and human is None:
+            raise InvalidValueError("World pushes", pushes, "a partner for a partner's push")
         self.config = config
         self.pushes = pushes
         self._carry_start_s: float | None = None
         self.push_n = np.zeros(3)
-        """The pushes' force on the object now, world frame [N]."""
+        """The environment's pushes on the object now, world frame [N] (the partner's are
+        in its own force, ``human.push_n``)."""
         self.robot: RobotModel = load_robot(config.robot)
         self.object_spec = obj
         spec, self.elements = rs.robot_spec(self.robot, config.actuators)
@@ -581,7 +584,10 @@ class World:
         dt = self.config.timestep_s
         for _ in range(self.config.substeps):
             if self.pushes and self._carry_start_s is not None:
-                self.push_n = push_force_n(self.pushes, float(self.data.time) - self._carry_start_s)
+                t = float(self.data.time) - self._carry_start_s
+                self.push_n = push_force_n(self.pushes, t, "environment")
+                if self.human is not None:
+                    self.human.push_n = push_force_n(self.pushes, t, "partner")
             if self.human is not None:
                 self._apply_human_force(self.human, dt)
             elif self.pushes:

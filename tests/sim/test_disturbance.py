@@ -4,7 +4,7 @@ import numpy as np
 import pinocchio as pin
 import pytest
 
-from cocarry.errors import InvalidValueError
+from cocarry.errors import InvalidValueError, UnknownNameError
 from cocarry.sim.disturbance import ObjectPush, push_force_n
 from cocarry.sim.objects import get_object
 from cocarry.sim.world import World, WorldConfig
@@ -13,15 +13,36 @@ from cocarry.sim.world import World, WorldConfig
 def test_ramps_and_sums() -> None:
     a = ObjectPush(1.0, 3.0, (10.0, 0.0, 0.0), ramp_s=0.5)
     b = ObjectPush(2.0, 2.2, (0.0, 40.0, 0.0))
-    assert push_force_n((a, b), 0.5) == pytest.approx([0, 0, 0])
-    assert push_force_n((a, b), 1.25) == pytest.approx([5, 0, 0])
-    assert push_force_n((a, b), 2.1) == pytest.approx([10, 40, 0])
-    assert push_force_n((a, b), 2.75) == pytest.approx([5, 0, 0])
-    assert push_force_n((a, b), 3.0) == pytest.approx([0, 0, 0])
+    env = "environment"
+    assert push_force_n((a, b), 0.5, env) == pytest.approx([0, 0, 0])
+    assert push_force_n((a, b), 1.25, env) == pytest.approx([5, 0, 0])
+    assert push_force_n((a, b), 2.1, env) == pytest.approx([10, 40, 0])
+    assert push_force_n((a, b), 2.75, env) == pytest.approx([5, 0, 0])
+    assert push_force_n((a, b), 3.0, env) == pytest.approx([0, 0, 0])
+    assert push_force_n((a, b), 2.1, "partner") == pytest.approx([0, 0, 0])
     with pytest.raises(InvalidValueError):
         ObjectPush(1.0, 1.0, (1.0, 0.0, 0.0))
     with pytest.raises(InvalidValueError):
         ObjectPush(0.0, 1.0, (1.0, 0.0, 0.0), ramp_s=0.6)
+    with pytest.raises(UnknownNameError):
+        ObjectPush(0.0, 1.0, (1.0, 0.0, 0.0), by="robot")
+
+
+def test_a_partner_push_reaches_the_object_and_the_partner_keeps_its_course() -> None:
+    """The human's hand adds the push to its grip force; its body does not feel the
+    reaction: standing still (no intention), against a grip that does not move, it
+    stays where it is while the object gets the 30 N."""
+    from cocarry.sim.human import HumanParams, HumanPartner
+
+    grip = np.array([1.0, 0.0, 0.9])
+    human = HumanPartner(HumanParams(), (), grip, np.pi, object_mass_kg=2.0)
+    human.start(0.0)
+    human.push_n = np.array([0.0, 30.0, 0.0])
+    body = human.p_world_body_m.copy()
+    for k in range(1000):  # 1 s
+        force = human.step(k * 1e-3, 1e-3, grip, np.zeros(3))
+    assert force[1] == pytest.approx(30.0, abs=1e-6)
+    assert np.linalg.norm(human.p_world_body_m - body) < 1e-9
 
 
 def test_a_push_moves_a_free_object_by_its_impulse() -> None:
