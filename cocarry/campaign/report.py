@@ -15,7 +15,8 @@ Files in the campaign folder:
   ``failures`` (name, family, outcome, cause and the command that reruns it).
 * ``success_vs_parameters.png``: the success rate against each drawn parameter.
 * ``failures/NAME.toml``: the variant of every run that did not complete; the command
-  ``cocarry run failures/NAME.toml --seed N`` reruns it alone.
+  ``cocarry run failures/NAME.toml --seed N`` reruns it alone (``failures/commands.txt``
+  lists them, to run from that folder).
 * ``runs/NAME/``: each run's variant, ``summary.json``, ``fsm_log.json`` and log.
 """
 
@@ -181,6 +182,7 @@ def write_campaign(
     )
     plot_success(rows, parameters, out / "success_vs_parameters.png")
     failures = out / "failures"
+    commands = []
     for r in rows:
         if r["outcome"] == "completed":
             continue
@@ -188,3 +190,7 @@ def write_campaign(
         variant = out / "runs" / r["name"] / "variant.toml"
         if variant.is_file():
             shutil.copyfile(variant, failures / f"{r['name']}.toml")
+        commands.append(f"# {r['name']}: {r['outcome']} {r['cause']}".rstrip())
+        commands.append(f"cocarry run {r['name']}.toml --seed {r['seed']} --out {r['name']}")
+    if commands:
+        (failures / "commands.txt").write_text("\n".join(commands) + "\n", encoding="utf-8")

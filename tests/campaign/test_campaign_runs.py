@@ -101,6 +101,7 @@ def test_a_small_campaign_on_ray(tmp_path: Path) -> None:
     for failure in summary["failures"]:
         assert (out / "failures" / f"{failure['name']}.toml").is_file()
         assert failure["command"].startswith("cocarry run failures/")
+        assert failure["name"] in (out / "failures" / "commands.txt").read_text()
     for r in rows:
         run = json.loads((out / "runs" / r["name"] / "summary.json").read_text())
         assert run["outcome"] == r["outcome"]
