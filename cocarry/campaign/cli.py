@@ -161,7 +161,11 @@ def main(argv: list[str]) -> int:
         default=os.cpu_count() or 1,
         help="runs in parallel (default: this machine's CPUs)",
     )
-    parser.add_argument("--address", help="Ray cluster to join (default: a local one)")
+    parser.add_argument(
+        "--address",
+        help="Ray cluster to join, e.g. auto (one started here with `ray start --head`) "
+        "or HOST:PORT (default: a local cluster of --jobs CPUs)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="campaign seed (draws every variant)")
     parser.add_argument("--out", type=Path, help="output folder (default: out/campaign-NAME)")
     parser.add_argument("--short", action="store_true", help="the families' short walking time")
@@ -212,7 +216,12 @@ def main(argv: list[str]) -> int:
     )
     start = time.perf_counter()
     warm_worker()  # compile once here, so that the workers only load the cache
-    pool = RayPool(args.jobs, args.address)
+    try:
+        pool = RayPool(args.jobs, args.address)
+    except ConnectionError as err:
+        where = args.address or "a local cluster"
+        print(f"cocarry campaign: cannot join the Ray cluster at {where}: {err}", file=sys.stderr)
+        return 2
     progress = Progress(len(variants))
     try:
         jobs = [RunJob(v, str(out.resolve()), args.robot) for v in variants]
