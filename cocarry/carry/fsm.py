@@ -172,6 +172,9 @@ class SensedState:
             down on (a load cell in the trestle, or the carriers' feel) [N].
         wbc_ok: False when the whole-body QP failed or returned its fallback.
         fall_risk: True when a balance monitor flags a fall risk.
+        follower_moving: True while the walking generator's follower impedance
+            still moves (in step with its partner, a light damper needs little
+            force): a follower does not stop then, whatever the force.
     """
 
     time_s: float
@@ -185,6 +188,7 @@ class SensedState:
     support_force_n: float = 0.0
     wbc_ok: bool = True
     fall_risk: bool = False
+    follower_moving: bool = False
 
     @property
     def interaction_force_norm_n(self) -> float:
@@ -425,7 +429,7 @@ def _stop_walking(fsm: CarryFsm, s: SensedState) -> str | None:
     threshold = fsm.scenario.role.follower_stop_force_n
     delay = fsm.scenario.role.follower_stop_delay_s
     since = fsm.low_force_since_s
-    if since is not None and s.time_s - since >= delay:
+    if since is not None and s.time_s - since >= delay and not s.follower_moving:
         return (
             f"partner stopped: interaction force {s.interaction_force_norm_n:.2f} N "
             f"< {threshold:.2f} N for {s.time_s - since:.2f} s"

@@ -46,6 +46,24 @@ def _stats_ms(values: list[float]) -> dict[str, float]:
     return {"median": float(np.median(arr)), "p99": float(np.percentile(arr, 99))}
 
 
+def partner_figures(signals: Signals, carrying: np.ndarray) -> dict[str, float | None]:
+    """How hard the partner has to work to move the robot.
+
+    ``partner_speed_ratio``: the human's mean achieved horizontal speed over its mean
+    intended speed, over the ticks at which it intends to walk (None if it never does)
+    [-]; 1 is a partner that walks as it means to, 0.4 one that drags the robot.
+    ``partner_effort_mean_n``: mean norm of the horizontal force the human applies to the
+    object while the robot carries (holding, standing or walking) [N].
+    """
+    v_body = np.linalg.norm(signals.array("human_v_body"), axis=1)
+    v_intent = np.linalg.norm(signals.array("human_v_intent"), axis=1)
+    force = np.linalg.norm(signals.array("human_force")[:, :2], axis=1)
+    intends = v_intent > 1e-6
+    ratio = float(np.mean(v_body[intends]) / np.mean(v_intent[intends])) if intends.any() else None
+    effort = float(np.mean(force[carrying])) if carrying.any() else None
+    return {"partner_speed_ratio": ratio, "partner_effort_mean_n": effort}
+
+
 def summarize(result: RunResult) -> dict[str, object]:
     """The run's summary: outcome, walking figures, forces and timings."""
     s = result.signals
@@ -76,6 +94,7 @@ def summarize(result: RunResult) -> dict[str, object]:
         speed = float(np.linalg.norm(com[last, :2] - com[first, :2]) / (t[last] - t[first]))
     h = s.array("h")
     leader = s.array("leader")
+    partner = partner_figures(s, carrying)
     return {
         "scenario": sc.name,
         "robot": result.robot,
@@ -104,6 +123,7 @@ def summarize(result: RunResult) -> dict[str, object]:
         else 0.0,
         "mean_walking_speed_mps": speed,
         "leader_fraction": float(np.mean(leader[carrying])) if carrying.any() else 0.0,
+        **partner,
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallbacks,
         "wbc_tick_ms": _stats_ms(result.wbc_tick_ms),

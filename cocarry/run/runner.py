@@ -59,7 +59,7 @@ from cocarry.wbc.controller import (
 from cocarry.wbc.states import FrameServo, Phase, ServoMode, StateProblem
 from cocarry.wbc.tasks import PointReference, PoseReference, TaskGains
 from cocarry.wpg.generator import WalkingPatternGenerator, WalkingReference
-from cocarry.wpg.params import RobotParams, WalkingParams
+from cocarry.wpg.params import Impedance, RobotParams, WalkingParams
 from cocarry.wpg.roles import LeaderPath, VelocitySegment
 from cocarry.wpg.timing import FootPose
 
@@ -93,6 +93,25 @@ front-wrap-box's first steps pitched the pelvis 16 deg back and yawed it 15 deg
 under an upright chest, and the robot fell after 7 steps (with the base orientation
 task on, after 5). Weak horizontally, the object follows the body that the CoM task
 places; its height and orientation stay held."""
+FOLLOWER_IMPEDANCE = Impedance(mass_kg=30.0, damping_ns_per_m=4.0)
+"""The follower's impedance in the closed loop (eq. 16): M = 30 kg, B = 4 N s/m, K = 0.
+
+A partner whose body admittance has damping B_h walks at ``B_h / (B_h + B)`` of its
+intended speed against a pure damper B: with the paper's 100 N s/m against a 60 N s/m
+partner, 0.375 (measured 0.39 on the full stretcher run). B = 4 gives 0.94 at 60 N s/m
+and 0.88 at 30 N s/m. A light damper alone would make the loop through the partner's
+admittance mass M_h unstable (its loop gain M_h / (M tau) for a filter of time constant
+tau); the virtual mass M, heavier than the partners' 2-20 kg, keeps the coupled pair
+passive: the partner then pulls a 30 kg mass with a light damper, which reaches its pace
+in ``(M + M_h) / (B + B_h)`` (0.5 s with the stretcher's partner). Its acceleration and
+speed are bounded in the generator (``follower_accel_max_mps2``), so the robot's sway
+(about 1.5 N at the stepping rate) moves it by millimetres and the wrench needs no
+gait-cycle averaging: the generator gets the wrist sensors' filtered wrench, the
+gait-averaged pull only decides when to start and stop."""
+FOLLOWER_DEADZONE_N = 0.25
+"""Force norm the follower's impedance ignores [N]: against B = 4 N s/m, a bias of the
+hand calibration of a few tenths of a newton would otherwise walk the robot at several
+cm/s away from a partner standing still."""
 STANCE_HEIGHT_TIME_S = 1.0
 """Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 
@@ -358,7 +377,13 @@ class CarryRun:
             T = self.robot.frame_pose(q, f"{side}_sole")
             feet[side] = FootPose(float(T.translation[0]), float(T.translation[1]), 0.0)
         self.wpg = WalkingPatternGenerator(
-            dataclasses.replace(WalkingParams(), robot=rp), feet=feet
+            dataclasses.replace(
+                WalkingParams(),
+                robot=rp,
+                impedance=FOLLOWER_IMPEDANCE,
+                follower_deadzone_n=FOLLOWER_DEADZONE_N,
+            ),
+            feet=feet,
         )
         self.fsm = CarryFsm(scenario)
         self.frames = scenario.grasp.frames
@@ -406,8 +431,8 @@ class CarryRun:
             sensors = self._noisy(self.world.read())
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
-            h[:2] = self._pull_average(h[:2] - self._pull_tare)
-            ref = self._walking_step(h, out)
+            h[:2] -= self._pull_tare
+            ref = self._walking_step(h, self._pull_average(h[:2]), out)
             wpg_ms.append(ref.qp.solve_ms)
             qp_failures += int(not ref.qp.ok)
             sensed = self._sensed(sensors, wrench, ref, out)
@@ -547,6 +572,9 @@ class CarryRun:
             support_force_n=self.world.support_force_n(),
             wbc_ok=self._fallback_s < QP_FAILURE_S - 1e-9,
             fall_risk=divergence > RISK_DIVERGENCE_DEG,
+            follower_moving=bool(
+                np.linalg.norm(self.wpg.v_world_follower) > self.wpg.params.follower_moving_mps
+            ),
         )
 
     def _pull_average(self, f_xy: np.ndarray) -> np.ndarray:
@@ -609,8 +637,13 @@ class CarryRun:
         return self.robot.q_reference
 
     # ------------------------------------------------------------ walking
-    def _walking_step(self, h: np.ndarray, out: FsmOutput | None) -> WalkingReference:
-        """One MPC iteration; before the carry the robot stands (no horizontal force felt)."""
+    def _walking_step(
+        self, h: np.ndarray, pull: np.ndarray, out: FsmOutput | None
+    ) -> WalkingReference:
+        """One MPC iteration with the wrench ``h`` at the CoM (its model of the ZMP, eq. 3,
+        and the follower's impedance, eq. 17) and the gait-averaged ``pull`` (its
+        decisions to start and stop, zero where the FSM does not let it walk). Before the
+        carry the horizontal force is not fed at all (the robot stands)."""
         if out is not None and out.wpg.carry_time_s is not None and not self._carry_started:
             self._start_carry()
         if out is not None and self._carry_started:
@@ -623,9 +656,10 @@ class CarryRun:
         else:
             self.wpg.resume()
         h_used = h.copy()
-        if not (self._carry_started and walking_allowed):
+        if not self._carry_started:
             h_used[:2] = 0.0
-        return self.wpg.update(h_used)
+        pull_used = pull if self._carry_started and walking_allowed else np.zeros(2)
+        return self.wpg.update(h_used, f_world_pull=pull_used)
 
     def _start_carry(self) -> None:
         """The carry starts: the partner's intention starts, the pull estimate is tared
@@ -1029,6 +1063,8 @@ class CarryRun:
             hand_right_world=wrench.hands_world["right"] if wrench is not None else np.zeros(6),
             human_force=human.force_on_object_n if human is not None else np.zeros(3),
             human_body=human.p_world_body_m if human is not None else np.zeros(2),
+            human_v_body=human.v_world_body_mps if human is not None else np.zeros(2),
+            human_v_intent=human.intent(self.world.time_s) if human is not None else np.zeros(2),
             object=self.world.object_pose().translation,
             base=sensors.q[:3],
             tilt_deg=base_tilt_deg(sensors.q),

@@ -166,6 +166,7 @@ class WalkingPatternGenerator:
         self._quiet_since: float | None = None
         self._halted_at: float | None = None
         self._last_wrench = np.zeros(6)
+        self._v_follower = np.zeros(2)
         self.set_role(role, leader_weight=leader_weight, path=path)
 
     # ----- configuration (any tick) -----------------------------------------
@@ -245,6 +246,12 @@ class WalkingPatternGenerator:
             t_s = np.minimum(t_s, self._halted_at)
         return t_s - self._path_t0
 
+    @property
+    def v_world_follower(self) -> FloatArray:
+        """(2,) velocity of the follower's impedance (eq. 16) driven by the force it is fed,
+        integrated without the robot's sway [m/s]; zero while standing."""
+        return self._v_follower.copy()
+
     def set_equilibrium(self, p_world_equilibrium: FloatArray) -> None:
         """Set the follower impedance equilibrium point c_eq (2,) [m] (eq. 16)."""
         value = np.asarray(p_world_equilibrium, dtype=float)
@@ -297,15 +304,22 @@ class WalkingPatternGenerator:
 
     # ----- the per-tick update --------------------------------------------
     def update(
-        self, h_world_com: FloatArray, anchor: Mapping[Side, FootPose] | None = None
+        self,
+        h_world_com: FloatArray,
+        anchor: Mapping[Side, FootPose] | None = None,
+        f_world_pull: FloatArray | None = None,
     ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
         Args:
-            h_world_com: (6,) ``[f; n]`` at the CoM in a world-aligned frame [N, N m].
+            h_world_com: (6,) ``[f; n]`` at the CoM in a world-aligned frame [N, N m]:
+                the ZMP model (eq. 3) and the follower impedance (eq. 17) use it.
             anchor: Optional measured poses of feet on the ground (typically the
                 stance foot right after a touchdown); the plan is re-anchored on
                 them before solving (see :meth:`anchor_foot`).
+            f_world_pull: (2,) horizontal force the decisions to start and stop
+                walking are taken on [N] (e.g. a filtered pull, or zero where the
+                caller does not allow walking); default the force of ``h_world_com``.
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -318,7 +332,10 @@ class WalkingPatternGenerator:
         h = self._usable_wrench(h_world_com, reasons)
         t_now = self.t_s
         self.predictor.update(t_now, h)
-        self._decide_walking(h, t_now)
+        pull = h[:2] if f_world_pull is None else np.asarray(f_world_pull, dtype=float)[:2]
+        if not np.all(np.isfinite(pull)):
+            pull = np.zeros(2)
+        self._decide_walking(pull, t_now)
 
         tps = timing.ticks_per_sample
         dt = timing.control_period_s
@@ -358,6 +375,7 @@ class WalkingPatternGenerator:
             solution.solve_ms if solution is not None else 1e3 * (time.perf_counter() - started)
         )
         n_variables = solution.n_variables if solution is not None else 0
+        self._advance_follower(wrench_objective[0], dt)
         if ok and solution is not None:
             jerk = solution.jerk[0]
             self._last, self._last_t = solution, t_now
@@ -444,29 +462,73 @@ class WalkingPatternGenerator:
         return h
 
     def _saturate_follower_force(self, wrench: FloatArray) -> FloatArray:
-        """(N, 2) horizontal force for the impedance objective, saturated so that
-        ``f / B`` stays within ``follower_speed_fraction`` of the fastest walk."""
+        """(N, 2) horizontal force for the impedance objective (eq. 17) [N].
+
+        The force norm is first reduced by ``follower_deadzone_n`` (its direction
+        kept). Without a virtual mass (M = 0) it is then saturated so that ``f / B``
+        stays within ``follower_speed_fraction`` of the fastest walk. With M > 0 it
+        is kept within ``B v + M a`` around the impedance's own velocity ``v``
+        (:attr:`v_world_follower`), ``|a| <= follower_accel_max_mps2``, with ``a``
+        turning back any velocity beyond that speed bound: a bounded acceleration
+        and a bounded speed, per axis of the support foot.
+        """
         p = self.params
+        imp = p.impedance
         fwd, back, side = p.robot.max_speeds_mps(p.timing.step_period_s)
-        scale = p.follower_speed_fraction * p.impedance.damping_ns_per_m
+        fraction = p.follower_speed_fraction
         yaw = self.machine.feet[self.machine.support_side].yaw_rad
         c, s = math.cos(yaw), math.sin(yaw)
-        f = wrench[:, :2]
-        local_x = np.clip(c * f[:, 0] + s * f[:, 1], -scale * back, scale * fwd)
-        local_y = np.clip(-s * f[:, 0] + c * f[:, 1], -scale * side, scale * side)
-        return np.column_stack((c * local_x - s * local_y, s * local_x + c * local_y))
+        f = wrench[:, :2].copy()
+        if p.follower_deadzone_n > 0.0:
+            norm = np.linalg.norm(f, axis=1)
+            keep = np.maximum(0.0, 1.0 - p.follower_deadzone_n / np.maximum(norm, 1e-12))
+            f *= keep[:, None]
+        local = np.column_stack((c * f[:, 0] + s * f[:, 1], -s * f[:, 0] + c * f[:, 1]))
+        v_lo = -fraction * np.array([back, side])
+        v_hi = fraction * np.array([fwd, side])
+        if imp.mass_kg > 0.0:
+            v = self._v_follower
+            v_local = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+            a_max = p.follower_accel_max_mps2
+            tau = p.follower_speed_time_s
+            a_hi = np.clip((v_hi - v_local) / tau, -a_max, a_max)
+            a_lo = np.clip((v_lo - v_local) / tau, -a_max, a_max)
+            f_lo = imp.damping_ns_per_m * v_local + imp.mass_kg * a_lo
+            f_hi = imp.damping_ns_per_m * v_local + imp.mass_kg * a_hi
+        else:
+            f_lo, f_hi = imp.damping_ns_per_m * v_lo, imp.damping_ns_per_m * v_hi
+        local = np.clip(local, f_lo, f_hi)
+        return np.column_stack(
+            (c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1])
+        )
 
-    def _decide_walking(self, h: FloatArray, t_now: float) -> None:
+    def _advance_follower(self, f_world: FloatArray, dt_s: float) -> None:
+        """Integrate the impedance (eq. 16, K = 0) under the force it is fed for one
+        control period: the follower's sway-free velocity (zero while standing)."""
+        if self.machine.mode == "standing" or self._role.leader_weight >= 1.0:
+            self._v_follower = np.zeros(2)
+            return
+        imp = self.params.impedance
+        if imp.mass_kg > 0.0:
+            accel = (f_world - imp.damping_ns_per_m * self._v_follower) / imp.mass_kg
+            self._v_follower = self._v_follower + dt_s * accel
+        else:
+            self._v_follower = np.asarray(f_world, dtype=float) / imp.damping_ns_per_m
+
+    def _decide_walking(self, pull: FloatArray, t_now: float) -> None:
         p, machine = self.params, self.machine
         rho = self._role.leader_weight
-        force = float(math.hypot(h[0], h[1]))
+        force = float(math.hypot(pull[0], pull[1]))
         pulled = force > p.start_force_n
         if pulled:
             self._quiet_since = None
         elif self._quiet_since is None:
             self._quiet_since = t_now
-        follower_wants = pulled or (
-            self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s
+        moving = float(np.linalg.norm(self._v_follower)) > p.follower_moving_mps
+        follower_wants = (
+            pulled
+            or moving
+            or (self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s)
         )
         horizon_s = p.timing.horizon_samples * p.timing.sample_period_s
         tau = float(self._path_time(np.asarray(t_now)))
@@ -480,7 +542,7 @@ class WalkingPatternGenerator:
         else:
             wants = follower_wants or leader_wants
         if machine.mode == "standing" and wants and (rho > 0.0 or pulled):
-            direction = h[:2]
+            direction = pull[:2]
             if rho > 0.0 and leader_wants and self._path is not None:
                 direction = self._path.direction_at(tau + horizon_s / 2)
             lateral = direction[1]

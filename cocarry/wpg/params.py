@@ -324,6 +324,24 @@ class WalkingParams:
             fastest walk the step bounds allow (forward, backward, sideways); the
             ZMP model (eq. 3) always gets the full wrench. Without it a large
             pull asks for a speed no footstep can follow and the CoM diverges.
+            With a virtual mass (``impedance.mass_kg > 0``) the bound is on the
+            acceleration instead (see ``follower_accel_max_mps2``).
+        follower_accel_max_mps2: With a virtual mass M > 0, the force fed to the
+            impedance (eq. 16-17) is kept within ``B v + M a`` for ``|a|`` up to
+            this [m/s^2], ``a`` also bringing the follower's velocity ``v`` back
+            under the speed bound above within ``follower_speed_time_s``: a
+            light damper then walks at the partner's pace without asking for
+            jumps in speed or for a speed no footstep can follow.
+        follower_speed_time_s: Time constant of that return under the speed
+            bound [s].
+        follower_deadzone_n: The force norm under this is ignored by the
+            impedance (the remainder keeps its direction) [N]: with a light
+            damper, a sensor bias of a few tenths of a newton would otherwise
+            walk the robot away from a partner standing still.
+        follower_moving_mps: The follower keeps walking while the speed of its
+            impedance (eq. 16, integrated without the robot's sway) is above
+            this [m/s], even when the force is under ``start_force_n``: in step
+            with its partner, a light damper needs little force.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -336,9 +354,17 @@ class WalkingParams:
     stop_delay_s: float = 0.3
     leader_wrench_reference: str = "predicted"
     follower_speed_fraction: float = 0.8
+    follower_accel_max_mps2: float = 0.3
+    follower_speed_time_s: float = 0.5
+    follower_deadzone_n: float = 0.0
+    follower_moving_mps: float = 0.02
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
+        require_positive("follower_accel_max_mps2", self.follower_accel_max_mps2)
+        require_positive("follower_speed_time_s", self.follower_speed_time_s)
+        _require_nonnegative("follower_deadzone_n", self.follower_deadzone_n)
+        _require_nonnegative("follower_moving_mps", self.follower_moving_mps)
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
         if self.leader_wrench_reference not in ("predicted", "zero"):
