@@ -432,7 +432,9 @@ class CarryRun:
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
             h[:2] -= self._pull_tare
-            ref = self._walking_step(h, self._pull_average(h[:2]), out)
+            f_follower = h[:2].copy()
+            h[:2] = self._pull_average(h[:2])
+            ref = self._walking_step(h, f_follower, out)
             wpg_ms.append(ref.qp.solve_ms)
             qp_failures += int(not ref.qp.ok)
             sensed = self._sensed(sensors, wrench, ref, out)
@@ -638,7 +640,7 @@ class CarryRun:
 
     # ------------------------------------------------------------ walking
     def _walking_step(
-        self, h: np.ndarray, pull: np.ndarray, out: FsmOutput | None
+        self, h: np.ndarray, f_follower: np.ndarray, out: FsmOutput | None
     ) -> WalkingReference:
         """One MPC iteration with the wrench ``h`` at the CoM (its model of the ZMP, eq. 3,
         and the follower's impedance, eq. 17) and the gait-averaged ``pull`` (its
@@ -658,8 +660,8 @@ class CarryRun:
         h_used = h.copy()
         if not self._carry_started:
             h_used[:2] = 0.0
-        pull_used = pull if self._carry_started and walking_allowed else np.zeros(2)
-        return self.wpg.update(h_used, f_world_pull=pull_used)
+        pull_used = h[:2] if self._carry_started and walking_allowed else np.zeros(2)
+        return self.wpg.update(h_used, f_world_pull=pull_used, f_world_follower=f_follower)
 
     def _start_carry(self) -> None:
         """The carry starts: the partner's intention starts, the pull estimate is tared

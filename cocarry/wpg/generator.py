@@ -308,6 +308,7 @@ class WalkingPatternGenerator:
         h_world_com: FloatArray,
         anchor: Mapping[Side, FootPose] | None = None,
         f_world_pull: FloatArray | None = None,
+        f_world_follower: FloatArray | None = None,
     ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
@@ -320,6 +321,9 @@ class WalkingPatternGenerator:
             f_world_pull: (2,) horizontal force the decisions to start and stop
                 walking are taken on [N] (e.g. a filtered pull, or zero where the
                 caller does not allow walking); default the force of ``h_world_com``.
+            f_world_follower: (2,) horizontal force the follower impedance (eq. 17)
+                is fed over the preview [N]; default the predicted force of
+                ``h_world_com``.
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -348,7 +352,12 @@ class WalkingPatternGenerator:
         # a predictor may extrapolate f_z past what eq. 3 can use: keep it under half the weight
         np.minimum(wrench[:, 2], 0.5 * robot.mass_kg * GRAVITY_MPS2, out=wrench[:, 2])
         objective = self._objective(sample_t, wrench[-2], schedule.box)
-        wrench_objective = self._saturate_follower_force(wrench[:-1])
+        if f_world_follower is not None and np.all(np.isfinite(f_world_follower)):
+            fed = np.zeros((timing.horizon_samples, 2))
+            fed[:] = np.asarray(f_world_follower, dtype=float)[:2]
+            wrench_objective = self._saturate_follower_force(fed)
+        else:
+            wrench_objective = self._saturate_follower_force(wrench[:-1])
         prev_next = (
             self._last.steps[0].pose if self._last is not None and self._last.steps else None
         )
