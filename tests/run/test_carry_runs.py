@@ -65,6 +65,15 @@ def test_stretcher_load_is_shared_and_follows_the_human(stretcher: tuple[RunResu
     assert summary["distance_walked_m"] > 0.5 * carried
 
 
+def test_stretcher_follower_is_not_dragged(stretcher: tuple[RunResult, dict]) -> None:
+    _, summary = stretcher
+    # the partner walks near its intended pace (against the paper's 100 N s/m damper a
+    # 60 N s/m partner reaches 0.375 of it; the short run's 2.4 s walks are mostly the
+    # start), pulling a few newtons at most
+    assert summary["partner_speed_ratio"] >= 0.6
+    assert summary["partner_effort_mean_n"] <= 5.0
+
+
 def test_side_carry_is_refused_before_the_run() -> None:
     with pytest.raises(InfeasibleGraspError) as err:
         require_feasible(load_scenario("side-carry"))
