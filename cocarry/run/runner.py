@@ -108,6 +108,13 @@ speed are bounded in the generator (``follower_accel_max_mps2``), so the robot's
 (about 1.5 N at the stepping rate) moves it by millimetres and the wrench needs no
 gait-cycle averaging: the generator gets the wrist sensors' filtered wrench, the
 gait-averaged pull only decides when to start and stop."""
+FOLLOWER_TRACK_WEIGHT = 50.0
+"""The follower's MPC tracks its impedance's own trajectory (eq. 16 integrated in the
+generator, tracked with the leader's law, eq. 19-20, at the leader's weight) instead of
+weighing eq. 17 at every sample: eq. 17's ``M cdd`` term at M = 30 kg priced the sway a
+step needs so high that the MPC kept the feet together under a lateral pull (0 m/s
+sideways at 3 N; 0.041 m/s tracked, the MPC alone), and the robot could not follow a
+partner walking at an angle. Same partner speed ratio straight ahead (0.87 stretcher)."""
 FOLLOWER_DEADZONE_N = 0.25
 """Force norm the follower's impedance ignores [N]: against B = 4 N s/m, a bias of the
 hand calibration of a few tenths of a newton would otherwise walk the robot at several
@@ -382,6 +389,9 @@ class CarryRun:
                 robot=rp,
                 impedance=FOLLOWER_IMPEDANCE,
                 follower_deadzone_n=FOLLOWER_DEADZONE_N,
+                weights=dataclasses.replace(
+                    WalkingParams().weights, follower=0.0, follower_track=FOLLOWER_TRACK_WEIGHT
+                ),
             ),
             feet=feet,
         )
@@ -587,7 +597,7 @@ class CarryRun:
         with a stretcher); decisions on a 1 N threshold need that component gone. A
         moving average over exactly one gait cycle removes it, with one step of lag.
         """
-        self._pull_window.append(np.asarray(f_xy, dtype=float))
+        self._pull_window.append(np.array(f_xy, dtype=float))  # a copy, never a view
         self._pull_sum += self._pull_window[-1]
         if len(self._pull_window) > self._pull_ticks:
             self._pull_sum -= self._pull_window.pop(0)

@@ -29,7 +29,7 @@ from cocarry.wpg.model import FloatArray, integrate, zmp_from_wrench, zmp_offset
 from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
 from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
 from cocarry.wpg.predictors import WrenchPredictor, make_predictor
-from cocarry.wpg.roles import LeaderPath, Role
+from cocarry.wpg.roles import CoMReferenceSamples, LeaderPath, Role
 from cocarry.wpg.timing import FootPose, SupportBox, WalkingStateMachine
 from cocarry.wpg.trajectories import SwingFoot, SwingReference
 
@@ -41,6 +41,14 @@ a standing CoM [m]. On a bound the MPC's ZMP cannot get ahead of the CoM to brin
 back, and the slightest velocity outward runs away (a front-wrap stance with its CoM
 on the front bound walked off within 1 s of lifting); 1.5 cm inside, the ZMP can pull
 it back at ``g / h * 0.015`` (0.17 m/s^2)."""
+
+
+FOLLOWER_LEAD_M = 0.03
+"""How far the follower impedance's integrated position (the point its tracking term,
+``MpcWeights.follower_track``, pulls the CoM to) may lead the CoM beyond the lag of the
+tracking law at the impedance's speed (``v B / K`` per axis, eq. 19) [m]: enough to
+walk, not a lead a robot that cannot keep up (sideways at 0.1 m/s against its 0.06 m/s)
+would wind up and then run to (a 0.3 m lead sent the CoM sideways at 0.4 m/s)."""
 
 
 @dataclass(frozen=True)
@@ -167,6 +175,7 @@ class WalkingPatternGenerator:
         self._halted_at: float | None = None
         self._last_wrench = np.zeros(6)
         self._v_follower = np.zeros(2)
+        self._p_follower = mid.copy()
         self.set_role(role, leader_weight=leader_weight, path=path)
 
     # ----- configuration (any tick) -----------------------------------------
@@ -516,6 +525,7 @@ class WalkingPatternGenerator:
         control period: the follower's sway-free velocity (zero while standing)."""
         if self.machine.mode == "standing" or self._role.leader_weight >= 1.0:
             self._v_follower = np.zeros(2)
+            self._p_follower = self._state[0].copy()
             return
         imp = self.params.impedance
         if imp.mass_kg > 0.0:
@@ -523,6 +533,13 @@ class WalkingPatternGenerator:
             self._v_follower = self._v_follower + dt_s * accel
         else:
             self._v_follower = np.asarray(f_world, dtype=float) / imp.damping_ns_per_m
+        # the impedance's position, leading the CoM by at most what the tracking law
+        # lags at this speed, plus FOLLOWER_LEAD_M
+        gains = self.params.tracking
+        allowed = np.abs(self._v_follower) * gains.damping_per_s / gains.stiffness_per_s2
+        allowed += FOLLOWER_LEAD_M
+        lead = self._p_follower + dt_s * self._v_follower - self._state[0]
+        self._p_follower = self._state[0] + np.clip(lead, -allowed, allowed)
 
     def _decide_walking(self, pull: FloatArray, t_now: float) -> None:
         p, machine = self.params, self.machine
@@ -580,12 +597,21 @@ class WalkingPatternGenerator:
             if self.halted:  # held still where the path was at the halt
                 still = np.zeros_like(reference.v_world_com)
                 reference = dataclasses.replace(reference, v_world_com=still, a_world_com=still)
+        track = None
+        if self.params.weights.follower_track > 0.0 and self._role.leader_weight < 1.0:
+            ahead = (sample_t - self.t_s)[:, None]
+            track = CoMReferenceSamples(
+                self._p_follower[None, :] + ahead * self._v_follower[None, :],
+                np.repeat(self._v_follower[None, :], len(sample_t), axis=0),
+                np.zeros((len(sample_t), 2)),
+            )
         return MpcObjective(
             leader_weight=self._role.leader_weight,
             standing=standing,
             p_world_equilibrium=self._equilibrium,
             reference=reference,
             p_world_stand=stand,
+            follower_track=track,
         )
 
     def _fallback_jerk(self, t_now: float) -> FloatArray:

@@ -50,6 +50,9 @@ class MpcObjective:
         p_world_equilibrium: (2,) follower impedance equilibrium c_eq [m].
         reference: Leader reference at the N sample ends, or None.
         p_world_stand: (2,) where the CoM rests when standing [m].
+        follower_track: The follower's own impedance trajectory at the N sample
+            ends (its admittance integrated ahead at constant velocity), tracked
+            with the leader's law (eq. 19-20) besides eq. 17, or None.
     """
 
     leader_weight: float
@@ -57,6 +60,7 @@ class MpcObjective:
     p_world_equilibrium: FloatArray
     reference: CoMReferenceSamples | None
     p_world_stand: FloatArray
+    follower_track: CoMReferenceSamples | None = None
 
 
 @dataclass(frozen=True)
@@ -402,6 +406,16 @@ class WalkingMpc:
                 scale = 2.0 * (1.0 - rho) * w.follower
                 Huu += scale * cached.GfGf
                 fu += scale * (cached.Gf.T @ g0)
+            track = objective.follower_track
+            if rho < 1.0 and track is not None and w.follower_track > 0.0:
+                g = p.tracking
+                target = (
+                    track.a_world_com
+                    + g.damping_per_s * track.v_world_com
+                    + g.stiffness_per_s2 * track.p_world_com
+                )
+                weight = 2.0 * (1.0 - rho) * w.follower_track
+                self._add_tracking(Huu, fu, cached, pos0, vel0, acc0, target, weight)
             if rho > 0.0 and objective.reference is not None:
                 cref = objective.reference
                 g = p.tracking

@@ -285,6 +285,13 @@ class MpcWeights:
         wrench: w_for on the leader's wrench deviation (eq. 21) [1/N^2].
         stand: weight of the standing objective (CoM at rest over the support,
             used when not walking) [1/(m/s^2)^2].
+        follower_track: weight of the follower's tracking of its own impedance
+            trajectory (eq. 19-20 on the admittance's integrated position and
+            velocity) [1/(m/s^2)^2]. Eq. 17 alone weighs each sample's velocity:
+            sideways, the sway a step needs costs more than the motion gains, and
+            the MPC kept the feet together under a steady lateral pull (0 m/s
+            sideways at 3 N against B = 4 N s/m); tracking the position the
+            impedance reaches walks it sideways. 0 disables it.
     """
 
     jerk: float = 1e-4
@@ -293,10 +300,11 @@ class MpcWeights:
     leader: float = 50.0
     wrench: float = 10.0
     stand: float = 50.0
+    follower_track: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive("jerk", self.jerk)
-        for name in ("zmp", "follower", "leader", "wrench", "stand"):
+        for name in ("zmp", "follower", "leader", "wrench", "stand", "follower_track"):
             _require_nonnegative(name, getattr(self, name))
 
 

@@ -14,12 +14,15 @@ import pytest
 from cocarry.errors import InvalidValueError
 from cocarry.sim.human import HumanParams, HumanPartner, PathSegment
 from cocarry.wpg import Impedance, WalkingParams, WalkingPatternGenerator
+from cocarry.wpg.params import MpcWeights
 
 FOLLOWER = dataclasses.replace(
     WalkingParams(),
     impedance=Impedance(mass_kg=30.0, damping_ns_per_m=4.0),
     follower_deadzone_n=0.25,
+    weights=MpcWeights(follower=0.0, follower_track=50.0),
 )
+"""The closed-loop runner's follower: a light impedance whose trajectory the MPC tracks."""
 DT = FOLLOWER.timing.control_period_s
 GRIP_OFFSET_M = np.array([1.5, 0.0, 0.9])
 
@@ -69,8 +72,12 @@ def test_a_light_follower_lets_its_partner_walk_at_its_pace(
     ratio = log["v_human"][walking].mean() / log["v_intent"][walking].mean()
     steady = log["v_human"][(t > 4.0) & (t < 8.0)].mean() / speed
     # the paper's damper (B = 100 N s/m) lets a 60 N s/m partner reach 0.375 of its pace;
-    # against B = 4 the steady pace is B_h / (B_h + B) of it, less the deadzone's share
-    assert steady >= 0.85
+    # against B the steady pace is (B_h v - deadzone) / (B_h + B): 0.81-0.95 of it here
+    imp = FOLLOWER.impedance
+    expected = (damping * speed - FOLLOWER.follower_deadzone_n) / (
+        (damping + imp.damping_ns_per_m) * speed
+    )
+    assert steady >= 0.95 * expected
     assert ratio >= (0.8 if damping >= 60.0 else 0.7)  # the start takes a second or two
     # pulling a newton or so along its path (the paper's damper: 5-6 N)
     assert abs(log["force"][walking & (t > 2.0)].mean()) <= 1.5
@@ -126,3 +133,26 @@ def test_a_force_inside_the_deadzone_does_not_move_the_follower() -> None:
 def test_bad_follower_parameters_name_themselves(name: str, value: float) -> None:
     with pytest.raises(InvalidValueError, match=name):
         dataclasses.replace(WalkingParams(), **{name: value})
+
+
+def _lateral_speed(params: WalkingParams, f_world: np.ndarray) -> float:
+    """Mean CoM velocity sideways from 4 s to 12 s under a constant pull [m/s]."""
+    gen = WalkingPatternGenerator(params)
+    y = []
+    for _ in range(2400):
+        ref = gen.update(np.r_[f_world, 0.0, 0.0, 0.0, 0.0])
+        assert ref.qp.ok
+        assert ref.zmp_bounds.violation_m(ref.p_world_zmp) < 1e-9
+        y.append(ref.p_world_com[1])
+    return (y[-1] - y[800]) / 8.0
+
+
+def test_the_follower_walks_sideways_and_diagonally_without_turning() -> None:
+    _, _, side = FOLLOWER.robot.max_speeds_mps(FOLLOWER.timing.step_period_s)
+    bound = FOLLOWER.follower_speed_fraction * side
+    # a partner pulling sideways, or at 30 deg: the feet stay parallel, the steps widen
+    assert _lateral_speed(FOLLOWER, np.array([0.0, 3.0])) > 0.6 * bound
+    assert _lateral_speed(FOLLOWER, np.array([2.6, 1.5])) > 0.6 * bound
+    # eq. 17 weighed at every sample keeps the feet together under the same pull
+    per_sample = dataclasses.replace(FOLLOWER, weights=MpcWeights())
+    assert abs(_lateral_speed(per_sample, np.array([0.0, 3.0]))) < 0.01
