@@ -779,11 +779,12 @@ class CarryRun:
             if len(self.frames) == 1:
                 frame = self.frames[0]
                 in_grasp = self._object_in_grasp().inverse()
-                frames = {
-                    frame: _shifted(
-                        self._smooth(frame, lifted * in_grasp, t, now * in_grasp), walk_shift
-                    )
-                }
+                # its own path key: this path is in the walk-unshifted frame, and a
+                # release that started from it (under the frame's own key) began as far
+                # behind the hand as the walk had gone (0.9 m: the hand was yanked back at
+                # 1.7 m/s and the robot fell)
+                held_path = self._smooth(f"{frame}:held", lifted * in_grasp, t, now * in_grasp)
+                frames = {frame: _shifted(held_path, walk_shift)}
         wrenches = {}
         if wrench is not None:
             press = self.scenario.grasp.press_frames
