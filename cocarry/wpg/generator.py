@@ -29,7 +29,7 @@ from cocarry.wpg.model import FloatArray, integrate, zmp_from_wrench, zmp_offset
 from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
 from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
 from cocarry.wpg.predictors import WrenchPredictor, make_predictor
-from cocarry.wpg.roles import LeaderPath, Role
+from cocarry.wpg.roles import CoMReferenceSamples, LeaderPath, Role
 from cocarry.wpg.timing import FootPose, SupportBox, WalkingStateMachine, double_support_box
 from cocarry.wpg.trajectories import SwingFoot, SwingReference
 
@@ -41,6 +41,14 @@ a standing CoM [m]. On a bound the MPC's ZMP cannot get ahead of the CoM to brin
 back, and the slightest velocity outward runs away (a front-wrap stance with its CoM
 on the front bound walked off within 1 s of lifting); 1.5 cm inside, the ZMP can pull
 it back at ``g / h * 0.015`` (0.17 m/s^2)."""
+
+
+FOLLOWER_LEAD_M = 0.03
+"""How far the follower impedance's integrated position (the point its tracking term,
+``MpcWeights.follower_track``, pulls the CoM to) may lead the CoM beyond the lag of the
+tracking law at the impedance's speed (``v B / K`` per axis, eq. 19) [m]: enough to
+walk, not a lead a robot that cannot keep up (sideways at 0.1 m/s against its 0.06 m/s)
+would wind up and then run to (a 0.3 m lead sent the CoM sideways at 0.4 m/s)."""
 
 
 @dataclass(frozen=True)
@@ -169,6 +177,8 @@ class WalkingPatternGenerator:
         self._halted_at: float | None = None
         self._last_wrench = np.zeros(6)
         self._recovering = False  # walking because the stance could not hold the DCM
+        self._v_follower = np.zeros(2)
+        self._p_follower = mid.copy()
         self.set_role(role, leader_weight=leader_weight, path=path)
 
     # ----- configuration (any tick) -----------------------------------------
@@ -248,6 +258,12 @@ class WalkingPatternGenerator:
             t_s = np.minimum(t_s, self._halted_at)
         return t_s - self._path_t0
 
+    @property
+    def v_world_follower(self) -> FloatArray:
+        """(2,) velocity of the follower's impedance (eq. 16) driven by the force it is fed,
+        integrated without the robot's sway [m/s]; zero while standing."""
+        return self._v_follower.copy()
+
     def set_equilibrium(self, p_world_equilibrium: FloatArray) -> None:
         """Set the follower impedance equilibrium point c_eq (2,) [m] (eq. 16)."""
         value = np.asarray(p_world_equilibrium, dtype=float)
@@ -303,18 +319,23 @@ class WalkingPatternGenerator:
         self,
         h_world_com: FloatArray,
         anchor: Mapping[Side, FootPose] | None = None,
-        may_start: bool = True,
+        f_world_pull: FloatArray | None = None,
+        f_world_follower: FloatArray | None = None,
     ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
         Args:
-            h_world_com: (6,) ``[f; n]`` at the CoM in a world-aligned frame [N, N m].
+            h_world_com: (6,) ``[f; n]`` at the CoM in a world-aligned frame [N, N m]:
+                the ZMP model (eq. 3) and the follower impedance (eq. 17) use it.
             anchor: Optional measured poses of feet on the ground (typically the
                 stance foot right after a touchdown); the plan is re-anchored on
                 them before solving (see :meth:`anchor_foot`).
-            may_start: Whether a standing robot may start walking on the partner's
-                force or the leader's path (the carrying FSM's decision); it always
-                may for a recovery step (:meth:`_outside_stance`).
+            f_world_pull: (2,) horizontal force the decisions to start and stop
+                walking are taken on [N] (e.g. a filtered pull, or zero where the
+                caller does not allow walking); default the force of ``h_world_com``.
+            f_world_follower: (2,) horizontal force the follower impedance (eq. 17)
+                is fed over the preview [N]; default the predicted force of
+                ``h_world_com``.
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -327,7 +348,10 @@ class WalkingPatternGenerator:
         h = self._usable_wrench(h_world_com, reasons)
         t_now = self.t_s
         self.predictor.update(t_now, h)
-        self._decide_walking(h, t_now, may_start)
+        pull = h[:2] if f_world_pull is None else np.asarray(f_world_pull, dtype=float)[:2]
+        if not np.all(np.isfinite(pull)):
+            pull = np.zeros(2)
+        self._decide_walking(pull, t_now)
 
         tps = timing.ticks_per_sample
         dt = timing.control_period_s
@@ -340,7 +364,12 @@ class WalkingPatternGenerator:
         # a predictor may extrapolate f_z past what eq. 3 can use: keep it under half the weight
         np.minimum(wrench[:, 2], 0.5 * robot.mass_kg * GRAVITY_MPS2, out=wrench[:, 2])
         objective = self._objective(sample_t, wrench[-2], schedule.box)
-        wrench_objective = self._saturate_follower_force(wrench[:-1])
+        if f_world_follower is not None and np.all(np.isfinite(f_world_follower)):
+            fed = np.zeros((timing.horizon_samples, 2))
+            fed[:] = np.asarray(f_world_follower, dtype=float)[:2]
+            wrench_objective = self._saturate_follower_force(fed)
+        else:
+            wrench_objective = self._saturate_follower_force(wrench[:-1])
         prev_next = (
             self._last.steps[0].pose if self._last is not None and self._last.steps else None
         )
@@ -367,6 +396,7 @@ class WalkingPatternGenerator:
             solution.solve_ms if solution is not None else 1e3 * (time.perf_counter() - started)
         )
         n_variables = solution.n_variables if solution is not None else 0
+        self._advance_follower(wrench_objective[0], dt)
         if ok and solution is not None:
             jerk = solution.jerk[0]
             self._last, self._last_t = solution, t_now
@@ -453,17 +483,45 @@ class WalkingPatternGenerator:
         return h
 
     def _saturate_follower_force(self, wrench: FloatArray) -> FloatArray:
-        """(N, 2) horizontal force for the impedance objective, saturated so that
-        ``f / B`` stays within ``follower_speed_fraction`` of the fastest walk."""
+        """(N, 2) horizontal force for the impedance objective (eq. 17) [N].
+
+        The force norm is first reduced by ``follower_deadzone_n`` (its direction
+        kept). Without a virtual mass (M = 0) it is then saturated so that ``f / B``
+        stays within ``follower_speed_fraction`` of the fastest walk. With M > 0 it
+        is kept within ``B v + M a`` around the impedance's own velocity ``v``
+        (:attr:`v_world_follower`), ``|a| <= follower_accel_max_mps2``, with ``a``
+        turning back any velocity beyond that speed bound: a bounded acceleration
+        and a bounded speed, per axis of the support foot.
+        """
         p = self.params
+        imp = p.impedance
         fwd, back, side = p.robot.max_speeds_mps(p.timing.step_period_s)
-        scale = p.follower_speed_fraction * p.impedance.damping_ns_per_m
+        fraction = p.follower_speed_fraction
         yaw = self.machine.feet[self.machine.support_side].yaw_rad
         c, s = math.cos(yaw), math.sin(yaw)
-        f = wrench[:, :2]
-        local_x = np.clip(c * f[:, 0] + s * f[:, 1], -scale * back, scale * fwd)
-        local_y = np.clip(-s * f[:, 0] + c * f[:, 1], -scale * side, scale * side)
-        return np.column_stack((c * local_x - s * local_y, s * local_x + c * local_y))
+        f = wrench[:, :2].copy()
+        if p.follower_deadzone_n > 0.0:
+            norm = np.linalg.norm(f, axis=1)
+            keep = np.maximum(0.0, 1.0 - p.follower_deadzone_n / np.maximum(norm, 1e-12))
+            f *= keep[:, None]
+        local = np.column_stack((c * f[:, 0] + s * f[:, 1], -s * f[:, 0] + c * f[:, 1]))
+        v_lo = -fraction * np.array([back, side])
+        v_hi = fraction * np.array([fwd, side])
+        if imp.mass_kg > 0.0:
+            v = self._v_follower
+            v_local = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+            a_max = p.follower_accel_max_mps2
+            tau = p.follower_speed_time_s
+            a_hi = np.clip((v_hi - v_local) / tau, -a_max, a_max)
+            a_lo = np.clip((v_lo - v_local) / tau, -a_max, a_max)
+            f_lo = imp.damping_ns_per_m * v_local + imp.mass_kg * a_lo
+            f_hi = imp.damping_ns_per_m * v_local + imp.mass_kg * a_hi
+        else:
+            f_lo, f_hi = imp.damping_ns_per_m * v_lo, imp.damping_ns_per_m * v_hi
+        local = np.clip(local, f_lo, f_hi)
+        return np.column_stack(
+            (c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1])
+        )
 
     def _outside_stance(self) -> FloatArray | None:
         """The direction (2,) of a step the model needs to stand, or None.
@@ -485,17 +543,41 @@ class WalkingPatternGenerator:
             return None
         return xi - box.p_world_centre
 
-    def _decide_walking(self, h: FloatArray, t_now: float, may_start: bool = True) -> None:
+    def _advance_follower(self, f_world: FloatArray, dt_s: float) -> None:
+        """Integrate the impedance (eq. 16, K = 0) under the force it is fed for one
+        control period: the follower's sway-free velocity (zero while standing)."""
+        if self.machine.mode == "standing" or self._role.leader_weight >= 1.0:
+            self._v_follower = np.zeros(2)
+            self._p_follower = self._state[0].copy()
+            return
+        imp = self.params.impedance
+        if imp.mass_kg > 0.0:
+            accel = (f_world - imp.damping_ns_per_m * self._v_follower) / imp.mass_kg
+            self._v_follower = self._v_follower + dt_s * accel
+        else:
+            self._v_follower = np.asarray(f_world, dtype=float) / imp.damping_ns_per_m
+        # the impedance's position, leading the CoM by at most what the tracking law
+        # lags at this speed, plus FOLLOWER_LEAD_M
+        gains = self.params.tracking
+        allowed = np.abs(self._v_follower) * gains.damping_per_s / gains.stiffness_per_s2
+        allowed += FOLLOWER_LEAD_M
+        lead = self._p_follower + dt_s * self._v_follower - self._state[0]
+        self._p_follower = self._state[0] + np.clip(lead, -allowed, allowed)
+
+    def _decide_walking(self, pull: FloatArray, t_now: float) -> None:
         p, machine = self.params, self.machine
         rho = self._role.leader_weight
-        force = float(math.hypot(h[0], h[1]))
+        force = float(math.hypot(pull[0], pull[1]))
         pulled = force > p.start_force_n
         if pulled:
             self._quiet_since = None
         elif self._quiet_since is None:
             self._quiet_since = t_now
-        follower_wants = pulled or (
-            self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s
+        moving = float(np.linalg.norm(self._v_follower)) > p.follower_moving_mps
+        follower_wants = (
+            pulled
+            or moving
+            or (self._quiet_since is not None and t_now - self._quiet_since < p.stop_delay_s)
         )
         horizon_s = p.timing.horizon_samples * p.timing.sample_period_s
         tau = float(self._path_time(np.asarray(t_now)))
@@ -516,8 +598,8 @@ class WalkingPatternGenerator:
             self._recovering = True
             machine.start("left" if float(outside[1]) > 0 else "right")
             log.info("walking MPC at t = %.3f s: recovery step (DCM outside the stance)", t_now)
-        elif machine.mode == "standing" and wants and may_start and (rho > 0.0 or pulled):
-            direction = h[:2]
+        elif machine.mode == "standing" and wants and (rho > 0.0 or pulled):
+            direction = pull[:2]
             if rho > 0.0 and leader_wants and self._path is not None:
                 direction = self._path.direction_at(tau + horizon_s / 2)
             lateral = direction[1]
@@ -558,12 +640,21 @@ class WalkingPatternGenerator:
             if self.halted:  # held still where the path was at the halt
                 still = np.zeros_like(reference.v_world_com)
                 reference = dataclasses.replace(reference, v_world_com=still, a_world_com=still)
+        track = None
+        if self.params.weights.follower_track > 0.0 and self._role.leader_weight < 1.0:
+            ahead = (sample_t - self.t_s)[:, None]
+            track = CoMReferenceSamples(
+                self._p_follower[None, :] + ahead * self._v_follower[None, :],
+                np.repeat(self._v_follower[None, :], len(sample_t), axis=0),
+                np.zeros((len(sample_t), 2)),
+            )
         return MpcObjective(
             leader_weight=self._role.leader_weight,
             standing=standing,
             p_world_equilibrium=self._equilibrium,
             reference=reference,
             p_world_stand=stand,
+            follower_track=track,
         )
 
     def _fallback_jerk(self, t_now: float) -> FloatArray:

@@ -285,6 +285,13 @@ class MpcWeights:
         wrench: w_for on the leader's wrench deviation (eq. 21) [1/N^2].
         stand: weight of the standing objective (CoM at rest over the support,
             used when not walking) [1/(m/s^2)^2].
+        follower_track: weight of the follower's tracking of its own impedance
+            trajectory (eq. 19-20 on the admittance's integrated position and
+            velocity) [1/(m/s^2)^2]. Eq. 17 alone weighs each sample's velocity:
+            sideways, the sway a step needs costs more than the motion gains, and
+            the MPC kept the feet together under a steady lateral pull (0 m/s
+            sideways at 3 N against B = 4 N s/m); tracking the position the
+            impedance reaches walks it sideways. 0 disables it.
     """
 
     jerk: float = 1e-4
@@ -293,10 +300,11 @@ class MpcWeights:
     leader: float = 50.0
     wrench: float = 10.0
     stand: float = 50.0
+    follower_track: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive("jerk", self.jerk)
-        for name in ("zmp", "follower", "leader", "wrench", "stand"):
+        for name in ("zmp", "follower", "leader", "wrench", "stand", "follower_track"):
             _require_nonnegative(name, getattr(self, name))
 
 
@@ -331,6 +339,24 @@ class WalkingParams:
         predictor: How the wrench is predicted over the horizon
             (:mod:`cocarry.wpg.predictors`): ``"constant"``, the paper's last
             measurement held, or ``"linear"``, a faded linear extrapolation.
+            With a virtual mass (``impedance.mass_kg > 0``) the bound is on the
+            acceleration instead (see ``follower_accel_max_mps2``).
+        follower_accel_max_mps2: With a virtual mass M > 0, the force fed to the
+            impedance (eq. 16-17) is kept within ``B v + M a`` for ``|a|`` up to
+            this [m/s^2], ``a`` also bringing the follower's velocity ``v`` back
+            under the speed bound above within ``follower_speed_time_s``: a
+            light damper then walks at the partner's pace without asking for
+            jumps in speed or for a speed no footstep can follow.
+        follower_speed_time_s: Time constant of that return under the speed
+            bound [s].
+        follower_deadzone_n: The force norm under this is ignored by the
+            impedance (the remainder keeps its direction) [N]: with a light
+            damper, a sensor bias of a few tenths of a newton would otherwise
+            walk the robot away from a partner standing still.
+        follower_moving_mps: The follower keeps walking while the speed of its
+            impedance (eq. 16, integrated without the robot's sway) is above
+            this [m/s], even when the force is under ``start_force_n``: in step
+            with its partner, a light damper needs little force.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -345,9 +371,17 @@ class WalkingParams:
     follower_speed_fraction: float = 0.8
     stop_capture_fraction: float = 0.5
     predictor: str = "constant"
+    follower_accel_max_mps2: float = 0.3
+    follower_speed_time_s: float = 0.5
+    follower_deadzone_n: float = 0.0
+    follower_moving_mps: float = 0.02
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
+        require_positive("follower_accel_max_mps2", self.follower_accel_max_mps2)
+        require_positive("follower_speed_time_s", self.follower_speed_time_s)
+        _require_nonnegative("follower_deadzone_n", self.follower_deadzone_n)
+        _require_nonnegative("follower_moving_mps", self.follower_moving_mps)
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
         require_positive("stop_capture_fraction", self.stop_capture_fraction)
