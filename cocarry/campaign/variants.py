@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import copy
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -86,7 +86,7 @@ def _walk_end_s(path: list[dict[str, Any]]) -> float:
     return end
 
 
-def _time_map(old_end_s: float, new_end_s: float) -> Any:
+def _time_map(old_end_s: float, new_end_s: float) -> Callable[[float], float]:
     """Times within the old walk keep their fraction of it, later ones their distance
     to its end."""
 
@@ -98,7 +98,7 @@ def _time_map(old_end_s: float, new_end_s: float) -> Any:
     return mapped
 
 
-def _retimed(path: list[dict[str, Any]], mapped: Any) -> list[dict[str, Any]]:
+def _retimed(path: list[dict[str, Any]], mapped: Callable[[float], float]) -> list[dict[str, Any]]:
     """A path whose segment boundaries are moved by ``mapped``."""
     out, t, t_new = [], 0.0, 0.0
     for seg in path:
