@@ -17,6 +17,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 # subcommand -> (module, one-line help)
 _COMMANDS: dict[str, tuple[str, str]] = {
     "run": ("cocarry.run.cli", "run a carrying scenario in simulation (grasp, lift, carry, place)"),
+    "report": ("cocarry.run.cli_report", "rebuild a run's summary and plots from its folder"),
+    "replay": ("cocarry.run.cli_replay", "draw a recorded run again (video or viewer)"),
     "robots": ("cocarry.robot.cli", "list the robot descriptions and their frames"),
     "demo": ("cocarry.demos.cli", "simulation demos: the robot holding an object with a human"),
     "scenarios": ("cocarry.carry.cli", "list the carrying scenarios with their taxonomy class"),

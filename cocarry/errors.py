@@ -60,3 +60,20 @@ def require_choice(kind: str, name: str, valid: Iterable[str], where: str = "") 
     if name not in valid:
         raise UnknownNameError(kind, name, valid, where)
     return name
+
+
+def reraise_interrupt(exc: BaseException) -> None:
+    """Raise the ``KeyboardInterrupt`` or ``SystemExit`` that ``exc`` carries, if any.
+
+    A signal that arrives inside a compiled call (numba, a C solver) can come out as a
+    ``SystemError`` or another ``Exception`` whose cause or context is the
+    ``KeyboardInterrupt``. Every catch-all of the control loop calls this first, so that
+    an interrupt is never counted as a controller failure and answered by a fallback.
+    """
+    seen: set[int] = set()
+    current: BaseException | None = exc
+    while current is not None and id(current) not in seen:
+        if isinstance(current, KeyboardInterrupt | SystemExit):
+            raise current
+        seen.add(id(current))
+        current = current.__cause__ or current.__context__

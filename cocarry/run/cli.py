@@ -3,6 +3,12 @@
 SCENARIO is a shipped scenario name (``cocarry scenarios`` lists them) or the
 path of a TOML file. The grasp postures are checked for kinematic feasibility
 first; an infeasible scenario is refused with the explanation (exit code 3).
+
+The run streams its record into the output folder while it runs (``run.json``, the
+``log/`` Parquet parts, ``fsm_log.json``), then writes its summary and plots. Ctrl-C or
+SIGTERM stop it at the current tick; it then writes ``summary.json`` with
+``"interrupted": true`` and the plots of what ran, and exits with 130 or 143. After a
+SIGKILL, ``cocarry report DIR`` rebuilds them from the log left behind.
 """
 
 from __future__ import annotations
@@ -17,6 +23,7 @@ from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
 from cocarry.carry.scenario import load_scenario
 from cocarry.errors import CocarryError
 from cocarry.robot.robots import robot_names
+from cocarry.run.interrupt import stop_on_signals
 from cocarry.run.report import write_report
 from cocarry.run.runner import CarryRun, RunOptions
 
@@ -81,12 +88,17 @@ def main(argv: list[str]) -> int:
     options = RunOptions(
         robot=args.robot,
         duration_s=args.duration,
+        short=args.short,
         video=out / f"{scenario.name}.mp4" if args.video else None,
+        record=out,
         seed=args.seed,
     )
-    result = CarryRun(scenario, options).run(progress=_progress)
-    sys.stderr.write("\n")
-    summary = write_report(result, out)
+    with stop_on_signals() as stop:
+        result = CarryRun(scenario, options).run(progress=_progress, stop=stop)
+        sys.stderr.write("\n")
+        summary = write_report(result, out)
     _print_summary(summary)
     print(f"outputs: {out}/")
+    if result.interrupted:
+        return stop.exit_code
     return 0 if summary["completed"] and not summary["fell"] else 1

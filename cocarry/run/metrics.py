@@ -3,7 +3,7 @@
 What users of collaborative carrying report (DESIGN.md sec. 7): how hard the partner
 works (its force and work on the object), whether the pair walks at the partner's
 pace, how late the robot follows, and how close the robot came to losing balance.
-Every metric is computed from the run's log (:class:`cocarry.run.runner.Signals`),
+Every metric is computed from the run's log (:class:`cocarry.run.signals.Signals`),
 over the carrying states (standing or walking while holding after the lift). A metric
 a run does not have (no carry, a partner that never intends to walk) is NaN, written
 as null in ``summary.json``.
@@ -23,11 +23,21 @@ WALKING_STATES = [
 ]
 CARRY_STATES = [*WALKING_STATES, list(CarryState).index(CarryState.HOLD_STAND)]
 
-OUTCOMES: tuple[str, ...] = ("completed", "fell", "dropped", "refused", "timed_out", "crashed")
+OUTCOMES: tuple[str, ...] = (
+    "completed",
+    "fell",
+    "dropped",
+    "refused",
+    "timed_out",
+    "interrupted",
+    "unstable",
+    "crashed",
+)
 """Outcome classes of a run: completed (the FSM reached ``done``); fell; dropped (the
 object reached the floor while held); refused (infeasible before the run); timed_out
-(an FSM state that never ended: a state timeout or the run's time limit); crashed (an
-exception: a defect)."""
+(an FSM state that never ended: a state timeout or the run's time limit); interrupted
+(stopped from outside: Ctrl-C, SIGTERM, a kill); unstable (the physics diverged: a
+simulation defect, not a fall); crashed (an exception: a defect)."""
 
 INTENT_MIN_MPS = 1e-3
 """The partner intends to walk when its intended speed exceeds this [m/s]."""
@@ -37,16 +47,27 @@ VELOCITY_WINDOW_S = 0.8
 """Moving-average window of the robot's CoM velocity (one step: removes the sway) [s]."""
 
 
-def outcome(completed: bool, fell: bool, dropped: bool, refused: bool) -> str:
+def outcome(
+    completed: bool,
+    fell: bool,
+    dropped: bool,
+    refused: bool,
+    interrupted: bool = False,
+    unstable: bool = False,
+) -> str:
     """The outcome class (:data:`OUTCOMES`) of a run that did not raise."""
     if refused:
         return "refused"
+    if unstable:
+        return "unstable"
     if fell:
         return "fell"
     if dropped:
         return "dropped"
     if completed:
         return "completed"
+    if interrupted:
+        return "interrupted"
     return "timed_out"
 
 

@@ -1,26 +1,43 @@
 """What a run leaves behind: the signal log, the paper's plots, ``summary.json``.
 
-Files written into the output folder:
+Files written into the output folder (the first three streamed while the run runs:
+:mod:`cocarry.run.record`):
 
-* ``log.csv.gz``: every signal at the control rate, one row per tick, one
-  column per scalar (vectors as ``name_0``, ``name_1``...); read it with
-  ``pandas.read_csv("log.csv.gz")``. Columns: ``t`` [s], ``state`` (index in
-  :class:`cocarry.carry.fsm.CarryState`), ``support`` (0 double, 1 left, 2
-  right), ``com_ref_*`` / ``com_*`` [m], ``zmp_ref_*`` / ``zmp_*`` [m] (the
-  measured ZMP is the CoP of the foot contact forces), ``h_*`` (the wrench at
-  the CoM, eq. 3) [N, N m], ``wrist_left_*`` / ``wrist_right_*`` (filtered
-  F/T, sensor frame) [N, N m], ``human_force_*`` [N], ``object_*``, ``base_*`` [m]...
+* ``run.json``: what was run (scenario text, robot, options).
+* ``log/part-*.parquet``: every signal at the control rate, one row per tick, one
+  float64 column per scalar (vectors as ``name_0``, ``name_1``...), one file per
+  simulated second; read it with ``pandas.read_parquet("out/NAME/log")``. Columns:
+
+  - ``t`` [s], ``state`` (index in :class:`cocarry.carry.fsm.CarryState`), ``support``
+    (0 double, 1 left, 2 right), ``walking``, ``touchdown``, ``leader`` (0/1);
+  - ``com_ref_*``, ``com_vel_ref_*``, ``com_*``, ``zmp_ref_*``, ``zmp_*`` [m, m/s] (the
+    measured ZMP is the CoP of the foot contact forces), ``zmp_in_support`` (0/1),
+    ``zmp_margin`` [m];
+  - ``h_*`` (the wrench at the CoM, eq. 3), ``pull_*`` (its gait-averaged pull),
+    ``wrist_left_*`` / ``wrist_right_*`` (filtered F/T, sensor frame),
+    ``hand_left_world_*`` / ``hand_right_world_*`` [N, N m];
+  - ``human_force_*``, ``push_*`` [N], ``human_body_*`` [m], ``human_heading`` [rad],
+    ``human_vel_*``, ``human_intent_*`` [m/s];
+  - ``object_*`` [m], ``object_quat_*`` (x, y, z, w), ``base_*`` [m], ``tilt_deg``,
+    ``foot_fz_left`` / ``foot_fz_right`` [N];
+  - ``q_*``, ``v_*`` (the robot's configuration and velocity, Pinocchio order) [m, rad,
+    m/s, rad/s], ``q_set_*`` (joint set-points) [rad], ``tau_*`` (actuator torques) [N m];
+  - ``sim_qpos_*``, ``sim_mocap_pos_*``, ``sim_mocap_quat_*``, ``supports_on``: MuJoCo's
+    own state, from which ``cocarry replay`` draws the run again;
+  - ``fallback``, ``wpg_ok``, ``dropped``, ``fell``, ``unstable`` (0/1 flags).
 * ``fsm_log.json``: every FSM transition and role change with its cause.
 * ``fig06_com_zmp.png`` (CoM and ZMP, reference vs achieved), ``fig10_follower.png``
   (CoM / ZMP with the pulling force), ``fig11_wrists.png`` (wrist F/T per hand),
   ``fig12_roles.png`` (role and interaction force), as in the paper;
   ``fig13_collaboration.png`` (the partner's force and speeds, :mod:`cocarry.run.metrics`).
-* ``summary.json`` (see :func:`summarize`).
+* ``summary.json`` (see :func:`summarize`): the same bytes for the same scenario, robot
+  and seed.
+* ``timing.json``: wall-clock figures (real-time factor, whole-body and MPC times), which
+  differ from run to run (:func:`timing_summary`).
 """
 
 from __future__ import annotations
 
-import gzip
 import json
 from pathlib import Path
 
@@ -37,7 +54,9 @@ from cocarry.run.metrics import (
     collaboration_metrics,
     outcome,
 )
-from cocarry.run.runner import CALIBRATION_S, RunResult, Signals
+from cocarry.run.record import RunResult
+from cocarry.run.runner import CALIBRATION_S
+from cocarry.run.signals import Signals
 
 
 def _stats_ms(values: list[float]) -> dict[str, float]:
@@ -85,18 +104,21 @@ def summarize(result: RunResult) -> dict[str, object]:
         "grasp": str(sc.grasp.type),
         "taxonomy": sc.taxonomy.label(),
         "outcome": outcome(
-            result.completed, result.fell, result.object_dropped, result.refused is not None
+            result.completed,
+            result.fell,
+            result.object_dropped,
+            result.refused is not None,
+            result.interrupted,
+            result.unstable,
         ),
         "outcome_cause": result.fsm_cause,
         "refused": result.refused,
         "completed": result.completed,
         "fell": result.fell,
         "object_dropped": result.object_dropped,
+        "interrupted": result.interrupted,
+        "unstable": result.unstable,
         "sim_time_s": result.sim_time_s,
-        "wall_time_s": result.wall_time_s,
-        "real_time_factor": result.sim_time_s / result.wall_time_s
-        if result.wall_time_s > 0
-        else 0.0,
         "fsm_states": result.fsm_states,
         "distance_walked_m": distance,
         "steps": result.steps,
@@ -113,8 +135,21 @@ def summarize(result: RunResult) -> dict[str, object]:
         **collaboration.as_dict(),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallbacks,
-        "wbc_tick_ms": _stats_ms(result.wbc_tick_ms),
-        "wpg_solve_ms": _stats_ms(result.wpg_solve_ms),
+    }
+
+
+def timing_summary(result: RunResult) -> dict[str, object]:
+    """The run's wall-clock figures (``timing.json``); empty for a rebuilt run."""
+    timing = result.timing
+    if timing is None:
+        return {}
+    return {
+        "wall_time_s": timing.wall_time_s,
+        "real_time_factor": result.sim_time_s / timing.wall_time_s
+        if timing.wall_time_s > 0
+        else 0.0,
+        "wbc_tick_ms": _stats_ms(timing.wbc_tick_ms),
+        "wpg_solve_ms": _stats_ms(timing.wpg_solve_ms),
     }
 
 
@@ -129,15 +164,6 @@ def _collaboration(s: Signals) -> CollaborationMetrics:
         s.array("zmp_margin"),
         CALIBRATION_S,
     )
-
-
-def write_log(signals: Signals, path: Path) -> None:
-    """Every signal as a gzip-compressed CSV (readable with ``pandas.read_csv``)."""
-    names = list(signals.columns)
-    data = np.column_stack([signals.columns[n] for n in names]) if names else np.zeros((0, 0))
-    with gzip.open(path, "wt") as f:
-        f.write(",".join(names) + "\n")
-        np.savetxt(f, data, delimiter=",", fmt="%.6g")
 
 
 def _phase_shading(ax: plt.Axes, t: np.ndarray, state: np.ndarray) -> None:
@@ -284,21 +310,27 @@ def json_ready(value: object) -> object:
     return value
 
 
+def _write_json(path: Path, value: object) -> None:
+    # strict JSON: a figure that does not exist for this run (NaN) is written as null
+    path.write_text(json.dumps(json_ready(value), indent=2, allow_nan=False) + "\n")
+
+
 def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, object]:
-    """Write every output file of a run into ``out`` and return the summary (without
-    ``plots``: the summary, the FSM log and the signal log only, as campaigns do)."""
+    """Write the run's summary, timing, FSM log and (with ``plots``) plots into ``out``,
+    and return the summary with the timing. The signal log is not written here: a run
+    given a folder streams it there while it runs (``RunOptions.record``)."""
     out.mkdir(parents=True, exist_ok=True)
     summary = summarize(result)
-    # strict JSON: a figure that does not exist for this run (NaN) is written as null
-    (out / "summary.json").write_text(json.dumps(json_ready(summary), indent=2, allow_nan=False))
-    (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2))
-    if result.signals.columns:
-        write_log(result.signals, out / "log.csv.gz")
-    if result.signals.columns and plots:
+    timing = timing_summary(result)
+    _write_json(out / "summary.json", summary)
+    if timing:
+        _write_json(out / "timing.json", timing)
+    (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2) + "\n")
+    if len(result.signals) and plots:
         title = f"{result.scenario.name} ({result.robot})"
         plot_com_zmp(result.signals, out / "fig06_com_zmp.png", title)
         plot_follower(result.signals, out / "fig10_follower.png", title)
         plot_wrists(result.signals, out / "fig11_wrists.png", title)
         plot_roles(result.signals, out / "fig12_roles.png", title)
         plot_collaboration(result.signals, out / "fig13_collaboration.png", title)
-    return summary
+    return {**summary, **timing}

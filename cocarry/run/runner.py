@@ -26,7 +26,7 @@ import dataclasses
 import logging
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
@@ -38,12 +38,13 @@ from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
 from cocarry.control.stabilizer import DcmStabilizer
 from cocarry.control.trajectory import ConfigurationTrajectory, PoseTrajectory, min_jerk
-from cocarry.errors import UnknownNameError
 from cocarry.estimation.wrist_ft import ExternalWrench, WristWrenchEstimator, shift_wrench
 from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
+from cocarry.run.record import RunRecord, RunResult, RunTiming, result_from_log, run_metadata
 from cocarry.run.settings import apply_settings
+from cocarry.run.signals import Signals
 from cocarry.sim.disturbance import ObjectPush
 from cocarry.sim.human import ForceRamp, HumanParams
 from cocarry.sim.human import PathSegment as HumanSegment
@@ -68,6 +69,8 @@ from cocarry.wpg.timing import FootPose
 log = logging.getLogger(__name__)
 
 FALL_DROP_M = 0.25
+DROP_HEIGHT_M = 0.05
+"""The object is on the floor when its lowest point is below this height [m]."""
 CONTAINMENT_TOLERANCE_M = 1e-3
 """A measured CoP this far outside the support polygon still counts as inside it [m]."""
 RISK_DIVERGENCE_DEG = 8.0
@@ -134,8 +137,11 @@ class RunOptions:
     Attributes:
         robot: Robot registry name (default: the scenario's).
         duration_s: Longest simulated time [s] (default: the scenario's own length).
-        short: Run the scenario's short (CI) version.
+        short: The scenario is its short (CI) version (recorded in ``run.json``, so that
+            ``cocarry report`` and ``cocarry replay`` rebuild the same one).
         video: MP4 path, or None.
+        record: Folder to stream the run's record into while it runs
+            (:mod:`cocarry.run.record`), or None to keep it in memory only.
         seed: Seed of the sensor noise [-].
         wrist_noise_n: Standard deviation of the wrist force noise [N].
         dcm_gain: DCM stabiliser gain [-].
@@ -145,64 +151,10 @@ class RunOptions:
     duration_s: float | None = None
     short: bool = False
     video: Path | None = None
+    record: Path | None = None
     seed: int = 0
     wrist_noise_n: float = 0.2
     dcm_gain: float = 1.5
-
-
-@dataclass
-class Signals:
-    """Every logged signal, one row per control tick (appended, then stacked)."""
-
-    columns: dict[str, list[float]] = field(default_factory=dict)
-
-    def add(self, **values: float | np.ndarray) -> None:
-        """Append one tick; array values become ``name_0``, ``name_1``... columns."""
-        for name, value in values.items():
-            arr = np.atleast_1d(np.asarray(value, dtype=float))
-            if arr.size == 1:
-                self.columns.setdefault(name, []).append(float(arr[0]))
-            else:
-                for i, x in enumerate(arr):
-                    self.columns.setdefault(f"{name}_{i}", []).append(float(x))
-
-    def array(self, name: str) -> np.ndarray:
-        """One column (or the stacked ``name_i`` columns) as an array."""
-        if name in self.columns:
-            return np.array(self.columns[name])
-        parts = []
-        i = 0
-        while f"{name}_{i}" in self.columns:
-            parts.append(self.columns[f"{name}_{i}"])
-            i += 1
-        if not parts:
-            raise UnknownNameError("signal", name, self.columns)
-        return np.array(parts).T
-
-
-@dataclass
-class RunResult:
-    """Everything a run produced (the report turns it into files)."""
-
-    scenario: Scenario
-    robot: str
-    signals: Signals
-    fsm_log: list[dict[str, object]]
-    fsm_states: list[str]
-    completed: bool
-    fell: bool
-    object_dropped: bool
-    sim_time_s: float
-    wall_time_s: float
-    steps: int
-    qp_failures: int
-    fallbacks: int
-    wbc_tick_ms: list[float]
-    wpg_solve_ms: list[float]
-    object_weight_n: float
-    refused: str | None = None
-    fsm_cause: str | None = None
-    """Why the FSM last went to its safe state, or None if it never did."""
 
 
 def _pushes(scenario: Scenario) -> tuple[ObjectPush, ...]:
@@ -330,6 +282,37 @@ def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Su
     )
 
 
+def build_world(scenario: Scenario, robot: str) -> World:
+    """The scenario's MuJoCo world for ``robot``: the object where it starts, its supports,
+    the human partner holding it (its intention not started) and the pushes."""
+    sc = scenario
+    obj = get_object(sc.object.kind, sc.object.mass_kg)
+    T_obj = sc.object.T_world_object()
+    supports = _supports(obj, T_obj, sc.object.supports)
+    human = HumanSetup(
+        params=HumanParams(
+            admittance_mass_kg=sc.human.admittance_mass_kg,
+            admittance_damping_n_s_per_m=sc.human.admittance_damping_n_s_per_m,
+            weight_share=sc.human.weight_share,
+            start_delay_s=1e9,  # the intention starts with the carry
+        ),
+        path=tuple(
+            HumanSegment(
+                abs(s.speed_mps),
+                np.radians(s.heading_deg) + (np.pi if s.speed_mps < 0 else 0.0),
+                s.duration_s,
+            )
+            for s in sc.human.path
+        ),
+        force_profile=tuple(
+            ForceRamp(f.force_n, np.radians(f.heading_deg), f.duration_s)
+            for f in sc.human.force_profile
+        ),
+    )
+    config = WorldConfig(robot=robot, floor_friction=sc.floor_friction)
+    return World(config, obj, T_obj, human, supports=supports, pushes=_pushes(sc))
+
+
 class CarryRun:
     """Builds the world and the controllers of a scenario and runs the closed loop.
 
@@ -354,34 +337,11 @@ class CarryRun:
             feasibility = check_feasibility(scenario, self.robot_name)
         self.grasp_plan: GraspPlan = plan_grasp(scenario, self.robot, feasibility)
         sc = scenario
-        self.object = get_object(sc.object.kind, sc.object.mass_kg)
-        T_obj = sc.object.T_world_object()
-        self.T_world_object_plan = T_obj
-        supports = _supports(self.object, T_obj, sc.object.supports)
-        human = HumanSetup(
-            params=HumanParams(
-                admittance_mass_kg=sc.human.admittance_mass_kg,
-                admittance_damping_n_s_per_m=sc.human.admittance_damping_n_s_per_m,
-                weight_share=sc.human.weight_share,
-                start_delay_s=1e9,  # the intention starts with the carry
-            ),
-            path=tuple(
-                HumanSegment(
-                    abs(s.speed_mps),
-                    np.radians(s.heading_deg) + (np.pi if s.speed_mps < 0 else 0.0),
-                    s.duration_s,
-                )
-                for s in sc.human.path
-            ),
-            force_profile=tuple(
-                ForceRamp(f.force_n, np.radians(f.heading_deg), f.duration_s)
-                for f in sc.human.force_profile
-            ),
-        )
-        self.config = WorldConfig(robot=self.robot_name, floor_friction=sc.floor_friction)
-        self.world = World(
-            self.config, self.object, T_obj, human, supports=supports, pushes=_pushes(sc)
-        )
+        self.world = build_world(scenario, self.robot_name)
+        self.config = self.world.config
+        assert self.world.object_spec is not None
+        self.object = self.world.object_spec
+        self.T_world_object_plan = sc.object.T_world_object()
         self.dt = self.config.control_period_s
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
         wbc_params = WbcParams(
@@ -442,25 +402,41 @@ class CarryRun:
         self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
         self._measured_com = (np.zeros(3), np.zeros(3))
         """This tick's measured CoM position [m] and velocity [m/s], world frame."""
+        self._state_index = {state: i for i, state in enumerate(CarryState)}
+        self._base_z0 = float(self.world.read().q[2])
+        """The base's height at the start, for the fall test [m]."""
+        self._object_bottom_m = _object_bottom_m(self.object)
         self._hull_key = b""  # the loaded soles' corners [mm] of the hull below
         self._hull_equations = np.zeros((0, 3))
 
     # ----------------------------------------------------------------- run
-    def run(self, progress: Callable[[float, float], None] | None = None) -> RunResult:
-        """Run until the FSM is done, the robot fell, or the time is up."""
-        sc = self.scenario
+    def run(
+        self,
+        progress: Callable[[float, float], None] | None = None,
+        stop: Callable[[], bool] | None = None,
+    ) -> RunResult:
+        """Run until the FSM is done, the robot fell, the physics diverged, the time is up,
+        or ``stop()`` says to stop (checked before each tick: an interrupted run)."""
         duration = self.options.duration_s or self._natural_duration()
         recorder = VideoRecorder(self.world, self.options.video) if self.options.video else None
-        signals = Signals()
+        record = RunRecord(self.options.record) if self.options.record is not None else None
+        signals = Signals(block_rows=max(1, round(1.0 / self.dt)))
+        if record is not None:
+            record.begin(self._metadata(duration))
+            signals.sink = lambda names, block: record.write_block(
+                signals.layout, names, block, self.fsm.log_records()
+            )
         wbc_ms: list[float] = []
         wpg_ms: list[float] = []
-        qp_failures = fallbacks = 0
-        fell = False
-        base_z0 = float(self.world.read().q[2])
+        interrupted = False
         out: FsmOutput | None = None
         start = time.perf_counter()
         ticks = round(duration / self.dt)
         for tick in range(ticks):
+            if stop is not None and stop():
+                interrupted = True
+                log.warning("t=%.2f s: the run was interrupted", self.world.time_s)
+                break
             sensors = self._noisy(self.world.read())
             pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)
             self._measured_com = (self._data.com[0].copy(), self._data.vcom[0].copy())
@@ -471,7 +447,6 @@ class CarryRun:
             h[:2] = self._pull_average(h[:2])
             ref = self._walking_step(h, f_follower, out)
             wpg_ms.append(ref.qp.solve_ms)
-            qp_failures += int(not ref.qp.ok)
             sensed = self._sensed(sensors, wrench, ref, out)
             out = self.fsm.step(sensed)
             self._world_events(out)
@@ -479,51 +454,69 @@ class CarryRun:
             t0 = time.perf_counter()
             result = self._whole_body(sensors, wrench, ref, out)
             wbc_ms.append((time.perf_counter() - t0) * 1e3)
-            fallbacks += int(result.fallback)
-            qp_failures += int(result.fallback)
             self._fallback_s = self._fallback_s + self.dt if result.fallback else 0.0
-            self.world.send(JointCommand(q_set_rad=result.joint_setpoints))
+            command = JointCommand(q_set_rad=result.joint_setpoints)
+            self.world.send(command)
             self.world.step()
             if recorder is not None:
                 recorder.capture()
-            self._log(signals, sensors, wrench, ref, out, result)
-            floor = self.world.robot_floor_contacts()
-            if base_z0 - sensors.q[2] > FALL_DROP_M or floor:
-                fell = True
-                log.warning(
-                    "t=%.2f s: the robot fell (base drop %.2f m, on the floor: %s)",
-                    sensors.time_s,
-                    base_z0 - sensors.q[2],
-                    floor,
-                )
+            ending = self._ending(sensors)
+            self._log(signals, sensors, wrench, ref, out, result, command, ending)
+            if ending is not None:
                 break
             if progress is not None and tick % 40 == 0:
                 progress(sensors.time_s, duration)
             if self.fsm.done:
                 break
         wall = time.perf_counter() - start
+        signals.close()
         if recorder is not None:
             recorder.close()
-        dropped = self._object_dropped()
-        return RunResult(
-            scenario=sc,
-            robot=self.robot_name,
-            signals=signals,
-            fsm_log=self.fsm.log_records(),
-            fsm_states=[str(s) for s in self.fsm.visited],
-            completed=self.fsm.done,
-            fell=fell,
-            object_dropped=dropped,
-            sim_time_s=self.world.time_s,
-            wall_time_s=wall,
-            steps=int(np.sum(signals.array("touchdown"))) if signals.columns else 0,
-            qp_failures=qp_failures,
-            fallbacks=fallbacks,
-            wbc_tick_ms=wbc_ms,
-            wpg_solve_ms=wpg_ms,
-            object_weight_n=self.object.weight_n,
-            fsm_cause=_last_safe_cause(self.fsm.log_records()),
+        if record is not None:
+            record.write_fsm_log(self.fsm.log_records())
+        return result_from_log(
+            self.scenario,
+            self.robot_name,
+            self.object.weight_n,
+            signals,
+            self.fsm.log_records(),
+            self.dt,
+            interrupted,
+            RunTiming(wall_time_s=wall, wbc_tick_ms=wbc_ms, wpg_solve_ms=wpg_ms),
         )
+
+    def _metadata(self, duration_s: float) -> dict[str, object]:
+        """``run.json`` (:func:`cocarry.run.record.run_metadata`)."""
+        o = self.options
+        return run_metadata(
+            self.scenario,
+            self.robot_name,
+            o.short,
+            duration_s=duration_s,
+            seed=o.seed,
+            wrist_noise_n=o.wrist_noise_n,
+            dcm_gain=o.dcm_gain,
+            control_period_s=self.dt,
+        )
+
+    def _ending(self, sensors: RobotSensors) -> str | None:
+        """``"unstable"`` if the physics diverged this tick, ``"fell"`` if the robot fell,
+        else None (the tick's ``sensors`` were read before the physics step)."""
+        problem = self.world.instability()
+        if problem is not None:
+            log.error("t=%.2f s: the simulation became unstable: %s", sensors.time_s, problem)
+            return "unstable"
+        floor = self.world.robot_floor_contacts()
+        drop = self._base_z0 - sensors.q[2]
+        if drop > FALL_DROP_M or floor:
+            log.warning(
+                "t=%.2f s: the robot fell (base drop %.2f m, on the floor: %s)",
+                sensors.time_s,
+                drop,
+                floor,
+            )
+            return "fell"
+        return None
 
     def _natural_duration(self) -> float:
         """Time for grasping, the carry and placing, with margins [s]."""
@@ -1058,11 +1051,6 @@ class CarryRun:
             p = p + 0.01 * away
         return p
 
-    def _object_dropped(self) -> bool:
-        """The object touches the floor while the robot is meant to hold it, or fell off."""
-        z = float(self.world.object_pose().translation[2])
-        return z + _object_bottom_m(self.object) < 0.05 and not self.fsm.done
-
     # ----------------------------------------------------------------- log
     def _log(
         self,
@@ -1072,20 +1060,26 @@ class CarryRun:
         ref: WalkingReference,
         out: FsmOutput,
         result: WbcResult,
+        command: JointCommand,
+        ending: str | None,
     ) -> None:
+        """One row of the log (columns: :mod:`cocarry.run.report`). The world's values
+        are read after this tick's physics step, the sensed ones before it."""
         fz = {side: sensors.feet[side].force_world_n[2] for side in SIDES}
         total = sum(fz.values())
         if total > 1.0:
             cop = sum(fz[s] * np.nan_to_num(sensors.feet[s].cop_world_m[:2]) for s in SIDES) / total
         else:
             cop = np.full(2, np.nan)
-        human = self.world.human
+        world = self.world
+        human = world.human
         margin = self._cop_margin_m(sensors, cop)
-        state_index = list(CarryState).index(out.state)
+        T_object = world.object_pose()
+        physics = world.physics_state()
         signals.add(
             t=sensors.time_s,
-            state=state_index,
-            support={"double": 0, "left": 1, "right": 2}[ref.support],
+            state=self._state_index[out.state],
+            support=_SUPPORT_INDEX[ref.support],
             walking=float(ref.walking),
             touchdown=float(ref.touchdown is not None),
             com_ref=ref.p_world_com,
@@ -1095,18 +1089,20 @@ class CarryRun:
             zmp=cop,
             zmp_in_support=float(margin >= -CONTAINMENT_TOLERANCE_M),
             zmp_margin=margin,
-            h=wrench.at_com if wrench is not None else np.zeros(6),
+            h=wrench.at_com if wrench is not None else _ZERO6,
             pull=self._pull_mean,
             wrist_left=_reading(wrench, "left"),
             wrist_right=_reading(wrench, "right"),
-            hand_left_world=wrench.hands_world["left"] if wrench is not None else np.zeros(6),
-            hand_right_world=wrench.hands_world["right"] if wrench is not None else np.zeros(6),
-            human_force=human.force_on_object_n if human is not None else np.zeros(3),
-            human_body=human.p_world_body_m if human is not None else np.zeros(2),
-            human_vel=human.v_world_body_mps if human is not None else np.zeros(2),
-            human_intent=human.intent(sensors.time_s) if human is not None else np.zeros(2),
-            push=self.world.push_n[:2] + (human.push_n[:2] if human is not None else 0.0),
-            object=self.world.object_pose().translation,
+            hand_left_world=wrench.hands_world["left"] if wrench is not None else _ZERO6,
+            hand_right_world=wrench.hands_world["right"] if wrench is not None else _ZERO6,
+            human_force=human.force_on_object_n if human is not None else _ZERO3,
+            human_body=human.p_world_body_m if human is not None else _ZERO2,
+            human_heading=human.heading_rad if human is not None else 0.0,
+            human_vel=human.v_world_body_mps if human is not None else _ZERO2,
+            human_intent=human.intent(sensors.time_s) if human is not None else _ZERO2,
+            push=world.push_n[:2] + (human.push_n[:2] if human is not None else 0.0),
+            object=T_object.translation,
+            object_quat=pin.Quaternion(T_object.rotation).coeffs(),
             base=sensors.q[:3],
             tilt_deg=base_tilt_deg(sensors.q),
             fallback=float(result.fallback),
@@ -1114,6 +1110,17 @@ class CarryRun:
             leader=float(ref.role != "follower"),
             foot_fz_left=fz["left"],
             foot_fz_right=fz["right"],
+            q=sensors.q,
+            v=sensors.v,
+            q_set=command.q_set_rad,
+            tau=world.actuator_torques_nm(),
+            sim_qpos=physics.qpos,
+            sim_mocap_pos=physics.mocap_pos,
+            sim_mocap_quat=physics.mocap_quat,
+            supports_on=float(physics.supports_on),
+            dropped=float(T_object.translation[2] + self._object_bottom_m < DROP_HEIGHT_M),
+            fell=float(ending == "fell"),
+            unstable=float(ending == "unstable"),
         )
 
     def _cop_margin_m(self, sensors: RobotSensors, cop: np.ndarray) -> float:
@@ -1146,10 +1153,9 @@ class CarryRun:
         return float(-np.max(self._hull_equations[:, :2] @ cop + self._hull_equations[:, 2]))
 
 
-def _last_safe_cause(records: list[dict[str, object]]) -> str | None:
-    """The cause of the FSM's last transition to its safe state, or None."""
-    causes = [str(r["cause"]) for r in records if r.get("target") == CarryState.SAFE]
-    return causes[-1] if causes else None
+_SUPPORT_INDEX = {"double": 0, "left": 1, "right": 2}
+"""Log code of the walking support (column ``support``)."""
+_ZERO2, _ZERO3, _ZERO6 = np.zeros(2), np.zeros(3), np.zeros(6)
 
 
 def _xyz(vector: np.ndarray) -> tuple[float, float, float]:

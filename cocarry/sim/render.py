@@ -54,8 +54,9 @@ class VideoRecorder:
         points = [w.data.xpos[w.model.body(w.elements.base_body).id]]
         if w.object_spec is not None:
             points.append(w.object_pose().translation)
-        if w.human is not None:
-            points.append(np.append(w.human.p_world_body_m, 1.0))
+        if w.human is not None:  # the avatar's body, as drawn (a replay moves only that)
+            body = w.model.body("human").mocapid[0]
+            points.append(np.append(w.data.mocap_pos[body][:2], 1.0))
         centre = np.mean(points, axis=0)
         centre[2] = 0.8
         return centre

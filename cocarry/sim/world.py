@@ -101,6 +101,30 @@ SUPPORT_DEPTH_M = 0.5
 """How far a pedestal standing on the floor reaches below it (so that it can be raised) [m]."""
 
 
+_INSTABILITY_WARNINGS = (
+    mujoco.mjtWarning.mjWARN_BADQPOS,
+    mujoco.mjtWarning.mjWARN_BADQVEL,
+    mujoco.mjtWarning.mjWARN_BADQACC,
+)
+
+
+@dataclass(frozen=True)
+class PhysicsState:
+    """What is needed to draw the world again: MuJoCo's positions and the moved bodies.
+
+    Attributes:
+        qpos: ``mjData.qpos`` (robot, object) [m, rad, quaternions w-first].
+        mocap_pos: Every mocap body's position (human, its hand, supports), flattened [m].
+        mocap_quat: Their orientations, flattened (w, x, y, z each) [-].
+        supports_on: Whether the supports are in place (not taken away).
+    """
+
+    qpos: np.ndarray
+    mocap_pos: np.ndarray
+    mocap_quat: np.ndarray
+    supports_on: bool
+
+
 @dataclass(frozen=True)
 class Support:
     """A fixed box in the world (a table or pedestal objects rest on).
@@ -395,6 +419,11 @@ class World:
             m.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
             m.geom_rgba[g, 3] = 1.0
 
+    @property
+    def supports_on(self) -> bool:
+        """Whether the supports are in place (False once taken away)."""
+        return bool(self._support_geoms) and bool(self.model.geom_contype[self._support_geoms[0]])
+
     def remove_supports(self) -> None:
         """Take the supports away (a helper removes the trestles once the object is lifted):
         they stop colliding and turn transparent."""
@@ -513,6 +542,51 @@ class World:
                 if other not in feet and self.model.geom_bodyid[other] in self._robot_bodies:
                     touching.append(self.model.body(self.model.geom_bodyid[other]).name)
         return touching
+
+    def physics_state(self) -> PhysicsState:
+        """A copy of what :meth:`show` needs to draw the world as it is now."""
+        d = self.data
+        return PhysicsState(
+            qpos=d.qpos.copy(),
+            mocap_pos=d.mocap_pos.ravel().copy(),
+            mocap_quat=d.mocap_quat.ravel().copy(),
+            supports_on=self.supports_on,
+        )
+
+    def show(self, state: PhysicsState, time_s: float) -> None:
+        """Put the world in a logged state, for drawing only (a replay): positions and
+        mocap bodies set, kinematics recomputed, nothing simulated."""
+        m, d = self.model, self.data
+        d.qpos[:] = state.qpos
+        d.qvel[:] = 0.0
+        d.mocap_pos[:] = np.reshape(state.mocap_pos, d.mocap_pos.shape)
+        d.mocap_quat[:] = np.reshape(state.mocap_quat, d.mocap_quat.shape)
+        d.time = time_s
+        if self._support_geoms and state.supports_on != self.supports_on:
+            if state.supports_on:
+                for g in self._support_geoms:
+                    m.geom_contype[g] = rs.FLOOR_BIT
+                    m.geom_rgba[g, 3] = 1.0
+            else:
+                self.remove_supports()
+        mujoco.mj_kinematics(m, d)
+
+    def actuator_torques_nm(self) -> np.ndarray:
+        """Each actuated joint's torque now, Pinocchio joint order [N m]."""
+        return self.data.actuator_force[self.state_map.actuators].copy()
+
+    def instability(self) -> str | None:
+        """What went wrong if the physics diverged (a non-finite state, or one of MuJoCo's
+        instability warnings: positions, speeds or accelerations out of bounds, after
+        which it resets the state), else None."""
+        d = self.data
+        for warning in _INSTABILITY_WARNINGS:
+            count = int(d.warning[warning].number)
+            if count > 0:
+                return f"MuJoCo reset the state {count} time(s) ({warning.name})"
+        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+            return "non-finite positions or velocities"
+        return None
 
     # ------------------------------------------------------- the interface
     def read(self) -> RobotSensors:

@@ -43,7 +43,13 @@ from typing import Literal
 import numpy as np
 import pinocchio as pin
 
-from cocarry.errors import InvalidValueError, UnknownNameError, require_choice, require_positive
+from cocarry.errors import (
+    InvalidValueError,
+    UnknownNameError,
+    require_choice,
+    require_positive,
+    reraise_interrupt,
+)
 from cocarry.robot import SIDES, RobotModel
 from cocarry.robot.model import BASE_FRAME
 from cocarry.wbc import states
@@ -480,6 +486,7 @@ class WholeBodyController:
             if self._fast is not None and solution.ok and solution.path == "reduced":
                 self._make_plan(problem, targets, qp)
         except Exception as exc:  # a control loop must survive any failure
+            reraise_interrupt(exc)
             log.exception("whole-body tick failed in state %s", problem.name)
             return self._fallback(problem, None, f"tick failed: {exc!r}")
         if not solution.ok:
@@ -530,7 +537,8 @@ class WholeBodyController:
             status, res, tau_full, v_next, dq, wrenches_c, forces_c = plan.tick(
                 wrenches, self.params.dt_s, fast.tol, x
             )
-        except Exception:  # e.g. a malformed reference: build() answers, and reports
+        except Exception as exc:  # e.g. a malformed reference: build() answers, and reports
+            reraise_interrupt(exc)
             log.debug("fast tick plan failed; built path", exc_info=True)
             return None
         if status != 0 or not res <= 1e-6:

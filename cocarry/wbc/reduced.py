@@ -54,6 +54,7 @@ import numba
 import numpy as np
 import scipy.linalg
 
+from cocarry.errors import reraise_interrupt
 from cocarry.wbc.qp import INF as _INF
 from cocarry.wbc.qp import QpProblem
 from cocarry.wbc.solver import QpSolution, SolveStatus
@@ -929,7 +930,8 @@ class ReducedSolver:
                 log.warning("fast path: cost or block data not contiguous float64; converted")
                 st.convert = True
                 return self._solve(st, _pack(problem, st, True), x)
-        except Exception:  # e.g. a numerical failure in a kernel: the plain path answers
+        except Exception as exc:  # e.g. a numerical failure in a kernel: the plain path answers
+            reraise_interrupt(exc)
             log.debug("fast path failed; plain path", exc_info=True)
             return None
 
@@ -961,7 +963,8 @@ class ReducedSolver:
             y_d, _, exitflag, info = daqp.solve(
                 H, f, G, np.concatenate([bu, gu]), np.concatenate([bl, gl])
             )
-        except Exception:
+        except Exception as exc:
+            reraise_interrupt(exc)
             log.exception("daqp raised on the reduced whole-body QP")
             return None
         if exitflag not in (1, 2):

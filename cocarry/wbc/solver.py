@@ -25,6 +25,7 @@ from typing import Protocol
 import daqp
 import numpy as np
 
+from cocarry.errors import reraise_interrupt
 from cocarry.wbc.qp import QpProblem
 
 log = logging.getLogger(__name__)
@@ -102,7 +103,8 @@ def solve_plain(problem: QpProblem) -> QpSolution:
     blower = _finite(np.concatenate([box_lb, lb]))
     try:
         x, _, exitflag, info = daqp.solve(problem.P, problem.g, A, bupper, blower, sense)
-    except Exception:  # a solver crash must not stop a control loop
+    except Exception as exc:  # a solver crash must not stop a control loop
+        reraise_interrupt(exc)
         log.exception("daqp raised on the plain whole-body QP")
         return QpSolution(SolveStatus.FAILED, np.full(n, np.nan), "plain", -99, 0)
     iterations = int(info.get("iterations", 0)) if isinstance(info, dict) else 0
@@ -185,7 +187,8 @@ def diagnose_infeasibility(problem: QpProblem, penalty: float = 1e6) -> tuple[Bl
         z, _, exitflag, _ = daqp.solve(
             P, g, A_el, _finite(np.concatenate([box_ub, ub])), _finite(np.concatenate([box_lb, lb]))
         )
-    except Exception:
+    except Exception as exc:
+        reraise_interrupt(exc)
         log.exception("daqp raised on the elastic diagnostic QP")
         return ()
     if exitflag not in (1, 2):
@@ -231,6 +234,7 @@ def solve_qp(problem: QpProblem, fast: FastPath | None = None) -> QpSolution:
         try:
             sol = fast.solve(problem)
         except Exception as exc:  # e.g. a singular elimination: the plain path decides
+            reraise_interrupt(exc)
             log.debug("fast whole-body QP path raised %r; plain path", exc)
             sol = None
         if sol is not None and sol.ok:

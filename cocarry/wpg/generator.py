@@ -23,7 +23,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from cocarry.errors import CocarryError, InvalidValueError
+from cocarry.errors import CocarryError, InvalidValueError, reraise_interrupt
 from cocarry.robot.description import SIDES, Side, other_side
 from cocarry.wpg.model import FloatArray, integrate, zmp_from_wrench, zmp_offset_m
 from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
@@ -390,6 +390,7 @@ class WalkingPatternGenerator:
             )
             status = solution.status
         except (CocarryError, ValueError, np.linalg.LinAlgError) as err:  # never raise mid-walk
+            reraise_interrupt(err)
             status = f"mpc error: {err}"
         ok = solution is not None and solution.ok
         solve_ms = (

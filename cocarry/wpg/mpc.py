@@ -27,7 +27,7 @@ from dataclasses import dataclass
 import daqp
 import numpy as np
 
-from cocarry.errors import InvalidValueError
+from cocarry.errors import InvalidValueError, reraise_interrupt
 from cocarry.robot.description import Side
 from cocarry.wpg.model import Condensed, FloatArray, Propagator, integrator
 from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
@@ -501,7 +501,8 @@ class WalkingMpc:
         sense[n_simple:] = 8
         try:
             x, _, exitflag, _ = daqp.solve(H, f, A, upper, lower, sense)
-        except Exception:  # diagnostics must never raise
+        except Exception as exc:  # diagnostics must never raise
+            reraise_interrupt(exc)
             return ()
         if exitflag not in (1, 2) or not np.all(np.isfinite(x)):
             return ("the footstep or wrench bounds themselves",)

@@ -39,7 +39,7 @@ def test_an_infeasible_family_is_refused_before_the_run(tmp_path) -> None:
     (v,) = draw_variants(ENVELOPE, ["side-carry"], 1, 0, True, {})
     row = run_job(RunJob(v, str(tmp_path)))
     assert row["outcome"] == "refused" and row["cause"]
-    assert not (tmp_path / "runs" / v.name / "log.csv.gz").exists()
+    assert not (tmp_path / "runs" / v.name / "summary.json").exists()
 
 
 def test_a_small_campaign_on_ray(tmp_path: Path) -> None:

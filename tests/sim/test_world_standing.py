@@ -29,3 +29,14 @@ def test_stands_ten_seconds(name: str) -> None:
     # the feet carry the whole weight
     total_fz = sum(sensors.feet[s].force_world_n[2] for s in SIDES)
     assert total_fz == pytest.approx(robot.mass_kg * 9.81, rel=1e-3)
+
+
+def test_a_diverging_simulation_is_reported_as_unstable() -> None:
+    world = World(WorldConfig(robot="talos"))
+    assert world.instability() is None
+    world.step()
+    assert world.instability() is None
+    world.data.qvel[6:] = 1e30  # joint speeds no physics survives
+    world.step()
+    problem = world.instability()
+    assert problem is not None and "mjWARN_BADQVEL" in problem

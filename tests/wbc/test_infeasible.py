@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 import pinocchio as pin
+import pytest
 from wbc_helpers import GRASPS
 
 from cocarry.robot import RobotModel
@@ -67,3 +68,24 @@ def test_nan_reference_never_raises(talos: RobotModel) -> None:
     # And the controller recovers on the next tick with a sane reference.
     sane = WbcTargets(com=PointReference(talos.com(talos.q_reference)))
     assert not ctrl.step(double_support(), sane).fallback
+
+
+def test_an_interrupt_inside_the_solver_is_not_a_fallback(talos: RobotModel, monkeypatch) -> None:
+    """A Ctrl-C that arrives inside a compiled call comes out as a SystemError whose context
+    is the KeyboardInterrupt: the controller's catch-all must let it through."""
+    from cocarry.wbc import controller as module
+
+    def interrupted(*args, **kwargs):
+        try:
+            raise KeyboardInterrupt
+        except KeyboardInterrupt as err:
+            raise SystemError(
+                "<built-in function solve> returned a result with an error set"
+            ) from err
+
+    ctrl = WholeBodyController(talos)
+    monkeypatch.setattr(module, "solve_qp", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        ctrl.step(double_support())
+    monkeypatch.setattr(module, "solve_qp", lambda *a, **k: (_ for _ in ()).throw(ValueError("x")))
+    assert ctrl.step(double_support()).fallback  # an ordinary failure still falls back
