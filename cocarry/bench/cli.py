@@ -10,6 +10,7 @@ BENCHMARKS = {
     "wbc": "cocarry.bench.wbc",
     "sim": "cocarry.bench.sim",
     "campaign": "cocarry.bench.campaign",
+    "loop": "cocarry.bench.loop",
 }
 
 

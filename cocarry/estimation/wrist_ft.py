@@ -33,6 +33,7 @@ from cocarry.errors import InvalidValueError
 from cocarry.interface import RobotSensors, WristReading
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel
+from cocarry.spatial import cross, skew
 
 GRAVITY_WORLD_M_S2 = np.array([0.0, 0.0, -9.81])
 CALIBRATION_RCOND = 0.05
@@ -94,10 +95,6 @@ class HandLoad:
         return self.mass_kg * float(np.linalg.norm(GRAVITY_WORLD_M_S2))
 
 
-def _skew(v: np.ndarray) -> np.ndarray:
-    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
-
-
 def calibrate_hand_load(
     readings: Sequence[WristReading],
     R_world_sensor: Sequence[np.ndarray],
@@ -149,7 +146,7 @@ def calibrate_hand_load(
     A_n, b_n = [], []
     for reading, R in zip(readings, R_world_sensor, strict=True):
         f_hand = -mass * (R.T @ GRAVITY_WORLD_M_S2)
-        row = [-_skew(f_hand)]
+        row = [-skew(f_hand)]
         if with_offsets:
             row.append(np.eye(3))
         A_n.append(np.hstack(row))
@@ -217,7 +214,7 @@ def external_wrench_on_hand(
     """
     f_hand = -load.mass_kg * (R_world_sensor.T @ GRAVITY_WORLD_M_S2)
     f = -(reading.force_n - load.force_offset_n - f_hand)
-    n = -(reading.torque_nm - load.torque_offset_nm - np.cross(load.com_sensor_m, f_hand))
+    n = -(reading.torque_nm - load.torque_offset_nm - cross(load.com_sensor_m, f_hand))
     return np.concatenate([f, n])
 
 
@@ -226,7 +223,7 @@ def shift_wrench(
 ) -> np.ndarray:
     """Move a world-aligned wrench between points: ``n_to = n + (p_from - p_to) x f``."""
     f = wrench_world_at_p[:3]
-    return np.concatenate([f, wrench_world_at_p[3:] + np.cross(p_world_from_m - p_world_to_m, f)])
+    return np.concatenate([f, wrench_world_at_p[3:] + cross(p_world_from_m - p_world_to_m, f)])
 
 
 @dataclass(frozen=True)

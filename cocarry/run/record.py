@@ -59,13 +59,19 @@ class RunTiming:
 
     Attributes:
         wall_time_s: Wall-clock duration of the closed loop [s].
-        wbc_tick_ms: Duration of each whole-body tick [ms].
-        wpg_solve_ms: Duration of each walking MPC solve [ms].
+        wpg_solve_ms: Duration of each walking MPC solve (its QP) [ms].
+        stages_ms: Each stage's duration at each tick (:mod:`cocarry.run.stages`) [ms].
     """
 
     wall_time_s: float
-    wbc_tick_ms: list[float] = field(default_factory=list)
     wpg_solve_ms: list[float] = field(default_factory=list)
+    stages_ms: dict[str, list[float]] = field(default_factory=dict)
+
+    @property
+    def wbc_tick_ms(self) -> list[float]:
+        """Duration of each whole-body tick, targets and QP [ms]."""
+        targets, qp = self.stages_ms.get("wbc_targets", []), self.stages_ms.get("wbc_qp", [])
+        return [a + b for a, b in zip(targets, qp, strict=True)]
 
 
 @dataclass

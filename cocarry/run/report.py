@@ -150,6 +150,7 @@ def timing_summary(result: RunResult) -> dict[str, object]:
         else 0.0,
         "wbc_tick_ms": _stats_ms(timing.wbc_tick_ms),
         "wpg_solve_ms": _stats_ms(timing.wpg_solve_ms),
+        "stages_ms": {stage: _stats_ms(ms) for stage, ms in timing.stages_ms.items()},
     }
 
 
@@ -333,4 +334,5 @@ def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, 
         plot_wrists(result.signals, out / "fig11_wrists.png", title)
         plot_roles(result.signals, out / "fig12_roles.png", title)
         plot_collaboration(result.signals, out / "fig13_collaboration.png", title)
-    return {**summary, **timing}
+    # what a run prints: the summary and the timing's totals (the stages are in timing.json)
+    return {**summary, **{k: v for k, v in timing.items() if k != "stages_ms"}}

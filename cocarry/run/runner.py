@@ -45,12 +45,14 @@ from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
 from cocarry.run.record import RunRecord, RunResult, RunTiming, result_from_log, run_metadata
 from cocarry.run.settings import apply_settings
 from cocarry.run.signals import Signals
+from cocarry.run.stages import StageClock
 from cocarry.sim.disturbance import ObjectPush
 from cocarry.sim.human import ForceRamp, HumanParams
 from cocarry.sim.human import PathSegment as HumanSegment
 from cocarry.sim.objects import ObjectSpec, get_object
 from cocarry.sim.render import VideoRecorder
 from cocarry.sim.world import HumanSetup, Support, World, WorldConfig
+from cocarry.spatial import cross
 from cocarry.wbc import states
 from cocarry.wbc.controller import (
     MeasuredState,
@@ -426,8 +428,8 @@ class CarryRun:
             signals.sink = lambda names, block: record.write_block(
                 signals.layout, names, block, self.fsm.log_records()
             )
-        wbc_ms: list[float] = []
         wpg_ms: list[float] = []
+        clock = StageClock(round(duration / self.dt))
         interrupted = False
         out: FsmOutput | None = None
         start = time.perf_counter()
@@ -437,6 +439,7 @@ class CarryRun:
                 interrupted = True
                 log.warning("t=%.2f s: the run was interrupted", self.world.time_s)
                 break
+            clock.start()
             sensors = self._noisy(self.world.read())
             pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)
             self._measured_com = (self._data.com[0].copy(), self._data.vcom[0].copy())
@@ -445,27 +448,36 @@ class CarryRun:
             h[:2] -= self._pull_tare
             f_follower = h[:2].copy()
             h[:2] = self._pull_average(h[:2])
+            clock.lap("sensing")
             ref = self._walking_step(h, f_follower, out)
-            wpg_ms.append(ref.qp.solve_ms)
+            if ref.qp.solved:
+                wpg_ms.append(ref.qp.solve_ms)
+            clock.lap("walking")
             sensed = self._sensed(sensors, wrench, ref, out)
             out = self.fsm.step(sensed)
+            clock.lap("fsm")
             self._world_events(out)
             self._bring_supports_back(out)
-            t0 = time.perf_counter()
-            result = self._whole_body(sensors, wrench, ref, out)
-            wbc_ms.append((time.perf_counter() - t0) * 1e3)
+            clock.lap("other")
+            problem, targets = self._whole_body_targets(sensors, wrench, ref, out)
+            clock.lap("wbc_targets")
+            result = self.wbc.step(problem, targets, MeasuredState(sensors.q, sensors.v))
             self._fallback_s = self._fallback_s + self.dt if result.fallback else 0.0
+            clock.lap("wbc_qp")
             command = JointCommand(q_set_rad=result.joint_setpoints)
             self.world.send(command)
             self.world.step()
             if recorder is not None:
                 recorder.capture()
+            clock.lap("physics")
             ending = self._ending(sensors)
             self._log(signals, sensors, wrench, ref, out, result, command, ending)
+            clock.lap("logging")
             if ending is not None:
                 break
             if progress is not None and tick % 40 == 0:
                 progress(sensors.time_s, duration)
+            clock.lap("other")
             if self.fsm.done:
                 break
         wall = time.perf_counter() - start
@@ -482,7 +494,7 @@ class CarryRun:
             self.fsm.log_records(),
             self.dt,
             interrupted,
-            RunTiming(wall_time_s=wall, wbc_tick_ms=wbc_ms, wpg_solve_ms=wpg_ms),
+            RunTiming(wall_time_s=wall, wpg_solve_ms=wpg_ms, stages_ms=clock.per_tick_ms()),
         )
 
     def _metadata(self, duration_s: float) -> dict[str, object]:
@@ -750,13 +762,14 @@ class CarryRun:
             walking, name=f"{name}:one-hand", com=com, frames=(*walking.frames, servo)
         )
 
-    def _whole_body(
+    def _whole_body_targets(
         self,
         sensors: RobotSensors,
         wrench: ExternalWrench | None,
         ref: WalkingReference,
         out: FsmOutput,
-    ) -> WbcResult:
+    ) -> tuple[StateProblem, WbcTargets]:
+        """The whole-body problem of the FSM's state and this tick's targets."""
         problem = self._problem(out, ref)
         c_meas, v_meas = self._measured_com
         c_target = self.stabilizer.target(ref.p_world_com, ref.v_world_com, c_meas, v_meas)
@@ -826,7 +839,7 @@ class CarryRun:
             posture=posture,
             wrenches=wrenches,
         )
-        return self.wbc.step(problem, targets, MeasuredState(sensors.q, sensors.v))
+        return problem, targets
 
     def _approach(self, out: FsmOutput, t_s: float) -> tuple[np.ndarray, np.ndarray] | None:
         """The reference configuration of the approach to the planned grasp and its
@@ -972,7 +985,7 @@ class CarryRun:
             lifted = T_world_object.copy()
             lifted.translation = lifted.translation + np.array([0.0, 0.0, lift_m])
             return lifted
-        axis = np.cross(np.array([0.0, 0.0, 1.0]), np.append(arm[:2] / length, 0.0))
+        axis = cross(np.array([0.0, 0.0, 1.0]), np.append(arm[:2] / length, 0.0))
         angle = float(np.arcsin(np.clip(lift_m / length, -1.0, 1.0)))
         R = pin.exp3(-angle * axis)
         rotation = pin.SE3(R, p_human - R @ p_human)

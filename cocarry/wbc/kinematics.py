@@ -33,19 +33,7 @@ import numpy as np
 import pinocchio as pin
 
 from cocarry.robot import RobotModel
-
-
-def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Cross product of two 3-vectors (``np.cross`` is slow on small arrays)."""
-    ax, ay, az = a.tolist()
-    bx, by, bz = b.tolist()
-    return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
-
-
-def skew(p: np.ndarray) -> np.ndarray:
-    """Cross-product matrix: ``skew(p) @ u == np.cross(p, u)``."""
-    x, y, z = p.tolist()
-    return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+from cocarry.spatial import cross, skew
 
 
 @numba.njit(cache=True)

@@ -61,8 +61,10 @@ class QpReport:
         fallback: The reference comes from the previous plan (QP failed or the
             wrench was unusable).
         reason: Why a fallback or a wrench correction happened ("" if none).
-        solve_ms: MPC build + solve time [ms].
-        n_variables: Size of the QP's decision vector.
+        solve_ms: MPC build + solve time [ms] (0 on a tick that samples the plan).
+        n_variables: Size of the QP's decision vector (0 on a sampling tick).
+        solved: This tick solved the MPC; False: it sampled the last plan (status
+            ``"sampled"``, between solves: ``TimingParams.solve_period_s``).
     """
 
     ok: bool
@@ -71,6 +73,17 @@ class QpReport:
     reason: str
     solve_ms: float
     n_variables: int
+    solved: bool = True
+
+
+@dataclass(frozen=True)
+class _SolveContext:
+    """When the last MPC solve was made, and on which premises."""
+
+    tick: int
+    mode: str
+    support_side: str | None
+    ok: bool
 
 
 @dataclass(frozen=True)
@@ -172,6 +185,8 @@ class WalkingPatternGenerator:
         self._role = Role.make("follower")
         self._last: MpcSolution | None = None
         self._last_t = 0.0
+        self._solved: _SolveContext | None = None  # the last solve's tick and premises
+        self._replan = True  # something changed that the last plan did not know
         self._swing: SwingFoot | None = None
         self._quiet_since: float | None = None
         self._halted_at: float | None = None
@@ -216,6 +231,7 @@ class WalkingPatternGenerator:
             raise InvalidValueError("path", None, f"a LeaderPath for the {role.name} role")
         self._role = role
         self._equilibrium = self._state[0].copy()
+        self._replan = True
 
     def set_leader_path(self, path: LeaderPath) -> None:
         """Use ``path`` as the leader's reference, starting now from the current CoM
@@ -223,6 +239,7 @@ class WalkingPatternGenerator:
         self._path = path
         self._path_anchor = self._state[0].copy()
         self._path_t0 = self.t_s if self._halted_at is None else self._halted_at
+        self._replan = True
 
     @property
     def halted(self) -> bool:
@@ -240,6 +257,7 @@ class WalkingPatternGenerator:
         """
         if self._halted_at is None:
             self._halted_at = self.t_s
+            self._replan = True
             log.info("t=%.3f s: walking halted", self._halted_at)
 
     def resume(self) -> None:
@@ -249,6 +267,7 @@ class WalkingPatternGenerator:
             return
         self._path_t0 += self.t_s - self._halted_at
         self._halted_at = None
+        self._replan = True
         log.info("t=%.3f s: walking resumed", self.t_s)
 
     def _path_time(self, t_s: FloatArray) -> FloatArray:
@@ -270,6 +289,7 @@ class WalkingPatternGenerator:
         if value.shape != (2,) or not np.all(np.isfinite(value)):
             raise InvalidValueError("p_world_equilibrium", value.tolist(), "two finite numbers [m]")
         self._equilibrium = value.copy()
+        self._replan = True
 
     def move_standing_com(self, p_world_com: FloatArray, v_world_com: FloatArray) -> None:
         """While standing, put the CoM state at ``p_world_com`` (2,) [m] with velocity
@@ -304,6 +324,7 @@ class WalkingPatternGenerator:
         self._state[1] = np.asarray(v_world_com, dtype=float)
         self._state[2] = 0.0
         self._equilibrium = p.copy()
+        self._replan = True
 
     def anchor_foot(self, side: Side, pose: FootPose) -> None:
         """Re-anchor the plan on a measured foot pose (walking-facts warning 1).
@@ -313,6 +334,7 @@ class WalkingPatternGenerator:
         """
         if side != self.machine.swing_side:
             self.machine.anchor(side, pose)
+            self._replan = True
 
     # ----- the per-tick update --------------------------------------------
     def update(
@@ -355,58 +377,72 @@ class WalkingPatternGenerator:
 
         tps = timing.ticks_per_sample
         dt = timing.control_period_s
-        first = machine.tick + (tps - machine.tick % tps)
-        sample_ticks = first + tps * np.arange(timing.horizon_samples)
-        first_dt = (first - machine.tick) * dt
-        sample_t = (sample_ticks * dt).astype(np.float64)
-        schedule = machine.schedule(sample_ticks)
-        wrench = self.predictor.predict(np.append(sample_t, t_now + dt))
+        solve = self._solve_due(bool(anchor))
+        solution: MpcSolution | None = None
+        if solve:
+            first = machine.tick + (tps - machine.tick % tps)
+            sample_ticks = first + tps * np.arange(timing.horizon_samples)
+            first_dt = (first - machine.tick) * dt
+            sample_t = (sample_ticks * dt).astype(np.float64)
+            schedule = machine.schedule(sample_ticks)
+            wrench = self.predictor.predict(np.append(sample_t, t_now + dt))
+        else:  # between solves: the prediction at the next tick only
+            wrench = self.predictor.predict(np.array([t_now + dt]))
         # a predictor may extrapolate f_z past what eq. 3 can use: keep it under half the weight
         np.minimum(wrench[:, 2], 0.5 * robot.mass_kg * GRAVITY_MPS2, out=wrench[:, 2])
-        objective = self._objective(sample_t, wrench[-2], schedule.box)
+        rows = timing.horizon_samples if solve else 1
         if f_world_follower is not None and np.all(np.isfinite(f_world_follower)):
-            fed = np.zeros((timing.horizon_samples, 2))
+            fed = np.zeros((rows, 2))
             fed[:] = np.asarray(f_world_follower, dtype=float)[:2]
             wrench_objective = self._saturate_follower_force(fed)
         else:
-            wrench_objective = self._saturate_follower_force(wrench[:-1])
-        prev_next = (
-            self._last.steps[0].pose if self._last is not None and self._last.steps else None
-        )
-        tick_box = machine.physical_support(machine.tick + 1, prev_next)
+            wrench_objective = self._saturate_follower_force(wrench[:rows])
         started = time.perf_counter()
-        solution: MpcSolution | None = None
-        try:
-            solution = self.mpc.solve(
-                self._state,
-                first_dt,
-                dt,
-                wrench[:-1],
-                wrench[-1],
-                schedule,
-                objective,
-                tick_box,
-                follower_force=wrench_objective,
+        if solve:
+            objective = self._objective(sample_t, wrench[-2], schedule.box)
+            prev_next = (
+                self._last.steps[0].pose if self._last is not None and self._last.steps else None
             )
-            status = solution.status
-        except (CocarryError, ValueError, np.linalg.LinAlgError) as err:  # never raise mid-walk
-            reraise_interrupt(err)
-            status = f"mpc error: {err}"
-        ok = solution is not None and solution.ok
+            tick_box = machine.physical_support(machine.tick + 1, prev_next)
+            try:
+                solution = self.mpc.solve(
+                    self._state,
+                    first_dt,
+                    dt,
+                    wrench[:-1],
+                    wrench[-1],
+                    schedule,
+                    objective,
+                    tick_box,
+                    follower_force=wrench_objective,
+                )
+                status = solution.status
+            except (CocarryError, ValueError, np.linalg.LinAlgError) as err:  # never raise mid-walk
+                reraise_interrupt(err)
+                status = f"mpc error: {err}"
+            ok = solution is not None and solution.ok
+            self._solved = _SolveContext(machine.tick, machine.mode, machine.support_side, ok)
+        else:
+            status, ok = "sampled", True
         solve_ms = (
-            solution.solve_ms if solution is not None else 1e3 * (time.perf_counter() - started)
+            solution.solve_ms
+            if solution is not None
+            else (1e3 * (time.perf_counter() - started) if solve else 0.0)
         )
         n_variables = solution.n_variables if solution is not None else 0
         self._advance_follower(wrench_objective[0], dt)
         if ok and solution is not None:
-            jerk = solution.jerk[0]
             self._last, self._last_t = solution, t_now
-            plan: MpcSolution | None = solution
-        else:
+        plan: MpcSolution | None = self._last
+        if not ok:
             reasons.append(status)
-            jerk = self._fallback_jerk(t_now)
-            plan = self._last
             log.warning("walking MPC at t = %.3f s: %s; using the previous plan", t_now, status)
+        # the plan's jerk over this control period: its first interval right after a solve,
+        # the interval that holds this tick between solves (and after a failed solve)
+        k = self._plan_interval(t_now)
+        jerk = plan.jerk[k].copy() if plan is not None and k is not None else None
+        if jerk is None:
+            jerk = -self._state[2] / timing.sample_period_s
         steps = plan.steps if plan is not None else ()
         swing_next = other_side(machine.support_side)
         upcoming = [s for s in steps if s.t_land_s > t_now + 1e-9]
@@ -422,8 +458,13 @@ class WalkingPatternGenerator:
 
         leader_wrench = None
         h_zmp = wrench[-1].copy()
-        if plan is not None and plan.wrench is not None and self._role.has_wrench_variables:
-            leader_wrench = plan.wrench[0].copy()
+        if (
+            plan is not None
+            and plan.wrench is not None
+            and k is not None
+            and self._role.has_wrench_variables
+        ):
+            leader_wrench = plan.wrench[k].copy()
             h_zmp[4], h_zmp[0], h_zmp[3], h_zmp[1] = leader_wrench
         p_zmp = zmp_from_wrench(
             self._state[0], self._state[2], h_zmp, robot.mass_kg, robot.com_height_m
@@ -452,8 +493,33 @@ class WalkingPatternGenerator:
                 reason="; ".join(reasons),
                 solve_ms=solve_ms,
                 n_variables=n_variables,
+                solved=solve,
             ),
         )
+
+    def _solve_due(self, anchored: bool) -> bool:
+        """Whether this tick solves the MPC (else it samples the last plan): every
+        ``timing.solve_period_s``, and at once after anything that changes the plan's
+        premises (the start or stop of a walk, a touchdown or a re-anchored foot, a new
+        role, path or equilibrium, a halt, a failed solve)."""
+        done, machine = self._solved, self.machine
+        if done is None or self._last is None or not done.ok or self._replan or anchored:
+            self._replan = False
+            return True
+        return (
+            machine.tick - done.tick >= self.params.timing.solve_period_ticks
+            or machine.mode != done.mode
+            or machine.support_side != done.support_side
+        )
+
+    def _plan_interval(self, t_now: float) -> int | None:
+        """Index of the last plan's interval that holds ``t_now``, or None past its end."""
+        plan = self._last
+        if plan is None:
+            return None
+        ends = self._last_t + np.cumsum(plan.dt_s)
+        k = int(np.searchsorted(ends, t_now + 1e-12, side="right"))
+        return k if k < len(ends) else None
 
     # ----- internals ---------------------------------------------------------
     def _usable_wrench(self, h_world_com: FloatArray, reasons: list[str]) -> FloatArray:
@@ -657,16 +723,6 @@ class WalkingPatternGenerator:
             p_world_stand=stand,
             follower_track=track,
         )
-
-    def _fallback_jerk(self, t_now: float) -> FloatArray:
-        """Jerk of the previous plan at t_now, or one that brings the acceleration to 0."""
-        plan = self._last
-        if plan is not None:
-            ends = self._last_t + np.cumsum(plan.dt_s)
-            k = int(np.searchsorted(ends, t_now + 1e-12, side="right"))
-            if k < len(ends):
-                return plan.jerk[k].copy()
-        return -self._state[2] / self.params.timing.sample_period_s
 
     def _advance_swing(
         self, target: FootPose | None, swing_before: Side | None

@@ -160,6 +160,11 @@ class TimingParams:
             first stance foot.
         freeze_before_touchdown_s: The landing target stops being optimised this
             long before touchdown [s] (DESIGN.md: about 0.15).
+        solve_period_s: The MPC is solved this often [s] (a multiple of the control
+            period, at most the sample period; the paper: faster than 10 Hz), and at
+            once when a walk starts or stops, a foot lands, or the role, the path or
+            the equilibrium changes. In between, the last plan is sampled: the CoM
+            follows the planned jerk of the interval that holds the tick.
     """
 
     control_period_s: float = 0.005
@@ -169,6 +174,7 @@ class TimingParams:
     transition_s: float = 0.1
     initial_double_support_s: float = 0.3
     freeze_before_touchdown_s: float = 0.15
+    solve_period_s: float = 0.005
 
     def __post_init__(self) -> None:
         require_positive("control_period_s", self.control_period_s)
@@ -186,6 +192,15 @@ class TimingParams:
                 self.initial_double_support_s,
                 f">= transition_s + sample_period_s = {self.transition_s + self.sample_period_s}",
             )
+        _require_multiple(
+            "solve_period_s", self.solve_period_s, "control_period_s", self.control_period_s
+        )
+        if self.solve_period_s > self.sample_period_s + 1e-12:
+            raise InvalidValueError(
+                "solve_period_s",
+                self.solve_period_s,
+                f"<= sample_period_s = {self.sample_period_s}",
+            )
         _require_nonnegative("freeze_before_touchdown_s", self.freeze_before_touchdown_s)
         if self.freeze_before_touchdown_s >= self.single_support_s:
             raise InvalidValueError(
@@ -197,6 +212,11 @@ class TimingParams:
     def ticks(self, duration_s: float) -> int:
         """A duration [s] as a whole number of control periods."""
         return round(duration_s / self.control_period_s)
+
+    @property
+    def solve_period_ticks(self) -> int:
+        """Control periods between two MPC solves."""
+        return self.ticks(self.solve_period_s)
 
     @property
     def ticks_per_sample(self) -> int:

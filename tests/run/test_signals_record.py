@@ -79,3 +79,22 @@ def test_a_first_signal_is_a_stop_request_and_a_second_acts_at_once() -> None:
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGINT)  # the default handler is back
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+
+
+def test_the_stage_clock_gives_each_stage_its_own_time() -> None:
+    import time
+
+    from cocarry.run.stages import STAGES, StageClock
+
+    clock = StageClock(ticks=1)  # grows past its first allocation
+    for _ in range(3):
+        clock.start()
+        time.sleep(0.002)
+        clock.lap("physics")
+        clock.lap("logging")
+        time.sleep(0.001)
+        clock.lap("physics")  # a stage lapped twice in a tick adds up
+    ms = clock.per_tick_ms()
+    assert set(ms) == set(STAGES) and all(len(v) == 3 for v in ms.values())
+    assert all(p >= 3.0 for p in ms["physics"])
+    assert all(x < 0.5 for x in ms["logging"]) and ms["walking"] == [0.0, 0.0, 0.0]

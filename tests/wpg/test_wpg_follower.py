@@ -100,3 +100,33 @@ def test_rotated_feet_walk_along_their_heading_inside_rotated_bounds() -> None:
     across = v @ np.array([-np.sin(yaw), np.cos(yaw)])
     assert along == pytest.approx(0.1, rel=0.10)
     assert abs(across) < 0.2 * along
+
+
+def test_solving_at_40_hz_samples_the_plan_and_keeps_the_walk() -> None:
+    """Between solves the CoM follows the last plan's jerk; the walk (steps, speed, ZMP
+    bounds) stays that of a solve at every tick."""
+    import dataclasses
+
+    every = simulate(make_generator("follower", PARAMS), load_profile("pull_stop_pull"), 19.0)
+    timing = dataclasses.replace(PARAMS.timing, solve_period_s=0.025)
+    params = dataclasses.replace(PARAMS, timing=timing)
+    generator = make_generator("follower", params)
+    solved = []
+    original = generator.mpc.solve
+
+    def counting(*args, **kwargs):
+        solved.append(generator.machine.tick)
+        return original(*args, **kwargs)
+
+    generator.mpc.solve = counting  # type: ignore[method-assign]
+    sparse = simulate(generator, load_profile("pull_stop_pull"), 19.0)
+    ticks = len(sparse.t_s)
+    # at most one solve in five ticks, plus the events (start, stop, touchdowns)
+    assert len(solved) < 0.2 * ticks + 2 * len(sparse.touchdowns) + 10
+    assert len(solved) > 0.19 * ticks
+    assert len(sparse.touchdowns) == len(every.touchdowns)
+    assert sparse.zmp_violation_m.max() < 1e-9
+    gap = np.linalg.norm(sparse.p_world_com - every.p_world_com, axis=1)
+    assert gap.max() < 0.01  # [m]
+    with pytest.raises(ValueError, match="solve_period_s"):
+        dataclasses.replace(PARAMS.timing, solve_period_s=0.2)  # beyond the sample period
