@@ -26,37 +26,53 @@ Conventions:
   runner starts the partner's intention then. Scripted event times count from
   the start of the run.
 
-Keys (``?`` optional, with its default; ``[[x]]`` an array of tables)::
+Keys (``?`` optional, with its default; ``[[x]]`` an array of tables), with the
+range each value must lie in (``(a, b]`` excludes ``a``; ``|x| <= b`` bounds each
+component; ``deg`` angles lie in [-360, 360])::
 
-    name, description?, robot, lift_height_m
+    name (letters, digits, ``.``, ``_``, ``-``: a name, not a path), description?, robot,
+    lift_height_m (0, 0.5]
     [taxonomy]  grasp (hand|body), proximity (near|far), robot_view, human_view (front|side|back)
-    [object]    kind (box|carton|tall_carton|rounded_carton|stretcher|bucket|table|pipe), mass_kg?,
-                believed_mass_kg? (= mass_kg), position_m [x,y,z], yaw_deg? 0,
+    [object]    kind (box|carton|tall_carton|rounded_carton|stretcher|bucket|table|pipe),
+                mass_kg? (0, 50], believed_mass_kg? (0, 50] (= mass_kg),
+                position_m [x,y,z] |x|,|y| <= 20, z in [0, 3], yaw_deg? 0,
                 supports? (centre|ends) centre
-    [grasp]     type (hand|body), frames [...], squeeze_force_n? 5, release_force_n? 1,
-                reach_tolerance_m? 0.01, press_frames? []
-    [grasp.pregrasp.FRAME], [grasp.squeeze.FRAME]   position_m [x,y,z], rpy_deg? [0,0,0]
-    [role]      default (leader|follower|blend), leader_weight? 0.5, follower_trigger_force_n? 1,
-                follower_stop_force_n? 1.0, follower_stop_delay_s? 0.5, leader_max_force_n? 30
-    [[role.switch]]    time_s, role
-    [human]     position_m [x,y], heading_deg, weight_share? 0.5, admittance_mass_kg? 5,
-                admittance_damping_n_s_per_m? 60
-    [[human.path]]     speed_mps, heading_deg? 0, duration_s
-    [[human.force]]    force_n, heading_deg? 0, duration_s
+    [grasp]     type (hand|body), frames [...], squeeze_force_n? 5 (0, 200],
+                release_force_n? 1 (0, 200] and < squeeze_force_n,
+                reach_tolerance_m? 0.01 (0, 0.2], press_frames? []
+    [grasp.pregrasp.FRAME], [grasp.squeeze.FRAME]   position_m [x,y,z] |x| <= 2 (object
+                frame), rpy_deg? [0,0,0]
+    [role]      default (leader|follower|blend), leader_weight? 0.5 [0, 1],
+                follower_trigger_force_n? 1 (0, 300], follower_stop_force_n? 1.0 (0, 300]
+                and <= the trigger, follower_stop_delay_s? 0.5 [0, 60],
+                leader_max_force_n? 30 (0, 300]
+    [[role.switch]]    time_s [0, 600], role
+    [human]     position_m [x,y] |x| <= 20, within 0.8 m (arm's reach) of the object's human
+                handle, heading_deg, weight_share? 0.5 [0, 1],
+                admittance_mass_kg? 5 (0, 200], admittance_damping_n_s_per_m? 60 (0, 2000]
+    [[human.path]]     speed_mps [0, 1], heading_deg? 0, duration_s (0, 600]
+    [[human.force]]    force_n [-300, 300], heading_deg? 0, duration_s (0, 600]
     [leader]  [[leader.path]]      (required when the robot ever leads)
     [approach] [[approach.path]]   (optional walk to the object before the grasp)
-    [durations] settle_s? 0.5, carry_s, place_settle_s? 0.5
-    [timeouts]  approach_s? 60, pregrasp_s? 5, squeeze_s? 5, lift_s? 5, place_s? 5, release_s? 5
-    [[events]]  time_s, event (start|place|stop|resume|lead|follow)
-    [[pushes]]  time_s, duration_s?, force_n, heading_deg? 0, ramp_s? 0,
-                by? (environment|partner) environment  (a force on the object, from the
-                carry start; without duration_s, to the end of the carry)
-    [world]     floor_friction? 1.0
+                (each path and force profile lasts at most 600 s in all)
+    [durations] settle_s? 0.5 [0, 60], carry_s (0, 600], place_settle_s? 0.5 [0, 60]
+    [timeouts]  approach_s? 60, pregrasp_s? 5, squeeze_s? 5, lift_s? 5, place_s? 5,
+                release_s? 5, each (0, 600]
+    [[events]]  time_s [0, 3600], event (start|place|stop|resume|lead|follow)
+    [[pushes]]  time_s [0, 600], duration_s? (0, 600], force_n [0, 500], heading_deg? 0,
+                ramp_s? 0 [0, 60], by? (environment|partner) environment  (a force on the
+                object, from the carry start; without duration_s, to the end of the carry)
+    [world]     floor_friction? 1.0 [0.05, 3]
     [gains.wpg], [gains.wbc]   DOTTED.NAME = number or string, e.g.
                 ``impedance.damping_ns_per_m = 40``, ``predictor = "linear"``
                 (applied to WalkingParams / WbcParams, each value checked by the
                 parameter set that receives it: :mod:`cocarry.run.settings`)
-    [short]     time_scale? 0.3   (the CI version, :meth:`Scenario.shortened`)
+    [short]     time_scale? 0.3 (0, 1]   (the CI version, :meth:`Scenario.shortened`)
+
+The ranges are what the pair can physically do: a mass the robot and a human lift
+together, forces a person applies by hand, a walking pace, a run of at most ten
+minutes of carrying. The file itself must be UTF-8 TOML of at most 1 MB, without
+nesting deeper than Python's parser handles, and every number must fit a float.
 
 Errors are :class:`ScenarioError`: they name the file, the dotted key and what
 would have been valid.
@@ -67,6 +83,7 @@ from __future__ import annotations
 import dataclasses
 import enum
 import math
+import re
 import tomllib
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
@@ -90,9 +107,48 @@ from cocarry.carry.taxonomy import (
 from cocarry.errors import CocarryError
 from cocarry.robot import get_description, robot_names
 from cocarry.sim.disturbance import PUSHERS
+from cocarry.sim.objects import get_object
 
 GRAVITY_MPS2 = 9.81
 """Gravity used to convert the paper's object weights [N] to masses [kg] [m/s^2]."""
+
+# Ranges of the scenario keys (the module docstring lists them per key).
+MASS_MAX_KG = 50.0
+"""Heaviest object a scenario may carry [kg]: what a humanoid and a person lift together
+(the shipped objects weigh 0.8 to 2.5 kg; a campaign scales them by up to 5)."""
+WALK_SPEED_MAX_MPS = 1.0
+"""Fastest walking pace of a path segment [m/s] (a brisk carrying walk)."""
+DURATION_MAX_S = 600.0
+"""Longest carry, path, force profile, timeout or push [s] (ten minutes of carrying)."""
+RUN_TIME_MAX_S = 3600.0
+"""Latest time of a scripted event, from the start of the run [s]."""
+SETTLE_MAX_S = 60.0
+"""Longest standing still before a grasp or a place, or a follower's stop delay [s]."""
+HAND_FORCE_MAX_N = 300.0
+"""Largest force a person applies by hand, and the largest force threshold or bound [N]."""
+GRASP_FORCE_MAX_N = 200.0
+"""Largest squeeze or release contact force [N]."""
+REACH_TOLERANCE_MAX_M = 0.2
+"""Loosest distance under which a grasp target counts as reached [m]."""
+ADMITTANCE_MASS_MAX_KG = 200.0
+"""Largest virtual mass of the human's hands [kg]."""
+ADMITTANCE_DAMPING_MAX_N_S_PER_M = 2000.0
+"""Largest virtual damping of the human's hands [N s/m]."""
+WORLD_EXTENT_M = 20.0
+"""Largest horizontal distance of the object or the human from the robot's start [m]."""
+OBJECT_HEIGHT_MAX_M = 3.0
+"""Highest object position above the ground [m]."""
+GRASP_OFFSET_MAX_M = 2.0
+"""Largest coordinate of a grasp pose in the object frame [m]."""
+ANGLE_MAX_DEG = 360.0
+"""Largest magnitude of an angle [deg]."""
+HUMAN_REACH_M = 0.8
+"""Largest horizontal distance from the human's body to the handle it holds [m] (arm's reach;
+the simulated partner stands 0.35 m behind its grip)."""
+FILE_MAX_BYTES = 1_000_000
+"""Largest scenario file [bytes]."""
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9._-]{0,99}")
+"""A scenario name: it names the output folder, so it is a name and not a path."""
 
 
 @dataclass(frozen=True)
@@ -654,6 +710,70 @@ def _stem(key: str) -> str:
     return key.rsplit("_", 1)[0] if "_" in key else key
 
 
+_UNITS = {
+    "_n_s_per_m": "N s/m",
+    "_mps": "m/s",
+    "_deg": "deg",
+    "_kg": "kg",
+    "_m": "m",
+    "_s": "s",
+    "_n": "N",
+}
+"""Unit suffix -> unit shown with a valid range."""
+
+
+def _unit(key: str) -> str:
+    """The unit a key's suffix names (``carry_s`` -> ``" s"``), or ``""``."""
+    for suffix in sorted(_UNITS, key=len, reverse=True):
+        if key.endswith(suffix):
+            return " " + _UNITS[suffix]
+    return ""
+
+
+def _range_text(minimum: float | None, maximum: float | None, positive: bool, unit: str) -> str:
+    """``(0, 50] kg``, ``[0, 1]``, ``finite``..."""
+    if minimum is None and maximum is None and not positive:
+        return f"a finite number{unit and ' in' + unit}"
+    low = (
+        "(0"
+        if positive and (minimum is None or minimum <= 0)
+        else (f"[{minimum:g}" if minimum is not None else "(-inf")
+    )
+    high = f"{maximum:g}]" if maximum is not None else "inf)"
+    return f"{low}, {high}{unit}"
+
+
+def _short_repr(value: object) -> str:
+    """``repr(value)``, cut to a readable length (a 4000-digit integer, a long list)."""
+    text = repr(value)
+    return text if len(text) <= 40 else f"{text[:30]}... ({len(text)} characters)"
+
+
+def _in_range(
+    table: _Table,
+    name: str,
+    value: float,
+    minimum: float | None,
+    maximum: float | None,
+    positive: bool,
+    unit_of: str | None = None,
+) -> float:
+    """``value`` as a float, or the :class:`ScenarioError` naming its key and range."""
+    valid = [_range_text(minimum, maximum, positive, _unit(unit_of or name))]
+    try:
+        number = float(value)
+    except OverflowError:
+        raise table.error(name, f"{_short_repr(value)} is too large for a float", valid) from None
+    if (
+        not math.isfinite(number)
+        or (positive and not number > 0)
+        or (minimum is not None and number < minimum)
+        or (maximum is not None and number > maximum)
+    ):
+        raise table.error(name, f"{_short_repr(value)} is out of range", valid)
+    return number
+
+
 class _Table:
     """A TOML table being read: remembers its dotted path and which keys were used."""
 
@@ -689,6 +809,7 @@ class _Table:
         maximum: float | None = None,
         positive: bool = False,
     ) -> float:
+        """A finite number in its range (``positive``: above 0, exclusive)."""
         value = self._get(name, default is None)
         if value is None:
             return float(default if default is not None else 0.0)  # required: _get raised
@@ -696,16 +817,7 @@ class _Table:
             raise self.error(
                 name, f"wrong type: {value!r} is a {type(value).__name__}, expected a number"
             )
-        value = float(value)
-        if not math.isfinite(value):
-            raise self.error(name, f"{value!r} is not finite")
-        if positive and not value > 0:
-            raise self.error(name, f"{value!r} must be > 0")
-        if minimum is not None and value < minimum:
-            raise self.error(name, f"{value!r} must be >= {minimum}")
-        if maximum is not None and value > maximum:
-            raise self.error(name, f"{value!r} must be <= {maximum}")
-        return value
+        return _in_range(self, name, value, minimum, maximum, positive)
 
     def string(self, name: str, default: str | None = None) -> str:
         value = self._get(name, default is None)
@@ -725,8 +837,13 @@ class _Table:
         return value
 
     def vector(
-        self, name: str, size: int, default: tuple[float, ...] | None = None
+        self,
+        name: str,
+        size: int,
+        default: tuple[float, ...] | None = None,
+        bounds: tuple[tuple[float, float], ...] = (),
     ) -> tuple[float, ...]:
+        """A list of ``size`` finite numbers, component ``i`` in ``bounds[i]`` (if given)."""
         value = self._get(name, default is None)
         if value is None:
             return tuple(default or ())  # required: _get raised
@@ -735,17 +852,31 @@ class _Table:
             or len(value) != size
             or any(isinstance(v, bool) or not isinstance(v, int | float) for v in value)
         ):
-            raise self.error(name, f"wrong type: {value!r}, expected a list of {size} numbers")
-        return tuple(float(v) for v in value)
+            shown = _short_repr(value)
+            raise self.error(name, f"wrong type: {shown}, expected a list of {size} numbers")
+        return tuple(
+            _in_range(
+                self,
+                f"{name}[{i}]",
+                v,
+                *(bounds[i] if bounds else (None, None)),
+                False,
+                unit_of=name,
+            )
+            for i, v in enumerate(value)
+        )
 
-    def vec2(self, name: str) -> tuple[float, float]:
-        v = self.vector(name, 2)
+    def vec2(self, name: str, bounds: tuple[tuple[float, float], ...] = ()) -> tuple[float, float]:
+        v = self.vector(name, 2, bounds=bounds)
         return (v[0], v[1])
 
     def vec3(
-        self, name: str, default: tuple[float, float, float] | None = None
+        self,
+        name: str,
+        default: tuple[float, float, float] | None = None,
+        bounds: tuple[tuple[float, float], ...] = (),
     ) -> tuple[float, float, float]:
-        v = self.vector(name, 3, default)
+        v = self.vector(name, 3, default, bounds)
         return (v[0], v[1], v[2])
 
     def table(self, name: str, required: bool = True) -> _Table:
@@ -776,23 +907,51 @@ class _Table:
             raise self.error(name, hint, sorted(set(self.known)))
 
 
+_ANGLES = ((-ANGLE_MAX_DEG, ANGLE_MAX_DEG),) * 3
+"""Bounds of the components of ``rpy_deg`` [deg]."""
+
+
 def _pose(t: _Table) -> Pose:
-    pose = Pose(position_m=t.vec3("position_m"), rpy_deg=t.vec3("rpy_deg", (0.0, 0.0, 0.0)))
+    pose = Pose(
+        position_m=t.vec3("position_m", bounds=((-GRASP_OFFSET_MAX_M, GRASP_OFFSET_MAX_M),) * 3),
+        rpy_deg=t.vec3("rpy_deg", (0.0, 0.0, 0.0), _ANGLES),
+    )
     t.done()
     return pose
 
 
-def _path(tables: list[_Table]) -> tuple[PathSegment, ...]:
+def _heading(t: _Table, name: str = "heading_deg", default: float | None = 0.0) -> float:
+    return t.number(name, default, minimum=-ANGLE_MAX_DEG, maximum=ANGLE_MAX_DEG)
+
+
+def _segment_duration(t: _Table) -> float:
+    return t.number("duration_s", positive=True, maximum=DURATION_MAX_S)
+
+
+def _check_total(owner: _Table, name: str, durations_s: Iterable[float]) -> None:
+    """Refuse a path or profile that lasts longer than :data:`DURATION_MAX_S` in all."""
+    total = sum(durations_s)
+    if total > DURATION_MAX_S:
+        raise owner.error(
+            name,
+            f"the segments last {total:g} s in all",
+            [f"at most {DURATION_MAX_S:g} s in all"],
+        )
+
+
+def _path(owner: _Table, name: str, required: bool = False) -> tuple[PathSegment, ...]:
+    """The array of path segments ``owner.name``."""
     segments = []
-    for t in tables:
+    for t in owner.tables(name, required=required):
         segments.append(
             PathSegment(
-                speed_mps=t.number("speed_mps", minimum=0.0, maximum=1.0),
-                heading_deg=t.number("heading_deg", 0.0),
-                duration_s=t.number("duration_s", positive=True),
+                speed_mps=t.number("speed_mps", minimum=0.0, maximum=WALK_SPEED_MAX_MPS),
+                heading_deg=_heading(t),
+                duration_s=_segment_duration(t),
             )
         )
         t.done()
+    _check_total(owner, name, (s.duration_s for s in segments))
     return tuple(segments)
 
 
@@ -856,11 +1015,19 @@ def _grasp(t: _Table, robot: str) -> GraspSpec:
         frames=frames,
         pregrasp=MappingProxyType(poses["pregrasp"]),
         squeeze=MappingProxyType(poses["squeeze"]),
-        squeeze_force_n=t.number("squeeze_force_n", 5.0, positive=True),
-        release_force_n=t.number("release_force_n", 1.0, positive=True),
-        reach_tolerance_m=t.number("reach_tolerance_m", 0.01, positive=True),
+        squeeze_force_n=t.number("squeeze_force_n", 5.0, positive=True, maximum=GRASP_FORCE_MAX_N),
+        release_force_n=t.number("release_force_n", 1.0, positive=True, maximum=GRASP_FORCE_MAX_N),
+        reach_tolerance_m=t.number(
+            "reach_tolerance_m", 0.01, positive=True, maximum=REACH_TOLERANCE_MAX_M
+        ),
         press_frames=tuple(press),
     )
+    if spec.release_force_n >= spec.squeeze_force_n:
+        raise t.error(
+            "release_force_n",
+            f"{spec.release_force_n!r} is not below squeeze_force_n {spec.squeeze_force_n!r}",
+            [f"(0, {spec.squeeze_force_n:g}) N"],
+        )
     t.done()
     return spec
 
@@ -871,7 +1038,10 @@ def _role(t: _Table) -> RoleSpec:
     switches = []
     for s in t.tables("switch", required=False):
         switches.append(
-            RoleSwitch(time_s=s.number("time_s", minimum=0.0), role=Role(s.choice("role", roles)))
+            RoleSwitch(
+                time_s=s.number("time_s", minimum=0.0, maximum=DURATION_MAX_S),
+                role=Role(s.choice("role", roles)),
+            )
         )
         s.done()
     times = [s.time_s for s in switches]
@@ -881,10 +1051,18 @@ def _role(t: _Table) -> RoleSpec:
         default=default,
         leader_weight=t.number("leader_weight", 0.5, minimum=0.0, maximum=1.0),
         switches=tuple(switches),
-        follower_trigger_force_n=t.number("follower_trigger_force_n", 1.0, positive=True),
-        follower_stop_force_n=t.number("follower_stop_force_n", 1.0, positive=True),
-        follower_stop_delay_s=t.number("follower_stop_delay_s", 0.5, minimum=0.0),
-        leader_max_force_n=t.number("leader_max_force_n", 30.0, positive=True),
+        follower_trigger_force_n=t.number(
+            "follower_trigger_force_n", 1.0, positive=True, maximum=HAND_FORCE_MAX_N
+        ),
+        follower_stop_force_n=t.number(
+            "follower_stop_force_n", 1.0, positive=True, maximum=HAND_FORCE_MAX_N
+        ),
+        follower_stop_delay_s=t.number(
+            "follower_stop_delay_s", 0.5, minimum=0.0, maximum=SETTLE_MAX_S
+        ),
+        leader_max_force_n=t.number(
+            "leader_max_force_n", 30.0, positive=True, maximum=HAND_FORCE_MAX_N
+        ),
     )
     if spec.follower_stop_force_n > spec.follower_trigger_force_n:
         raise t.error(
@@ -901,19 +1079,27 @@ def _human(t: _Table) -> HumanSpec:
     for s in t.tables("force", required=False):
         force_profile.append(
             ForceSegment(
-                force_n=s.number("force_n"),
-                heading_deg=s.number("heading_deg", 0.0),
-                duration_s=s.number("duration_s", positive=True),
+                force_n=s.number("force_n", minimum=-HAND_FORCE_MAX_N, maximum=HAND_FORCE_MAX_N),
+                heading_deg=_heading(s),
+                duration_s=_segment_duration(s),
             )
         )
         s.done()
+    _check_total(t, "force", (f.duration_s for f in force_profile))
     spec = HumanSpec(
-        position_m=t.vec2("position_m"),
-        heading_deg=t.number("heading_deg"),
-        path=_path(t.tables("path")),
+        position_m=t.vec2("position_m", ((-WORLD_EXTENT_M, WORLD_EXTENT_M),) * 2),
+        heading_deg=_heading(t, default=None),
+        path=_path(t, "path", required=True),
         force_profile=tuple(force_profile),
-        admittance_mass_kg=t.number("admittance_mass_kg", 5.0, positive=True),
-        admittance_damping_n_s_per_m=t.number("admittance_damping_n_s_per_m", 60.0, positive=True),
+        admittance_mass_kg=t.number(
+            "admittance_mass_kg", 5.0, positive=True, maximum=ADMITTANCE_MASS_MAX_KG
+        ),
+        admittance_damping_n_s_per_m=t.number(
+            "admittance_damping_n_s_per_m",
+            60.0,
+            positive=True,
+            maximum=ADMITTANCE_DAMPING_MAX_N_S_PER_M,
+        ),
         weight_share=t.number("weight_share", 0.5, minimum=0.0, maximum=1.0),
     )
     t.done()
@@ -925,13 +1111,13 @@ PUSH_MAX_N = 500.0
 
 
 def _push(t: _Table) -> Push:
-    duration = t.number("duration_s", None, positive=True) if "duration_s" in t.data else None
+    duration = _segment_duration(t) if "duration_s" in t.data else None
     push = Push(
-        time_s=t.number("time_s", minimum=0.0),
+        time_s=t.number("time_s", minimum=0.0, maximum=DURATION_MAX_S),
         duration_s=duration,
         force_n=t.number("force_n", minimum=0.0, maximum=PUSH_MAX_N),
-        heading_deg=t.number("heading_deg", 0.0, minimum=-360.0, maximum=360.0),
-        ramp_s=t.number("ramp_s", 0.0, minimum=0.0),
+        heading_deg=_heading(t),
+        ramp_s=t.number("ramp_s", 0.0, minimum=0.0, maximum=SETTLE_MAX_S),
         by=t.choice("by", PUSHERS, "environment"),
     )
     if duration is not None and 2 * push.ramp_s > duration:
@@ -955,6 +1141,27 @@ def _settings(t: _Table, prefix: str = "") -> dict[str, float | str]:
     return flat
 
 
+def _check_human_reach(t: _Table, obj: ObjectSpec, human: HumanSpec) -> None:
+    """Refuse a human standing out of arm's reach of the handle it holds.
+
+    The simulated partner holds the object's ``human`` handle
+    (:mod:`cocarry.sim.objects`); the declared position only feeds the taxonomy
+    check, so it must agree with the object's geometry: within :data:`HUMAN_REACH_M`
+    of that handle.
+    """
+    p_object_handle = get_object(obj.kind).handle("human")
+    p_world_handle = obj.T_world_object().act(p_object_handle)
+    distance_m = math.dist(human.position_m, p_world_handle[:2])
+    if distance_m > HUMAN_REACH_M:
+        x, y = p_world_handle[:2]
+        raise t.error(
+            "position_m",
+            f"{list(human.position_m)} is {distance_m:.2f} m from the human's handle of the "
+            f"{obj.kind} at [{x:.2f}, {y:.2f}]",
+            [f"within {HUMAN_REACH_M:g} m of [{x:.2f}, {y:.2f}] (arm's reach)"],
+        )
+
+
 _DEFAULT_TIMEOUTS_S = {"approach_s": 60.0, "pregrasp_s": 10.0, "release_s": 10.0}
 """Timeouts a scenario does not set [s] (the hands reach over the object along two legs)."""
 
@@ -962,17 +1169,32 @@ _DEFAULT_TIMEOUTS_S = {"approach_s": 60.0, "pregrasp_s": 10.0, "release_s": 10.0
 def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     top = _Table(source, "", data)
     name = top.string("name")
+    if not NAME_PATTERN.fullmatch(name) or ".." in name:
+        raise top.error(
+            "name",
+            f"{_short_repr(name)} is not a plain name (it names the output folder)",
+            ["up to 100 letters, digits, '.', '_', '-', starting with a letter or digit, no '..'"],
+        )
     description = top.string("description", "")
     robot = top.choice("robot", robot_names())
     obj_t = top.table("object")
     kind = obj_t.choice("kind", OBJECT_KINDS)
     obj = ObjectSpec(
         kind=kind,
-        mass_kg=obj_t.number("mass_kg", OBJECT_KINDS[kind].default_mass_kg, positive=True),
-        position_m=obj_t.vec3("position_m"),
-        yaw_deg=obj_t.number("yaw_deg", 0.0),
+        mass_kg=obj_t.number(
+            "mass_kg", OBJECT_KINDS[kind].default_mass_kg, positive=True, maximum=MASS_MAX_KG
+        ),
+        position_m=obj_t.vec3(
+            "position_m",
+            bounds=(
+                (-WORLD_EXTENT_M, WORLD_EXTENT_M),
+                (-WORLD_EXTENT_M, WORLD_EXTENT_M),
+                (0.0, OBJECT_HEIGHT_MAX_M),
+            ),
+        ),
+        yaw_deg=_heading(obj_t, "yaw_deg"),
         supports=obj_t.choice("supports", SUPPORT_LAYOUTS, "centre"),
-        believed_mass_kg=obj_t.number("believed_mass_kg", None, positive=True)
+        believed_mass_kg=obj_t.number("believed_mass_kg", None, positive=True, maximum=MASS_MAX_KG)
         if "believed_mass_kg" in obj_t.data
         else None,
     )
@@ -980,7 +1202,9 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     grasp = _grasp(top.table("grasp"), robot)
     taxonomy = _taxonomy(top.table("taxonomy"), grasp.type)
     role = _role(top.table("role"))
-    human = _human(top.table("human"))
+    human_t = top.table("human")
+    human = _human(human_t)
+    _check_human_reach(human_t, obj, human)
     check = check_declared_class(taxonomy, AgentPose((0.0, 0.0), 0.0), human.pose())
     if not check.ok:
         raise ScenarioError(
@@ -994,7 +1218,7 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
             ],
         )
     leader_t = top.table("leader", required=role.default != Role.FOLLOWER or bool(role.switches))
-    leader_path = _path(leader_t.tables("path", required=False))
+    leader_path = _path(leader_t, "path")
     leader_t.done()
     needs_leader = role.default != Role.FOLLOWER or any(
         s.role != Role.FOLLOWER for s in role.switches
@@ -1004,15 +1228,15 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
             "path", "missing field: a leading or blended role needs a reference path"
         )
     approach_t = top.table("approach", required=False)
-    approach = _path(approach_t.tables("path", required=False))
+    approach = _path(approach_t, "path")
     approach_t.done()
     lift = top.number("lift_height_m", positive=True, maximum=0.5)
     pushes = [_push(p) for p in top.tables("pushes", required=False)]
     dur_t = top.table("durations", required=False)
     durations = Durations(
-        settle_s=dur_t.number("settle_s", 0.5, minimum=0.0),
-        carry_s=dur_t.number("carry_s", positive=True),
-        place_settle_s=dur_t.number("place_settle_s", 0.5, minimum=0.0),
+        settle_s=dur_t.number("settle_s", 0.5, minimum=0.0, maximum=SETTLE_MAX_S),
+        carry_s=dur_t.number("carry_s", positive=True, maximum=DURATION_MAX_S),
+        place_settle_s=dur_t.number("place_settle_s", 0.5, minimum=0.0, maximum=SETTLE_MAX_S),
     )
     dur_t.done()
     for i, push in enumerate(pushes):  # file order, before sorting
@@ -1027,7 +1251,12 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     to_t = top.table("timeouts", required=False)
     timeouts = Timeouts(
         **{
-            f.name: to_t.number(f.name, _DEFAULT_TIMEOUTS_S.get(f.name, 5.0), positive=True)
+            f.name: to_t.number(
+                f.name,
+                _DEFAULT_TIMEOUTS_S.get(f.name, 5.0),
+                positive=True,
+                maximum=DURATION_MAX_S,
+            )
             for f in dataclasses.fields(Timeouts)
         }
     )
@@ -1035,7 +1264,10 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     events = []
     for e in top.tables("events", required=False):
         events.append(
-            ScriptedEvent(time_s=e.number("time_s", minimum=0.0), event=e.choice("event", EVENTS))
+            ScriptedEvent(
+                time_s=e.number("time_s", minimum=0.0, maximum=RUN_TIME_MAX_S),
+                event=e.choice("event", EVENTS),
+            )
         )
         e.done()
     events.sort(key=lambda e: e.time_s)
@@ -1087,7 +1319,7 @@ def scenario_names() -> list[str]:
 def shipped_scenario_path(name: str) -> Path:
     """Path of a shipped scenario file (to copy and edit)."""
     path = _shipped_dir() / f"{name}.toml"
-    if not path.is_file():
+    if name not in scenario_names() or not path.is_file():
         raise ScenarioError(
             name, "", "unknown scenario name (not a shipped name nor a file)", scenario_names()
         )
@@ -1100,7 +1332,56 @@ def parse_scenario(text: str, source: str = "<string>") -> Scenario:
         data = tomllib.loads(text)
     except tomllib.TOMLDecodeError as err:
         raise ScenarioError(source, "", f"not valid TOML: {err}") from None
-    return _parse(source, data)
+    except ValueError as err:  # an integer of more digits than Python converts
+        raise ScenarioError(source, "", f"not valid TOML: {err}") from None
+    except RecursionError:
+        raise ScenarioError(source, "", "not valid TOML: nested too deeply") from None
+    try:
+        return _parse(source, data)
+    except RecursionError:
+        raise ScenarioError(source, "", "tables nested too deeply") from None
+
+
+def read_scenario_text(path: Path) -> str:
+    """The text of a scenario file: at most :data:`FILE_MAX_BYTES`, strict UTF-8.
+
+    Raises:
+        ScenarioError: the file cannot be read, is too large or is not UTF-8 text.
+    """
+    try:
+        with path.open("rb") as stream:
+            raw = stream.read(FILE_MAX_BYTES + 1)
+    except OSError as err:
+        raise ScenarioError(str(path), "", f"cannot read the file: {err.strerror or err}") from None
+    if len(raw) > FILE_MAX_BYTES:
+        raise ScenarioError(
+            str(path), "", "file too large", [f"at most {FILE_MAX_BYTES} bytes of TOML"]
+        )
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise ScenarioError(
+            str(path),
+            "",
+            f"not UTF-8 text (byte {err.start}: {raw[err.start : err.start + 1]!r})",
+            ["a UTF-8 TOML file"],
+        ) from None
+
+
+def _is_file(path: Path) -> bool:
+    """``path.is_file()``, False for a name the system refuses (too long, a NUL byte)."""
+    try:
+        return path.is_file()
+    except (OSError, ValueError):
+        return False
+
+
+def _is_dir(path: Path) -> bool:
+    """``path.is_dir()``, False for a name the system refuses."""
+    try:
+        return path.is_dir()
+    except (OSError, ValueError):
+        return False
 
 
 def load_scenario(name_or_path: str | Path, *, short: bool = False) -> Scenario:
@@ -1110,12 +1391,24 @@ def load_scenario(name_or_path: str | Path, *, short: bool = False) -> Scenario:
         name_or_path: A name from :func:`scenario_names` or a path to a ``.toml`` file.
         short: Return the CI version (:meth:`Scenario.shortened`).
     """
+    text = str(name_or_path)
     candidate = Path(name_or_path)
-    if candidate.suffix == ".toml" or candidate.is_file():
-        if not candidate.is_file():
-            raise ScenarioError(str(candidate), "", "no such file")
+    if not text.strip():
+        raise ScenarioError(repr(text), "", "empty scenario name", scenario_names())
+    if text in scenario_names() and not _is_file(candidate):
+        path = shipped_scenario_path(text)
+    elif _is_file(candidate):
         path = candidate
+    elif _is_dir(candidate):
+        raise ScenarioError(text, "", "a folder, not a scenario file")
+    elif candidate.suffix == ".toml" or "/" in text:
+        raise ScenarioError(_short_repr(text), "", "no such file")
     else:
-        path = shipped_scenario_path(str(name_or_path))
-    scenario = parse_scenario(path.read_text(encoding="utf-8"), str(path))
+        raise ScenarioError(
+            _short_repr(text),
+            "",
+            "unknown scenario name (not a shipped name nor a file)",
+            scenario_names(),
+        )
+    scenario = parse_scenario(read_scenario_text(path), str(path))
     return scenario.shortened() if short else scenario

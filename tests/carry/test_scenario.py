@@ -204,7 +204,7 @@ def test_taxonomy_that_contradicts_the_geometry_is_refused() -> None:
 
 def test_out_of_range_values() -> None:
     err = _error(STRETCHER_TEXT.replace("weight_share = 0.5", "weight_share = 1.5"))
-    assert err.key == "human.weight_share" and "<= 1.0" in err.problem
+    assert err.key == "human.weight_share" and err.valid == ("[0, 1]",)
     err = _error(STRETCHER_TEXT.replace("duration_s = 8.0", "duration_s = -8.0", 1))
     assert err.key == "human.path[0].duration_s"
 
