@@ -13,11 +13,14 @@ posture is infeasible when a residual exceeds the tolerance.
 
 A posture whose links intersect (:mod:`cocarry.carry.self_collision`) is
 infeasible too, and so is one whose arms, torso or head cannot hold it against
-gravity (a static torque above an effort limit), and one where a link that is
+gravity (a static torque above an effort limit; in the ``lifted`` posture the
+robot also holds its share of the object's weight, :func:`object_load_n`, hung from
+its holding frames), and one where a link that is
 not meant to touch the object passes through it
 (:mod:`cocarry.carry.object_clearance`; the IK keeps those links out, so this
-names the links that could not be). Not checked: the object's load in those
-torques. The IK is local: each posture is solved from the previous posture's
+names the links that could not be). The IK keeps the torques under their limits
+against gravity alone, so a posture the object's weight overloads is refused, not
+searched around. The IK is local: each posture is solved from the previous posture's
 solution; if that misses, again from the reference posture and from a few seeded
 random upper-body configurations
 (:attr:`FeasibilityTolerances.restarts`), and the best solution is kept, so an
@@ -29,6 +32,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+import pinocchio as pin
 
 from cocarry.carry.object_clearance import LinkClearance, ObjectClearance, exempt_joints
 from cocarry.carry.posture_ik import (
@@ -96,7 +100,8 @@ class PostureCheck:
         com_margin_m: Distance of the CoM ground projection inside the support box [m].
         self_collisions: Link pairs in collision at ``q``.
         overloaded_joints: ``(joint, static torque / effort limit)`` of the upper-body
-            joints that cannot hold the posture against gravity (ratio above 1).
+            joints that cannot hold the posture against gravity, and in the ``lifted``
+            posture the robot's share of the object's weight (ratio above 1).
         object_intrusions: Links that do not grasp but come closer to the object than
             the posture's clearance allows (negative distance: inside it).
         q: The IK configuration (Pinocchio convention) [m, rad].
@@ -152,6 +157,42 @@ class InfeasibleGraspError(CocarryError):
 
 def _overloaded(result: IkResult) -> tuple[tuple[str, float], ...]:
     return tuple((j, r) for j, r in result.static_torque_ratio.items() if r > 1.0)
+
+
+def object_load_n(scenario: Scenario) -> float:
+    """The robot's share of the object's weight [N]: what the human does not carry
+    (``1 - human.weight_share``) of the weight the controller believes."""
+    return (1.0 - scenario.human.weight_share) * scenario.object.controller_weight_n
+
+
+def holding_frames(scenario: Scenario) -> tuple[str, ...]:
+    """The grasp frames that carry the object (the press frames only steady it)."""
+    return tuple(f for f in scenario.grasp.frames if f not in scenario.grasp.press_frames)
+
+
+def loaded_torque_ratio(
+    robot: RobotModel, q: np.ndarray, frames: tuple[str, ...], load_n: float
+) -> dict[str, float]:
+    """Upper-body joint -> static torque over its effort limit [-] at ``q``, holding
+    ``load_n`` [N] downwards shared equally by ``frames``.
+
+    A downward force ``w`` on a frame needs ``J^T [0, 0, w]`` more torque, on top of
+    the generalized gravity ``g(q)``.
+    """
+    model = robot.model
+    data = model.createData()
+    tau = pin.computeGeneralizedGravity(model, data, q).copy()
+    pin.computeJointJacobians(model, data, q)
+    pin.updateFramePlacements(model, data)
+    force = np.array([0.0, 0.0, load_n / len(frames)])
+    for frame in frames:
+        J = pin.getFrameJacobian(
+            model, data, robot.frame_id(frame), pin.ReferenceFrame.LOCAL_WORLD_ALIGNED
+        )
+        tau += J[:3].T @ force
+    joints = upper_body_joints(robot)
+    iv = np.array([robot.idx_v(j) for j in joints], dtype=int)
+    return {j: float(abs(tau[i]) / model.effortLimit[i]) for j, i in zip(joints, iv, strict=True)}
 
 
 def _reached(result: IkResult, tol: FeasibilityTolerances) -> bool:
@@ -218,6 +259,8 @@ def check_feasibility(
     collider = self_collision_checker(robot_name)
     obj = get_object(scenario.object.kind, scenario.object.mass_kg)
     exempt = exempt_joints(robot, scenario.grasp.frames, HAND_FRAMES)
+    load_n = object_load_n(scenario)
+    load_frames = holding_frames(scenario)
     for posture in POSTURES:
         which, lift = ("squeeze", scenario.lift_height_m) if posture == "lifted" else (posture, 0.0)
         targets = scenario.grasp_targets(which, lift)
@@ -236,7 +279,11 @@ def check_feasibility(
             retry_hits = _collisions(retry.q, robot, collider, clearance, tol)
             if _rank(retry, bool(retry_hits)) < _rank(result, bool(hits)):
                 result, hits = retry, retry_hits
-        feasible = _reached(result, tol) and not hits
+        overloaded = _overloaded(result)
+        if posture == "lifted":
+            ratios = loaded_torque_ratio(robot, result.q, load_frames, load_n)
+            overloaded = tuple((j, r) for j, r in ratios.items() if r > 1.0)
+        feasible = _reached(result, tol) and not overloaded and not hits
         checks.append(
             PostureCheck(
                 posture=posture,
@@ -248,7 +295,7 @@ def check_feasibility(
                 com_margin_m=result.com_margin_m,
                 self_collisions=hits.self_pairs,
                 q=result.q,
-                overloaded_joints=_overloaded(result),
+                overloaded_joints=overloaded,
                 object_intrusions=hits.intrusions,
             )
         )
@@ -260,7 +307,7 @@ def check_feasibility(
         feasible=feasible,
         postures=tuple(checks),
         tolerances=tol,
-        explanation=_explain(scenario.name, robot_name, checks, tol),
+        explanation=_explain(scenario.name, robot_name, checks, tol, load_n),
     )
 
 
@@ -279,7 +326,13 @@ def _random_start(
     return q
 
 
-def _explain(name: str, robot: str, checks: list[PostureCheck], tol: FeasibilityTolerances) -> str:
+def _explain(
+    name: str,
+    robot: str,
+    checks: list[PostureCheck],
+    tol: FeasibilityTolerances,
+    load_n: float,
+) -> str:
     bad = [c for c in checks if not c.feasible]
     if not bad:
         worst = max((r.position_error_m for c in checks for r in c.residuals), default=0.0)
@@ -302,8 +355,12 @@ def _explain(name: str, robot: str, checks: list[PostureCheck], tol: Feasibility
         ]
         if c.com_margin_m < 0:
             missed.append(f"the CoM leaves the support box by {-c.com_margin_m * 100:.1f} cm")
-        for joint, ratio in c.overloaded_joints:
-            missed.append(f"{joint} needs {ratio * 100:.0f} % of its torque limit against gravity")
+        if c.overloaded_joints:
+            load = f" and {load_n:.0f} N of the object's weight" if c.posture == "lifted" else ""
+            shown = ", ".join(
+                f"{joint} {ratio * 100:.0f} %" for joint, ratio in c.overloaded_joints
+            )
+            missed.append(f"torque limits exceeded against gravity{load}: {shown}")
         if c.self_collisions:
             shown = ", ".join(str(p) for p in c.self_collisions[:6])
             more = f" and {len(c.self_collisions) - 6} more" if len(c.self_collisions) > 6 else ""

@@ -1,5 +1,7 @@
 """Kinematic feasibility of grasp postures on the real Pinocchio model (Talos)."""
 
+import dataclasses
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -163,3 +165,15 @@ def test_arms_held_out_sideways_overload_the_shoulders(talos) -> None:
     assert max(r.position_error_m for r in held.residuals) > max(
         r.position_error_m for r in free.residuals
     )
+
+
+def test_a_heavy_object_overloads_the_arms_once_lifted() -> None:
+    scenario = load_scenario("table")
+    heavy = dataclasses.replace(scenario, object=dataclasses.replace(scenario.object, mass_kg=45.0))
+    report = check_feasibility(heavy)
+    assert not report.feasible
+    lifted = report.postures[-1]
+    assert lifted.posture == "lifted" and not lifted.feasible and lifted.overloaded_joints
+    assert "221 N of the object's weight" in report.explanation
+    # the lighter postures before the lift do not carry it
+    assert report.postures[0].feasible
