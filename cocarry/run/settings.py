@@ -105,3 +105,26 @@ def apply_settings(params: P, settings: Mapping[str, float | str], controller: s
     for name, value in settings.items():
         params = _replace(params, name.split("."), value, controller)
     return params
+
+
+def check_scenario_gains(
+    gains: Mapping[str, Mapping[str, float | str]],
+    source: str,
+    defaults: Mapping[str, Any],
+) -> None:
+    """Refuse a scenario's ``[gains.*]`` before anything runs.
+
+    Each setting is applied, in file order, to ``defaults[controller]`` (the
+    parameter set that receives it, e.g. ``{"wpg": WalkingParams(), "wbc": WbcParams()}``),
+    so the parameter set's own checks see it.
+
+    Raises:
+        SettingError: naming the file, the ``gains.CONTROLLER.NAME`` key and why.
+    """
+    for controller, settings in gains.items():
+        params = defaults[controller]
+        for name, value in settings.items():
+            try:
+                params = apply_settings(params, {name: value}, controller)
+            except SettingError as err:
+                raise SettingError(f"{source}: gains.{controller}.{name}: {err}") from None

@@ -156,10 +156,18 @@ class WbcParams:
     def __post_init__(self) -> None:
         require_positive("dt_s", self.dt_s)
         require_choice("feedback", self.feedback, ("integrated", "measured"))
-        if self.force_weight < 0:
-            raise InvalidValueError("force_weight", self.force_weight, ">= 0")
-        if self.contact_damping_1_s < 0:
-            raise InvalidValueError("contact_damping_1_s", self.contact_damping_1_s, ">= 0")
+        for name in (
+            "force_weight",
+            "hold_stiffness",
+            "contact_damping_1_s",
+            "regularisation",
+            "fallback_damping_1_s",
+        ):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and 0 <= value < float("inf")):
+                raise InvalidValueError(name, value, "a finite number >= 0")
+        for joint, limit in self.torque_limits:
+            require_positive(f"torque_limits[{joint!r}]", limit)
 
 
 @dataclass(frozen=True)

@@ -50,6 +50,15 @@ class TaskGains:
     damping: float | tuple[float, ...] | None = None
     weight: float | tuple[float, ...] = 1.0
 
+    def __post_init__(self) -> None:
+        for name in ("stiffness", "damping", "weight"):
+            value = getattr(self, name)
+            if value is None:
+                continue
+            arr = np.asarray(value, dtype=float)
+            if arr.ndim > 1 or not np.all(np.isfinite(arr)) or np.any(arr < 0):
+                raise InvalidValueError(name, value, "a finite number >= 0, or one per axis")
+
     def resolve(self, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """``(K, B, w)`` as arrays of length ``n``."""
         K = _per_axis("stiffness", self.stiffness, n)

@@ -17,6 +17,9 @@ from cocarry.errors import InvalidValueError, require_positive
 GRAVITY_MPS2 = 9.81
 """Magnitude of gravity [m/s^2]."""
 
+STEP_LENGTH_LIMIT_M = 1.0
+"""Largest step length, forward or backward, a step bound may allow [m]."""
+
 
 def _require_nonnegative(name: str, value: float) -> float:
     if not (isinstance(value, int | float) and math.isfinite(value) and value >= 0):
@@ -114,6 +117,13 @@ class RobotParams:
         _require_ordered(
             "step_length_min_m", self.step_length_min_m, "step_length_max_m", self.step_length_max_m
         )
+        for name in ("step_length_min_m", "step_length_max_m"):
+            if not -STEP_LENGTH_LIMIT_M <= getattr(self, name) <= STEP_LENGTH_LIMIT_M:
+                raise InvalidValueError(
+                    name,
+                    getattr(self, name),
+                    f"in [-{STEP_LENGTH_LIMIT_M}, {STEP_LENGTH_LIMIT_M}] m (a human-sized stride)",
+                )
         if not self.step_length_min_m <= 0.0 <= self.step_length_max_m:
             raise InvalidValueError(
                 "step_length_min_m..step_length_max_m",
