@@ -10,9 +10,14 @@ from __future__ import annotations
 import importlib
 import os
 import sys
+from importlib import metadata
 
 # Small dense matrices: multi-threaded BLAS is slower, about 5x on a loaded 2-core machine.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+# MuJoCo picks its OpenGL backend when it is first imported (no subcommand has been yet):
+# without a display, render off-screen with EGL, so that --video works headless.
+if "MUJOCO_GL" not in os.environ and not os.environ.get("DISPLAY"):
+    os.environ["MUJOCO_GL"] = "egl"
 
 # subcommand -> (module, one-line help)
 _COMMANDS: dict[str, tuple[str, str]] = {
@@ -26,8 +31,16 @@ _COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
+def _version() -> str:
+    """The installed package's version (its metadata), or a note when it is not installed."""
+    try:
+        return metadata.version("cocarry")
+    except metadata.PackageNotFoundError:
+        return "unknown (not installed)"
+
+
 def _usage() -> str:
-    lines = ["usage: cocarry COMMAND [ARGS...]", "", "commands:"]
+    lines = ["usage: cocarry [--version] COMMAND [ARGS...]", "", "commands:"]
     lines += [f"  {name:<10} {text}" for name, (_, text) in _COMMANDS.items()]
     lines.append("\n`cocarry COMMAND --help` describes one command.")
     return "\n".join(lines)
@@ -38,6 +51,9 @@ def main(argv: list[str] | None = None) -> int:
     args = sys.argv[1:] if argv is None else argv
     if not args or args[0] in ("-h", "--help"):
         print(_usage())
+        return 0
+    if args[0] in ("-V", "--version"):
+        print(f"cocarry {_version()}")
         return 0
     command, rest = args[0], args[1:]
     if command not in _COMMANDS:

@@ -14,6 +14,7 @@ import tempfile
 import time
 from pathlib import Path
 
+from cocarry import arguments
 from cocarry.campaign.cli import draw_variants, families_to_run
 from cocarry.campaign.execute import RayPool, RunJob, warm_worker
 from cocarry.campaign.spec import load_campaign
@@ -34,11 +35,14 @@ def _wall_s(jobs: int, work: list[RunJob]) -> tuple[float, int]:
 def main(argv: list[str]) -> int:
     """Run the benchmark and print its figures."""
     parser = argparse.ArgumentParser(prog="cocarry bench campaign", description=__doc__)
-    parser.add_argument("--runs", type=int, default=20, help="runs per measurement")
+    parser.add_argument(
+        "--runs",
+        type=arguments.integer(1, 1000),
+        default=20,
+        help="runs per measurement, in [1, 1000]",
+    )
     parser.add_argument("--json", action="store_true", help="print JSON")
     args = parser.parse_args(argv)
-    if not 1 <= args.runs <= 1000:
-        parser.error(f"--runs {args.runs} is not in [1, 1000]")
     families, _ = families_to_run(["all"], None)
     variants = draw_variants(load_campaign(), families, args.runs, 0, True, {})
     warm_worker()

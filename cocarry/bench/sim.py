@@ -13,7 +13,9 @@ import time
 import mujoco
 import numpy as np
 
+from cocarry import arguments
 from cocarry.robot.model import load_robot
+from cocarry.robot.robots import robot_names
 from cocarry.sim.human import HumanParams
 from cocarry.sim.objects import get_object
 from cocarry.sim.scenes import two_hand_hold
@@ -43,9 +45,16 @@ def _median_step_us(world: World, blocks: int, steps: int) -> dict[str, float]:
 def main(argv: list[str]) -> int:
     """Run the benchmark."""
     parser = argparse.ArgumentParser(prog="cocarry bench sim", description=__doc__)
-    parser.add_argument("--robot", default="talos")
-    parser.add_argument("--blocks", type=int, default=7)
-    parser.add_argument("--steps", type=int, default=1000)
+    parser.add_argument("--robot", default="talos", choices=robot_names())
+    parser.add_argument(
+        "--blocks", type=arguments.integer(1, 100), default=7, help="timed blocks, in [1, 100]"
+    )
+    parser.add_argument(
+        "--steps",
+        type=arguments.integer(1, 1_000_000),
+        default=1000,
+        help="physics steps per block, in [1, 10^6]",
+    )
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args(argv)
     robot = load_robot(args.robot)

@@ -33,6 +33,7 @@ from pathlib import Path
 import numpy as np
 import pinocchio as pin
 
+from cocarry import arguments
 from cocarry.robot import assets, load_robot
 from cocarry.wbc import PointReference, WbcParams, WbcTargets, WholeBodyController
 from cocarry.wbc.states import StateProblem, foot_contact
@@ -195,8 +196,18 @@ def main(argv: list[str]) -> int:
     """``cocarry bench wbc [--json] [--ticks N] [--no-peer] [--plain]``."""
     parser = argparse.ArgumentParser(prog="cocarry bench wbc", description=__doc__.split("\n")[0])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--ticks", type=int, default=2000, help="timed ticks (default 2000)")
-    parser.add_argument("--warmup", type=int, default=200, help="untimed ticks first")
+    parser.add_argument(
+        "--ticks",
+        type=arguments.integer(1, 1_000_000),
+        default=2000,
+        help="timed ticks (default 2000), in [1, 10^6]",
+    )
+    parser.add_argument(
+        "--warmup",
+        type=arguments.integer(0, 1_000_000),
+        default=200,
+        help="untimed ticks first, in [0, 10^6]",
+    )
     parser.add_argument("--no-peer", action="store_true", help="time cocarry only")
     parser.add_argument("--plain", action="store_true", help="plain QP path (no elimination)")
     parser.add_argument(

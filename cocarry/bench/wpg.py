@@ -15,6 +15,7 @@ import time
 
 import numpy as np
 
+from cocarry import arguments
 from cocarry.wpg.params import WalkingParams
 from cocarry.wpg.profiles import load_profile
 from cocarry.wpg.roles import LeaderPath
@@ -60,7 +61,12 @@ def main(argv: list[str]) -> int:
     """Run the benchmark; prints a table, or one JSON object with ``--json``."""
     parser = argparse.ArgumentParser(prog="cocarry bench wpg", description=__doc__)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.add_argument("--seconds", type=float, default=8.0, help="simulated time per role [s]")
+    parser.add_argument(
+        "--seconds",
+        type=arguments.real(0.1, 600.0, "s"),
+        default=8.0,
+        help="simulated time per role [s], in [0.1, 600]",
+    )
     parser.add_argument("--predictors", action="store_true", help="also compare wrench predictors")
     args = parser.parse_args(argv)
     result: dict = {role: _time_role(role, args.seconds) for role in ("follower", "leader")}

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from cocarry import arguments
 from cocarry.campaign.execute import RayPool, RunJob, warm_worker
 from cocarry.campaign.report import summarize_campaign, write_campaign
 from cocarry.campaign.spec import PARAMETERS, CampaignSpec, load_campaign
@@ -166,8 +167,15 @@ def main(argv: list[str]) -> int:
         help="Ray cluster to join, e.g. auto (one started here with `ray start --head`) "
         "or HOST:PORT (default: a local cluster of --jobs CPUs)",
     )
-    parser.add_argument("--seed", type=int, default=0, help="campaign seed (draws every variant)")
-    parser.add_argument("--out", type=Path, help="output folder (default: out/campaign-NAME)")
+    parser.add_argument(
+        "--seed",
+        type=arguments.seed,
+        default=0,
+        help="campaign seed (draws every variant), in [0, 2^32)",
+    )
+    parser.add_argument(
+        "--out", type=arguments.output_folder, help="output folder (default: out/campaign-NAME)"
+    )
     parser.add_argument("--short", action="store_true", help="the families' short walking time")
     parser.add_argument("--file", help="campaign file or shipped name (default: envelope)")
     parser.add_argument("--robot", choices=robot_names(), help="robot (default: the scenario's)")
@@ -187,8 +195,6 @@ def main(argv: list[str]) -> int:
         return 0
     if not args.families or args.runs is None:
         parser.error("FAMILY... and --runs N are required")
-    if args.seed < 0:
-        parser.error(f"--seed {args.seed} must be >= 0")
     try:
         spec = load_campaign(args.file)
         settings = _settings(args.set)
@@ -200,8 +206,9 @@ def main(argv: list[str]) -> int:
         print("cocarry campaign: no family the feasibility check accepts", file=sys.stderr)
         return 2
     out = args.out or Path("out") / f"campaign-{spec.name}"
-    if out.exists() and not out.is_dir():
-        print(f"cocarry campaign: --out {out} is a file, not a folder", file=sys.stderr)
+    problem = arguments.output_problem(out)
+    if problem is not None:
+        print(f"cocarry campaign: --out {out} {problem}", file=sys.stderr)
         return 2
     out.mkdir(parents=True, exist_ok=True)
     if not os.access(out, os.W_OK):

@@ -25,6 +25,9 @@ from cocarry.carry.scenario import (
     shipped_scenario_path,
 )
 from cocarry.errors import CocarryError
+from cocarry.run.settings import SettingError, check_scenario_gains
+from cocarry.wbc.controller import WbcParams
+from cocarry.wpg.params import WalkingParams
 
 
 def _role_text(s: Scenario) -> str:
@@ -73,7 +76,10 @@ def _fsm() -> int:
 def _check(name_or_path: str, robot: str | None) -> int:
     try:
         scenario = load_scenario(name_or_path)
-    except ScenarioError as err:
+        check_scenario_gains(
+            scenario.gains, scenario.source, {"wpg": WalkingParams(), "wbc": WbcParams()}
+        )
+    except (ScenarioError, SettingError) as err:
         print(f"invalid scenario: {err}", file=sys.stderr)
         return 1
     print(f"{scenario.name}: valid ({scenario.source})")

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import argparse
 import json
-from pathlib import Path
 
+from cocarry import arguments
 from cocarry.demos.hold import run_hold, summary_dict
 from cocarry.robot.robots import DEFAULT_ROBOT, robot_names
 from cocarry.sim.objects import object_names
@@ -17,9 +17,21 @@ def main(argv: list[str]) -> int:
     parser.add_argument("demo", choices=["hold"])
     parser.add_argument("--robot", default=DEFAULT_ROBOT, choices=robot_names())
     parser.add_argument("--object", default="box", choices=object_names())
-    parser.add_argument("--duration", type=float, default=5.0, help="simulated time [s]")
-    parser.add_argument("--pull", type=float, default=0.0, help="human's steady pull along +x [N]")
-    parser.add_argument("--out", type=Path, default=Path("out/hold"), help="output folder")
+    parser.add_argument(
+        "--duration",
+        type=arguments.real(2.0, 600.0, "s"),
+        default=5.0,
+        help="simulated time [s], in [2, 600] (the last second is averaged)",
+    )
+    parser.add_argument(
+        "--pull",
+        type=arguments.real(-200.0, 200.0, "N"),
+        default=0.0,
+        help="human's steady pull along +x [N], in [-200, 200]",
+    )
+    parser.add_argument(
+        "--out", type=arguments.output_folder, default="out/hold", help="output folder"
+    )
     parser.add_argument("--video", action="store_true", help="write an MP4 of the run")
     args = parser.parse_args(argv)
     args.out.mkdir(parents=True, exist_ok=True)

@@ -3,6 +3,10 @@
 SCENARIO is a shipped scenario name (``cocarry scenarios`` lists them) or the
 path of a TOML file. The grasp postures are checked for kinematic feasibility
 first; an infeasible scenario is refused with the explanation (exit code 3).
+Bad input -- a scenario file, a controller gain, a ``--duration`` or ``--seed`` out
+of range, an ``--out`` that is a file or not writable -- is refused before anything
+runs, in one line that names the file, key or argument and the valid range (exit
+code 2).
 """
 
 from __future__ import annotations
@@ -13,17 +17,45 @@ import logging
 import sys
 from pathlib import Path
 
+from cocarry import arguments
 from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
-from cocarry.carry.scenario import load_scenario
+from cocarry.carry.scenario import Scenario, load_scenario
 from cocarry.errors import CocarryError
 from cocarry.robot.robots import robot_names
 from cocarry.run.report import write_report
 from cocarry.run.runner import CarryRun, RunOptions
+from cocarry.run.settings import check_scenario_gains
+from cocarry.wbc.controller import WbcParams
+from cocarry.wpg.params import WalkingParams
 
 EXIT_REFUSED = 3
 
+DURATION_MIN_S = 0.1
+"""Shortest ``--duration`` [s]: a few control ticks less would be no run at all."""
+DURATION_MAX_S = 3600.0
+"""Longest ``--duration`` [s]."""
+
+
+def _checked_inputs(args: argparse.Namespace) -> tuple[Scenario, Path]:
+    """The scenario and the output folder, every input checked before anything runs.
+
+    Raises:
+        CocarryError: a scenario file, a gain or the output folder that cannot be used.
+    """
+    scenario = load_scenario(args.scenario, short=args.short)
+    check_scenario_gains(
+        scenario.gains, scenario.source, {"wpg": WalkingParams(), "wbc": WbcParams()}
+    )
+    out = args.out or Path("out") / scenario.name
+    problem = arguments.output_problem(out)
+    if problem is not None:
+        raise CocarryError(f"output folder {out} {problem}; valid: a writable folder (--out)")
+    return scenario, out
+
 
 def _progress(t_s: float, total_s: float) -> None:
+    if not sys.stderr.isatty():
+        return
     width = 30
     done = min(1.0, t_s / total_s) if total_s > 0 else 1.0
     bar = "#" * int(done * width) + "-" * (width - int(done * width))
@@ -50,9 +82,17 @@ def main(argv: list[str]) -> int:
     parser = argparse.ArgumentParser(prog="cocarry run", description=__doc__)
     parser.add_argument("scenario", help="shipped scenario name or path of a TOML file")
     parser.add_argument("--robot", choices=robot_names(), help="robot (default: the scenario's)")
-    parser.add_argument("--duration", type=float, help="longest simulated time [s]")
-    parser.add_argument("--out", type=Path, help="output folder (default: out/SCENARIO)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the sensor noise")
+    parser.add_argument(
+        "--duration",
+        type=arguments.real(DURATION_MIN_S, DURATION_MAX_S, "s"),
+        help=f"longest simulated time [s], in [{DURATION_MIN_S:g}, {DURATION_MAX_S:g}]",
+    )
+    parser.add_argument(
+        "--out", type=arguments.output_folder, help="output folder (default: out/SCENARIO)"
+    )
+    parser.add_argument(
+        "--seed", type=arguments.seed, default=0, help="seed of the sensor noise, in [0, 2^32)"
+    )
     parser.add_argument("--video", action="store_true", help="write an MP4 of the run")
     parser.add_argument("--short", action="store_true", help="the scenario's short (CI) version")
     parser.add_argument("-v", "--verbose", action="store_true", help="log FSM transitions")
@@ -62,11 +102,10 @@ def main(argv: list[str]) -> int:
         format="%(levelname)s %(name)s: %(message)s",
     )
     try:
-        scenario = load_scenario(args.scenario, short=args.short)
+        scenario, out = _checked_inputs(args)
     except CocarryError as err:
         print(f"cocarry run: {err}", file=sys.stderr)
         return 2
-    out = args.out or Path("out") / scenario.name
     out.mkdir(parents=True, exist_ok=True)
     try:
         require_feasible(scenario, args.robot)
@@ -85,7 +124,8 @@ def main(argv: list[str]) -> int:
         seed=args.seed,
     )
     result = CarryRun(scenario, options).run(progress=_progress)
-    sys.stderr.write("\n")
+    if sys.stderr.isatty():
+        sys.stderr.write("\n")
     summary = write_report(result, out)
     _print_summary(summary)
     print(f"outputs: {out}/")

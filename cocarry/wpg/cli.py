@@ -13,8 +13,8 @@ import argparse
 import json
 import logging
 import sys
-from pathlib import Path
 
+from cocarry import arguments
 from cocarry.errors import CocarryError
 from cocarry.wpg.params import WalkingParams
 from cocarry.wpg.predictors import PREDICTORS
@@ -30,16 +30,34 @@ def _parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--role", choices=ROLE_NAMES, default="follower")
     parser.add_argument("--force", help="CSV file (t,fx,fy,fz,nx,ny) or shipped profile name")
-    parser.add_argument("--duration", type=float, default=10.0, help="simulated time [s]")
-    parser.add_argument("--out", type=Path, default=Path("out/wpg"), help="output folder")
     parser.add_argument(
-        "--leader-weight", type=float, default=0.5, help="leader share for --role blend"
+        "--duration",
+        type=arguments.real(0.1, 3600.0, "s"),
+        default=10.0,
+        help="simulated time [s], in [0.1, 3600]",
     )
     parser.add_argument(
-        "--speed", type=float, default=0.1, help="leader reference speed [m/s] (heading 0)"
+        "--out", type=arguments.output_folder, default="out/wpg", help="output folder"
+    )
+    parser.add_argument(
+        "--leader-weight",
+        type=arguments.real(0.0, 1.0),
+        default=0.5,
+        help="leader share for --role blend, in [0, 1]",
+    )
+    parser.add_argument(
+        "--speed",
+        type=arguments.real(0.0, 1.0, "m/s"),
+        default=0.1,
+        help="leader reference speed [m/s] (heading 0), in [0, 1]",
     )
     parser.add_argument("--predictor", choices=PREDICTORS, default="constant")
-    parser.add_argument("--noise", type=float, default=0.0, help="force sensor noise std [N]")
+    parser.add_argument(
+        "--noise",
+        type=arguments.real(0.0, 100.0, "N"),
+        default=0.0,
+        help="force sensor noise std [N], in [0, 100]",
+    )
     parser.add_argument("--no-plots", action="store_true")
     parser.add_argument("--list-profiles", action="store_true", help="list shipped profiles")
     return parser

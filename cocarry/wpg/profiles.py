@@ -84,9 +84,35 @@ def profile_names() -> list[str]:
     return sorted(p.name[:-4] for p in folder.iterdir() if p.name.endswith(".csv"))
 
 
+PROFILE_MAX_BYTES = 10_000_000
+"""Largest profile file [bytes]."""
+
+
+def _rows(path: Path | str, name: str) -> list[list[str]]:
+    """The CSV rows of a profile file: at most :data:`PROFILE_MAX_BYTES` of UTF-8 text."""
+    try:
+        with open(path, "rb") as stream:
+            raw = stream.read(PROFILE_MAX_BYTES + 1)
+    except OSError as err:
+        raise InvalidValueError(
+            f"{name} file", str(path), f"a readable file ({err.strerror})"
+        ) from None
+    if len(raw) > PROFILE_MAX_BYTES:
+        raise InvalidValueError(f"{name} file size", len(raw), f"<= {PROFILE_MAX_BYTES} bytes")
+    try:
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError as err:
+        raise InvalidValueError(
+            f"{name} file", f"byte {err.start} is not UTF-8", "UTF-8 CSV text"
+        ) from None
+    try:
+        return list(csv.reader(text.splitlines()))
+    except csv.Error as err:
+        raise InvalidValueError(f"{name} file", str(err), "CSV text") from None
+
+
 def _read(path: Path | str, name: str) -> ForceProfile:
-    with open(path, newline="") as stream:
-        rows = list(csv.reader(stream))
+    rows = _rows(path, name)
     if not rows or [c.strip() for c in rows[0]] != list(COLUMNS):
         raise InvalidValueError(f"{name} header", rows[0] if rows else None, ",".join(COLUMNS))
     values = []
@@ -95,8 +121,8 @@ def _read(path: Path | str, name: str) -> ForceProfile:
             continue
         try:
             values.append([float(v) for v in row])
-        except ValueError as err:
-            raise InvalidValueError(f"{name} line {number}", row, "six numbers") from err
+        except ValueError:
+            raise InvalidValueError(f"{name} line {number}", row, "six numbers") from None
         if len(row) != len(COLUMNS):
             raise InvalidValueError(f"{name} line {number}", row, "six numbers")
     if not values:
@@ -115,7 +141,11 @@ def load_profile(name_or_path: str | Path) -> ForceProfile:
         InvalidValueError: malformed file.
     """
     path = Path(name_or_path)
-    if path.is_file():
+    try:
+        is_file = path.is_file()
+    except (OSError, ValueError):  # a name the system refuses: too long, a NUL byte
+        is_file = False
+    if is_file:
         return _read(path, path.stem)
     stem = path.name[:-4] if path.name.endswith(".csv") else path.name
     if stem in profile_names():

@@ -118,7 +118,7 @@ def test_a_small_campaign_on_ray(tmp_path: Path) -> None:
         (["table", "--runs", "2", "--set", "wpg.predictor=cubic"], "'constant', 'linear'"),
         (["table", "--runs", "2", "--set", "predictor=linear"], "CONTROLLER.NAME=VALUE"),
         (["table", "--runs", "2", "--file", "nosuch.toml"], "nosuch.toml: <top level>: no such"),
-        (["table", "--runs", "2", "--seed", "-1"], "--seed -1 must be >= 0"),
+        (["table", "--runs", "2", "--seed", "-1"], "--seed: '-1' is out of range"),
         (["table"], "FAMILY... and --runs N are required"),
     ],
 )
@@ -140,5 +140,7 @@ def test_an_out_that_is_a_file_is_refused(tmp_path, capsys) -> None:
 
     target = tmp_path / "file"
     target.write_text("x")
-    assert main(["table", "--runs", "1", "--out", str(target)]) == 2
+    with pytest.raises(SystemExit) as exit_:
+        main(["table", "--runs", "1", "--out", str(target)])
+    assert exit_.value.code == 2
     assert "is a file, not a folder" in capsys.readouterr().err
