@@ -743,10 +743,10 @@ def _range_text(minimum: float | None, maximum: float | None, positive: bool, un
     return f"{low}, {high}{unit}"
 
 
-def _short_repr(value: object) -> str:
-    """``repr(value)``, cut to a readable length (a 4000-digit integer, a long list)."""
+def _short_repr(value: object, limit: int = 40) -> str:
+    """``repr(value)``, cut to ``limit`` characters (a 4000-digit integer, a long list)."""
     text = repr(value)
-    return text if len(text) <= 40 else f"{text[:30]}... ({len(text)} characters)"
+    return text if len(text) <= limit else f"{text[: limit - 10]}... ({len(text)} characters)"
 
 
 def _in_range(
@@ -815,7 +815,9 @@ class _Table:
             return float(default if default is not None else 0.0)  # required: _get raised
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.error(
-                name, f"wrong type: {value!r} is a {type(value).__name__}, expected a number"
+                name,
+                f"wrong type: {_short_repr(value)} is a {type(value).__name__}, expected a number",
+                [_range_text(minimum, maximum, positive, _unit(name))],
             )
         return _in_range(self, name, value, minimum, maximum, positive)
 
@@ -854,16 +856,10 @@ class _Table:
         ):
             shown = _short_repr(value)
             raise self.error(name, f"wrong type: {shown}, expected a list of {size} numbers")
+        limits: tuple[tuple[float | None, float | None], ...] = bounds or ((None, None),) * size
         return tuple(
-            _in_range(
-                self,
-                f"{name}[{i}]",
-                v,
-                *(bounds[i] if bounds else (None, None)),
-                False,
-                unit_of=name,
-            )
-            for i, v in enumerate(value)
+            _in_range(self, f"{name}[{i}]", v, low, high, False, unit_of=name)
+            for i, (v, (low, high)) in enumerate(zip(value, limits, strict=True))
         )
 
     def vec2(self, name: str, bounds: tuple[tuple[float, float], ...] = ()) -> tuple[float, float]:
@@ -1402,10 +1398,10 @@ def load_scenario(name_or_path: str | Path, *, short: bool = False) -> Scenario:
     elif _is_dir(candidate):
         raise ScenarioError(text, "", "a folder, not a scenario file")
     elif candidate.suffix == ".toml" or "/" in text:
-        raise ScenarioError(_short_repr(text), "", "no such file")
+        raise ScenarioError(_short_repr(text, 200), "", "no such file")
     else:
         raise ScenarioError(
-            _short_repr(text),
+            _short_repr(text, 200),
             "",
             "unknown scenario name (not a shipped name nor a file)",
             scenario_names(),

@@ -127,4 +127,5 @@ def check_scenario_gains(
             try:
                 params = apply_settings(params, {name: value}, controller)
             except SettingError as err:
-                raise SettingError(f"{source}: gains.{controller}.{name}: {err}") from None
+                why = str(err).removeprefix(f"{controller}.{name} = {value!r}: ")
+                raise SettingError(f"{source}: gains.{controller}.{name}: {why}") from None
