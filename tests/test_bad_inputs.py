@@ -506,6 +506,32 @@ REFUSED_AFTER_PARSING: dict[str, tuple[Callable[[Path], list[str]], tuple[str, .
         lambda t: ["wpg", "--force", "nosuch"],
         ("nosuch", "valid force profiles"),
     ),
+    "campaign-file-binary": (
+        lambda t: ["campaign", "table", "--runs", "1", "--file", _write(t, "b.toml", b"\xff\xfe")],
+        ("b.toml", "not UTF-8"),
+    ),
+    "campaign-file-deep": (
+        lambda t: [
+            "campaign",
+            "table",
+            "--runs",
+            "1",
+            "--file",
+            _write(t, "d.toml", b"x = " + b"[" * 5000 + b"]" * 5000),
+        ],
+        ("d.toml", "nested too deeply"),
+    ),
+    "campaign-file-huge-integer": (
+        lambda t: [
+            "campaign",
+            "table",
+            "--runs",
+            "1",
+            "--file",
+            _write(t, "i.toml", b"x = 1" + b"0" * 5000),
+        ],
+        ("i.toml", "digits"),
+    ),
     "unknown-command": (lambda t: ["fly"], ("'fly'", "valid commands: run")),
 }
 

@@ -211,7 +211,10 @@ def _error(source: str, key: str, problem: str, valid: tuple[str, ...] = ()) -> 
 def _number(source: str, key: str, value: Any, p: Parameter) -> float:
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise _error(source, key, f"wrong type: {value!r} is not a number")
-    value = float(value)
+    try:
+        value = float(value)
+    except OverflowError:
+        raise _error(source, key, f"a {len(str(value))}-digit integer is too large") from None
     if not math.isfinite(value):
         raise _error(source, key, f"{value!r} is not finite")
     if not p.low <= value <= p.high:
@@ -251,8 +254,10 @@ def parse_campaign(text: str, source: str = "<string>") -> CampaignSpec:
     """Parse and validate a campaign from TOML text; ``source`` names it in errors."""
     try:
         data = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as err:
+    except ValueError as err:  # TOMLDecodeError, or an integer of too many digits
         raise _error(source, "", f"not valid TOML: {err}") from None
+    except RecursionError:
+        raise _error(source, "", "not valid TOML: nested too deeply") from None
     known = ("name", "description", "walk_s", "parameters")
     for key in data:
         if key not in known:
@@ -307,4 +312,6 @@ def load_campaign(name_or_path: str | Path | None = None) -> CampaignSpec:
         text = path.read_text(encoding="utf-8")
     except UnicodeDecodeError as err:
         raise _error(str(path), "", f"not UTF-8 text: {err.reason}") from None
+    except OSError as err:
+        raise _error(str(path), "", f"cannot read the file: {err.strerror or err}") from None
     return parse_campaign(text, str(path))
