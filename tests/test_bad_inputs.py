@@ -533,6 +533,21 @@ REFUSED_AFTER_PARSING: dict[str, tuple[Callable[[Path], list[str]], tuple[str, .
         ("i.toml", "digits"),
     ),
     "unknown-command": (lambda t: ["fly"], ("'fly'", "valid commands: run")),
+    "report-no-folder": (lambda t: ["report", str(t / "nosuch")], ("nosuch: no such folder",)),
+    "report-not-a-run": (lambda t: ["report", str(t)], ("no run.json", "cocarry run")),
+    "report-foreign-record": (
+        lambda t: ["report", str(Path(_write(t, "run.json", b'{"format": 7}')).parent)],
+        ("record format 7", "format 1"),
+    ),
+    "report-undecodable-record": (
+        lambda t: ["report", str(Path(_write(t, "run.json", b"\xff\xfe{")).parent)],
+        ("run.json: unreadable",),
+    ),
+    "replay-not-mp4": (
+        lambda t: ["replay", str(t), "--video", str(t / "x.gif")],
+        ("x.gif", "expected an .mp4 file"),
+    ),
+    "replay-no-display": (lambda t: ["replay", str(t)], ("no display", "--video FILE")),
 }
 
 
@@ -545,6 +560,8 @@ def test_a_bad_value_is_refused_in_one_line(
 ) -> None:
     argv, needles = REFUSED_AFTER_PARSING[case]
     monkeypatch.chdir(tmp_path)
+    for display in ("DISPLAY", "WAYLAND_DISPLAY"):  # a replay without --video needs one
+        monkeypatch.delenv(display, raising=False)
     (tmp_path / "out").mkdir()
     (tmp_path / "out" / "table").write_text("a file where the output folder would go")
     code = main(argv(tmp_path))
