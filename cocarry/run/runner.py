@@ -64,7 +64,7 @@ from cocarry.wbc.controller import (
 from cocarry.wbc.states import FrameServo, Phase, ServoMode, StateProblem
 from cocarry.wbc.tasks import PointReference, PoseReference, TaskGains
 from cocarry.wpg.generator import WalkingPatternGenerator, WalkingReference
-from cocarry.wpg.params import Impedance, RobotParams, WalkingParams
+from cocarry.wpg.params import GRAVITY_MPS2, Impedance, RobotParams, WalkingParams
 from cocarry.wpg.roles import LeaderPath, VelocitySegment
 from cocarry.wpg.timing import FootPose
 
@@ -705,7 +705,14 @@ class CarryRun:
         if not self._carry_started:
             h_used[:2] = 0.0
         pull_used = h[:2] if self._carry_started and walking_allowed else np.zeros(2)
-        return self.wpg.update(h_used, f_world_pull=pull_used, f_world_follower=f_follower)
+        # the measured DCM against the model's, for the capture adjustment of the landing
+        model = self.wpg.state
+        c_meas, v_meas = self._measured_com
+        omega = np.sqrt(GRAVITY_MPS2 / self.wpg.params.robot.com_height_m)
+        dcm_error = (c_meas[:2] + v_meas[:2] / omega) - (model[0] + model[1] / omega)
+        return self.wpg.update(
+            h_used, f_world_pull=pull_used, f_world_follower=f_follower, dcm_error_m=dcm_error
+        )
 
     def _start_carry(self) -> None:
         """The carry starts: the partner's intention starts, the pull estimate is tared

@@ -30,7 +30,13 @@ from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
 from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
 from cocarry.wpg.predictors import WrenchPredictor, make_predictor
 from cocarry.wpg.roles import CoMReferenceSamples, LeaderPath, Role
-from cocarry.wpg.timing import FootPose, SupportBox, WalkingStateMachine, double_support_box
+from cocarry.wpg.timing import (
+    FootPose,
+    SupportBox,
+    WalkingStateMachine,
+    double_support_box,
+    within_step_bounds,
+)
 from cocarry.wpg.trajectories import SwingFoot, SwingReference
 
 log = logging.getLogger(__name__)
@@ -343,6 +349,7 @@ class WalkingPatternGenerator:
         anchor: Mapping[Side, FootPose] | None = None,
         f_world_pull: FloatArray | None = None,
         f_world_follower: FloatArray | None = None,
+        dcm_error_m: FloatArray | None = None,
     ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
@@ -358,6 +365,10 @@ class WalkingPatternGenerator:
             f_world_follower: (2,) horizontal force the follower impedance (eq. 17)
                 is fed over the preview [N]; default the predicted force of
                 ``h_world_com``.
+            dcm_error_m: (2,) the measured DCM minus the model's, ``xi = c + c_dot /
+                omega`` [m], or None. With ``step_adjustment_gain`` > 0 the landing of
+                the swing foot moves with it (:meth:`_capture_shift`); the model's own
+                state is left as it is.
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -448,6 +459,12 @@ class WalkingPatternGenerator:
         upcoming = [s for s in steps if s.t_land_s > t_now + 1e-9]
         next_step = upcoming[0].pose if upcoming and upcoming[0].side == swing_next else None
 
+        shift = self._capture_shift(dcm_error_m)
+        machine.landing_shift_m = shift
+        if next_step is not None and np.any(shift):
+            moved = FootPose(next_step.x_m + shift[0], next_step.y_m + shift[1], next_step.yaw_rad)
+            stance = machine.feet[machine.support_side]
+            next_step = within_step_bounds(stance, moved, swing_next, p.robot)
         if machine.needs_freeze() and next_step is not None:
             machine.freeze(next_step)
         bounds = machine.physical_support(machine.tick + 1, next_step)
@@ -511,6 +528,36 @@ class WalkingPatternGenerator:
             or machine.mode != done.mode
             or machine.support_side != done.support_side
         )
+
+    def _capture_shift(self, dcm_error_m: FloatArray | None) -> FloatArray:
+        """Where the swing foot's landing moves to capture a measured DCM error [m] (2,).
+
+        Under a ZMP held at the planned one, a DCM error ``e`` grows as
+        ``e exp(omega t)``: at touchdown, ``t_rem`` from now, it is ``e exp(omega t_rem)``,
+        and the foot that lands there captures it (capture-point step adjustment). The
+        shift is ``gain exp(omega t_rem)`` times the error beyond the dead band, at most
+        ``step_adjustment_max_m``; zero in double support, once the landing is frozen,
+        and without an error. The step bounds are kept by the caller.
+        """
+        p, machine = self.params, self.machine
+        gain = p.step_adjustment_gain
+        none = np.zeros(2)
+        if gain <= 0.0 or dcm_error_m is None or machine.swing_side is None:
+            return none
+        if machine.target_frozen:
+            return none
+        error = np.asarray(dcm_error_m, dtype=float)[:2]
+        size = float(np.hypot(error[0], error[1]))
+        if not np.isfinite(size) or size <= p.step_adjustment_deadband_m:
+            return none
+        error = error * (size - p.step_adjustment_deadband_m) / size
+        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        t_rem = (machine.touchdown_tick - machine.tick) * p.timing.control_period_s
+        shift = gain * math.exp(omega * max(t_rem, 0.0)) * error
+        length = float(np.hypot(shift[0], shift[1]))
+        if length > p.step_adjustment_max_m:
+            shift *= p.step_adjustment_max_m / length
+        return shift
 
     def _plan_interval(self, t_now: float) -> int | None:
         """Index of the last plan's interval that holds ``t_now``, or None past its end."""
@@ -618,9 +665,19 @@ class WalkingPatternGenerator:
             self._p_follower = self._state[0].copy()
             return
         imp = self.params.impedance
-        if imp.mass_kg > 0.0:
+        if imp.mass_kg > 0.0 and imp.braking_damping_ns_per_m <= imp.damping_ns_per_m:
             accel = (f_world - imp.damping_ns_per_m * self._v_follower) / imp.mass_kg
             self._v_follower = self._v_follower + dt_s * accel
+        elif imp.mass_kg > 0.0:
+            # per axis of the support foot, as the force's bounds (a braking damping
+            # acts where the force opposes the velocity)
+            yaw = self.machine.feet[self.machine.support_side].yaw_rad
+            c, s = math.cos(yaw), math.sin(yaw)
+            R = np.array([[c, -s], [s, c]])
+            f_local, v_local = R.T @ f_world, R.T @ self._v_follower
+            damping = imp.damping_per_axis(f_local, v_local)
+            accel_local = (f_local - damping * v_local) / imp.mass_kg
+            self._v_follower = self._v_follower + dt_s * (R @ accel_local)
         else:
             self._v_follower = np.asarray(f_world, dtype=float) / imp.damping_ns_per_m
         # the impedance's position, leading the CoM by at most what the tracking law

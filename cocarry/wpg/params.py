@@ -12,6 +12,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+import numpy as np
+
 from cocarry.errors import InvalidValueError, require_positive
 
 GRAVITY_MPS2 = 9.81
@@ -252,16 +254,30 @@ class Impedance:
         mass_kg: Virtual mass M [kg].
         damping_ns_per_m: Virtual damping B [N s/m].
         stiffness_n_per_m: Virtual stiffness K [N/m].
+        braking_damping_ns_per_m: The damping on an axis where the force opposes the
+            impedance's velocity (``f_i v_i < 0``: the partner brakes) [N s/m], if
+            above B; 0: B always. A variable damping, as admittance-controlled carriers use: light
+            when the partner leads (little effort), dissipative when it slows down,
+            so that the virtual mass stops with the partner instead of overshooting
+            and swinging about it.
     """
 
     mass_kg: float = 0.0
     damping_ns_per_m: float = 100.0
     stiffness_n_per_m: float = 0.0
+    braking_damping_ns_per_m: float = 0.0
 
     def __post_init__(self) -> None:
         _require_nonnegative("mass_kg", self.mass_kg)
         require_positive("damping_ns_per_m", self.damping_ns_per_m)
         _require_nonnegative("stiffness_n_per_m", self.stiffness_n_per_m)
+        _require_nonnegative("braking_damping_ns_per_m", self.braking_damping_ns_per_m)
+
+    def damping_per_axis(self, f_n: np.ndarray, v_mps: np.ndarray) -> np.ndarray:
+        """The damping on each axis of velocity ``v_mps`` under force ``f_n`` [N s/m]:
+        the braking damping on an axis where the force opposes the velocity."""
+        braking = max(self.damping_ns_per_m, self.braking_damping_ns_per_m)
+        return np.where(np.asarray(f_n) * np.asarray(v_mps) < 0.0, braking, self.damping_ns_per_m)
 
     def steady_velocity_mps(self, force_n: float) -> float:
         """Steady CoM velocity under a constant force when K = 0 [m/s]."""
@@ -387,6 +403,12 @@ class WalkingParams:
             impedance (eq. 16, integrated without the robot's sway) is above
             this [m/s], even when the force is under ``start_force_n``: in step
             with its partner, a light damper needs little force.
+        step_adjustment_gain: Capture-point step adjustment [-]: the swing foot's
+            landing moves by this times the measured DCM error projected to touchdown
+            (``WalkingPatternGenerator._capture_shift``); 0: off, the plan's landing.
+        step_adjustment_deadband_m: The DCM error under this is ignored [m] (the
+            model and the robot differ by a few millimetres while walking well).
+        step_adjustment_max_m: Largest shift of a landing [m].
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -405,6 +427,9 @@ class WalkingParams:
     follower_speed_time_s: float = 0.5
     follower_deadzone_n: float = 0.0
     follower_moving_mps: float = 0.02
+    step_adjustment_gain: float = 0.0
+    step_adjustment_deadband_m: float = 0.01
+    step_adjustment_max_m: float = 0.10
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
@@ -412,6 +437,9 @@ class WalkingParams:
         require_positive("follower_speed_time_s", self.follower_speed_time_s)
         _require_nonnegative("follower_deadzone_n", self.follower_deadzone_n)
         _require_nonnegative("follower_moving_mps", self.follower_moving_mps)
+        _require_nonnegative("step_adjustment_gain", self.step_adjustment_gain)
+        _require_nonnegative("step_adjustment_deadband_m", self.step_adjustment_deadband_m)
+        _require_nonnegative("step_adjustment_max_m", self.step_adjustment_max_m)
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
         require_positive("stop_capture_fraction", self.stop_capture_fraction)

@@ -59,6 +59,24 @@ class FootPose:
         )
 
 
+def within_step_bounds(
+    stance: FootPose, landing: FootPose, side: Side, robot: RobotParams
+) -> FootPose:
+    """``landing`` of the ``side`` foot moved into the step box of the ``stance`` foot (its
+    frame: step length and lateral feet distance bounds), same yaw."""
+    c, s = math.cos(stance.yaw_rad), math.sin(stance.yaw_rad)
+    dx, dy = landing.x_m - stance.x_m, landing.y_m - stance.y_m
+    forward, lateral = c * dx + s * dy, -s * dx + c * dy
+    sign = 1.0 if side == "left" else -1.0
+    forward = min(max(forward, robot.step_length_min_m), robot.step_length_max_m)
+    lateral = sign * min(max(sign * lateral, robot.feet_distance_min_m), robot.feet_distance_max_m)
+    return FootPose(
+        stance.x_m + c * forward - s * lateral,
+        stance.y_m + s * forward + c * lateral,
+        landing.yaw_rad,
+    )
+
+
 @dataclass(frozen=True)
 class SupportBox:
     """A ZMP box: centre, yaw and half extents (margins already removed).
@@ -208,6 +226,9 @@ class WalkingStateMachine:
         self.walk_start = 0  # t0 [tick]
         self.steps_landed = 0
         self.frozen_target: FootPose | None = None
+        self.landing_shift_m = np.zeros(2)
+        """A world shift (2,) of the stop step's landing [m]: the generator's capture
+        adjustment (:meth:`WalkingPatternGenerator.update` ``dcm_error_m``)."""
         self.stop_index: int | None = None  # index of the stop step relative to support
         # yaw [rad] the future steps turn towards, at most max_turn_per_step_rad a step
         self.heading_rad = feet[self.support_side].yaw_rad
@@ -327,7 +348,15 @@ class WalkingStateMachine:
     def stop_pose(self, preceding: FootPose, side: Side) -> FootPose:
         """Where a stop step of ``side`` lands: beside ``preceding`` at the nominal distance."""
         sign = 1.0 if side == "left" else -1.0
-        return preceding.offset(0.0, sign * self.robot.feet_distance_m)
+        pose = preceding.offset(0.0, sign * self.robot.feet_distance_m)
+        if not np.any(self.landing_shift_m):
+            return pose
+        shifted = FootPose(
+            pose.x_m + float(self.landing_shift_m[0]),
+            pose.y_m + float(self.landing_shift_m[1]),
+            pose.yaw_rad,
+        )
+        return within_step_bounds(preceding, shifted, side, self.robot)
 
     def physical_support(self, tick: int, landing: FootPose | None) -> SupportBox:
         """The ZMP box of the feet on the ground at ``tick`` (this tick or later in the

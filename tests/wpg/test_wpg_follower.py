@@ -130,3 +130,41 @@ def test_solving_at_40_hz_samples_the_plan_and_keeps_the_walk() -> None:
     assert gap.max() < 0.01  # [m]
     with pytest.raises(ValueError, match="solve_period_s"):
         dataclasses.replace(PARAMS.timing, solve_period_s=0.2)  # beyond the sample period
+
+
+def _landings(params: WalkingParams, dcm_error_m, ticks: int = 900) -> list:
+    """(side, pose) of each touchdown of a follower pulled forward by 10 N."""
+    generator = make_generator("follower", params)
+    h = np.array([10.0, 0.0, 0.0, 0.0, 0.0, 0.0])
+    landings = []
+    for _ in range(ticks):
+        ref = generator.update(h, dcm_error_m=dcm_error_m)
+        if ref.touchdown is not None:
+            landings.append((ref.touchdown, ref.feet[ref.touchdown]))
+    return landings
+
+
+def test_a_measured_dcm_error_moves_the_landing_to_capture_it() -> None:
+    """Capture-point step adjustment: a DCM error of 3 cm to the left lands the left foot
+    further left, within the step bounds (the right foot cannot cross over to the left:
+    it stays at the least feet distance); under the dead band nothing moves; off by
+    default."""
+    import dataclasses
+
+    on = dataclasses.replace(PARAMS, step_adjustment_gain=1.0)
+    nominal = _landings(on, None)
+    assert _landings(PARAMS, np.array([0.0, 0.03])) == nominal  # gain 0: off
+    assert _landings(on, np.array([0.0, 0.005])) == nominal  # inside the dead band
+    shifted = _landings(on, np.array([0.0, 0.03]))
+    assert len(shifted) >= 4 and len(nominal) >= 4
+    # the first step, the left foot's, lands to the left of where it would have
+    first_nominal, first_shifted = nominal[0][1], shifted[0][1]
+    assert nominal[0][0] == shifted[0][0] == "left"
+    assert first_shifted.y_m > first_nominal.y_m + 0.01
+    robot = PARAMS.robot
+    feet = dict(make_generator("follower", PARAMS).machine.feet)
+    for side, pose in shifted:  # every landing inside the step box of the stance foot
+        stance = feet["right" if side == "left" else "left"]
+        lateral = (pose.y_m - stance.y_m) * (1.0 if side == "left" else -1.0)
+        assert robot.feet_distance_min_m - 1e-9 <= lateral <= robot.feet_distance_max_m + 1e-9
+        feet[side] = pose
