@@ -20,6 +20,9 @@ from cocarry.run.record import RecordedRun, RecordError, read_record
 from cocarry.run.runner import build_world
 from cocarry.sim.world import PhysicsState, World
 
+VIEWER_PERIOD_S = 1.0 / 60.0
+"""The viewer is redrawn at most this often, in simulated time [s] (a screen's rate)."""
+
 
 @dataclass(frozen=True)
 class Replay:
@@ -56,7 +59,8 @@ def _states(record: RecordedRun, world: World) -> Iterator[tuple[float, PhysicsS
 
 def replay(folder: Path, video: Path | None = None, viewer: bool = False) -> Replay:
     """Draw the run recorded in ``folder`` again: into ``video`` (MP4), or in the MuJoCo
-    viewer at real time (``viewer``, which needs a display), or neither (a check).
+    viewer at real time (``viewer``, which needs a display; it returns once the window is
+    closed), or neither (a check).
 
     Raises:
         RecordError: The folder holds no readable record, or one of another scene.
@@ -74,6 +78,7 @@ def replay(folder: Path, video: Path | None = None, viewer: bool = False) -> Rep
 
         handle = mujoco.viewer.launch_passive(world.model, world.data)
     times, positions = [], []
+    next_sync_s = 0.0
     start = time.perf_counter()
     try:
         for t, state in _states(record, world):
@@ -82,18 +87,24 @@ def replay(folder: Path, video: Path | None = None, viewer: bool = False) -> Rep
             positions.append(world.object_pose().translation.copy())
             if recorder is not None:
                 recorder.capture()
-            if handle is not None:
+            if handle is not None and t >= next_sync_s:
                 if not handle.is_running():
                     break
                 handle.sync()
+                next_sync_s = t + VIEWER_PERIOD_S
                 lag = t - (time.perf_counter() - start)
                 if lag > 0:
                     time.sleep(lag)
+        if handle is not None and handle.is_running():
+            print("replay done: close the viewer window to exit", flush=True)
+            while handle.is_running():  # the last frame stays until the window is closed
+                time.sleep(0.05)
     finally:
         if recorder is not None:
             recorder.close()
-        if handle is not None:
-            handle.close()
+        # the passive viewer is not closed from here: closing it from the program raced
+        # with its render thread under Xvfb (GLXBadDrawable, then a hang); the window's
+        # own close button ends it cleanly
     return Replay(np.array(times), np.array(positions), recorder.frames if recorder else 0)
 
 
