@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -845,6 +845,7 @@ class CarryRun:
             object_in_grasp=self._object_in_grasp() if out.holding else None,
             posture=posture,
             wrenches=wrenches,
+            heading_rad=_heading_rad(ref.feet),
         )
         return problem, targets
 
@@ -1176,6 +1177,13 @@ class CarryRun:
 _SUPPORT_INDEX = {"double": 0, "left": 1, "right": 2}
 """Log code of the walking support (column ``support``)."""
 _ZERO2, _ZERO3, _ZERO6 = np.zeros(2), np.zeros(3), np.zeros(6)
+
+
+def _heading_rad(feet: Mapping[Side, FootPose]) -> float:
+    """The feet's mean yaw [rad] (the pelvis faces it)."""
+    return float(
+        np.arctan2(*np.sum([[np.sin(f.yaw_rad), np.cos(f.yaw_rad)] for f in feet.values()], axis=0))
+    )
 
 
 def _xyz(vector: np.ndarray) -> tuple[float, float, float]:

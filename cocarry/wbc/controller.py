@@ -147,7 +147,7 @@ class WbcParams:
         default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 10.0, 10.0, 1.0))
     )
     base: TaskGains = field(
-        default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 1.0, 1.0, 0.0))
+        default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 1.0, 1.0, 1.0))
     )
     force_weight: float = 1e-6
     hold_stiffness: float = 400.0
@@ -196,6 +196,8 @@ class WbcTargets:
             object and partner, world axes at the frame origin ``[f; n]`` [N, N m].
         hold_references: ``(frame_a, frame_b)`` -> pose of ``b`` in ``a`` that a
             hold keeps, read when the hold starts (default: as found then).
+        heading_rad: Yaw the pelvis faces (the base task, ``WbcParams.base``) [rad];
+            None: its own integrated yaw (the base task's yaw row then only damps).
     """
 
     com: PointReference | None = None
@@ -206,6 +208,7 @@ class WbcTargets:
     posture: np.ndarray | None = None
     wrenches: Mapping[str, np.ndarray] = field(default_factory=dict)
     hold_references: Mapping[tuple[str, str], pin.SE3] = field(default_factory=dict)
+    heading_rad: float | None = None
 
 
 @dataclass(frozen=True)
@@ -309,7 +312,7 @@ class WholeBodyController:
             "torso_upright", "torso", params.torso, mode="orientation", upright=True
         )
         self.base_task = FrameTask(
-            "base_upright", BASE_FRAME, params.base, mode="orientation", upright=True
+            "base_upright", BASE_FRAME, params.base, mode="orientation", heading=True
         )
         self._upright_tasks = [
             task
@@ -402,6 +405,14 @@ class WholeBodyController:
         self.posture_task.set_reference(
             self.robot.q_reference if targets.posture is None else targets.posture
         )
+        # the pelvis level, facing the given heading (else its own integrated yaw)
+        yaw = targets.heading_rad
+        if yaw is None:
+            x, y, z, w = self.q_cmd[3:7]
+            yaw = float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+        c, s = np.cos(yaw), np.sin(yaw)
+        R_heading = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+        self.base_task.set_reference(PoseReference(pin.SE3(R_heading, np.zeros(3))))
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
         tasks += self._upright_tasks
         for servo in problem.frames:

@@ -259,7 +259,7 @@ def _plan_fill(
                 C[oB : oB + rows],
                 lo,
                 hi,
-                upright != 0,
+                upright,
             )
         elif kind == _CONTACT:
             oA, olb, oub, f, og = op[1], op[2], op[3], op[4], op[5]

@@ -151,6 +151,13 @@ def _rotation_error(R_target, R):  # pragma: no cover
     return log3(E)
 
 
+UPRIGHT_OWN_YAW = 1
+"""A frame task's orientation target: the frame level, with its own yaw."""
+UPRIGHT_HEADING = 2
+"""A frame task's orientation target: the frame level, with its reference's yaw."""
+UPRIGHT_MODES = (0, UPRIGHT_OWN_YAW, UPRIGHT_HEADING)
+
+
 @numba.njit(cache=True)
 def _upright(R):  # pragma: no cover
     """The rotation about the world z axis with the yaw of ``R`` (no roll, no pitch)."""
@@ -168,16 +175,23 @@ def _pose_residual(
     """Rows ``lo:hi`` of eq. 29 for a frame, ``K e + B (v_ref - v) + a_ref - drift``.
 
     ``e = [p_ref - p; log3(R_ref R^T)]`` [m, rad]; ``K`` and ``B`` hold the gains
-    of those rows only [1/s^2, 1/s]; result [m/s^2, rad/s^2]. With ``upright``
-    the target is the frame itself held level: ``p_ref = p`` and ``R_ref`` the
-    frame's yaw alone (:func:`_upright`).
+    of those rows only [1/s^2, 1/s]; result [m/s^2, rad/s^2]. ``upright`` (one of
+    :data:`UPRIGHT_MODES`): 1, the target is the frame itself held level, ``p_ref =
+    p`` and ``R_ref`` the frame's yaw alone (:func:`_upright`); 2, held level with the
+    reference's yaw; 0, the reference as it is.
     """
     err = np.zeros(6)
-    if lo < 3 and not upright:
+    if lo < 3 and upright == 0:
         for i in range(3):
             err[i] = p_ref[i] - p[i]
     if hi > 3:
-        err[3:] = _rotation_error(_upright(R) if upright else R_ref, R)
+        if upright == 1:
+            R_target = _upright(R)
+        elif upright == 2:
+            R_target = _upright(R_ref)
+        else:
+            R_target = R_ref
+        err[3:] = _rotation_error(R_target, R)
     b = np.empty(hi - lo)
     for i in range(lo, hi):
         b[i - lo] = K[i - lo] * err[i] + B[i - lo] * (v_ref[i] - vel[i]) + a_ref[i] - drift[i]
@@ -199,7 +213,7 @@ def _frame_residual(
     K: np.ndarray,
     B: np.ndarray,
     mode: FrameMode,
-    upright: bool = False,
+    upright: int = 0,
 ) -> np.ndarray:
     """Desired minus drift acceleration of eq. 29 for a frame task [m/s^2, rad/s^2].
 
@@ -233,7 +247,9 @@ class FrameTask(Task):
     orientation error is ``log3(R_des R^T)`` in world axes [rad]. With
     ``upright`` the task has no reference of its own: it holds the frame level,
     its yaw free (``R_des`` = the frame's yaw alone, zero velocity and
-    acceleration; e.g. the torso).
+    acceleration; e.g. the torso). With ``heading`` it holds the frame level with
+    the yaw of its reference, which the caller sets every tick (e.g. the pelvis
+    facing the feet: a yaw moment at the hands then turns no floating base).
     """
 
     def __init__(
@@ -244,13 +260,15 @@ class FrameTask(Task):
         mode: FrameMode = "pose",
         T_frame_point: pin.SE3 | None = None,
         upright: bool = False,
+        heading: bool = False,
     ) -> None:
         self.name = name
         self.frame = frame
         self.mode: FrameMode = require_choice("frame task mode", mode, FRAME_MODES)  # type: ignore[assignment]
         self.K, self.B, self.w = gains.resolve(6)
         self.T_frame_point = T_frame_point
-        self.upright = upright
+        self.upright = UPRIGHT_HEADING if heading else (UPRIGHT_OWN_YAW if upright else 0)
+        """0: the reference as it is; :data:`UPRIGHT_OWN_YAW`, :data:`UPRIGHT_HEADING`."""
         self.reference: PoseReference | None = None
         self._rows = _ROWS[self.mode]
         self._K, self._B, self._w = self.K[self._rows], self.B[self._rows], self.w[self._rows]
