@@ -25,6 +25,7 @@ _COMMANDS: dict[str, tuple[str, str]] = {
     "report": ("cocarry.run.cli_report", "rebuild a run's summary and plots from its folder"),
     "replay": ("cocarry.run.cli_replay", "draw a recorded run again (video or viewer)"),
     "robots": ("cocarry.robot.cli", "list the robot descriptions and their frames"),
+    "live": ("cocarry.live.cli", "be the partner: drive the human with keys and mouse (viewer)"),
     "demo": ("cocarry.demos.cli", "simulation demos: the robot holding an object with a human"),
     "scenarios": ("cocarry.carry.cli", "list the carrying scenarios with their taxonomy class"),
     "wpg": ("cocarry.wpg.cli", "run the walking MPC alone under a wrench profile"),

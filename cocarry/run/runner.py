@@ -416,9 +416,14 @@ class CarryRun:
         self,
         progress: Callable[[float, float], None] | None = None,
         stop: Callable[[], bool] | None = None,
+        before_tick: Callable[[float], None] | None = None,
     ) -> RunResult:
         """Run until the FSM is done, the robot fell, the physics diverged, the time is up,
-        or ``stop()`` says to stop (checked before each tick: an interrupted run)."""
+        or ``stop()`` says to stop (checked before each tick: an interrupted run).
+
+        ``before_tick(t_s)`` is called with the simulated time [s] before each tick, after
+        ``stop``: the live mode (:mod:`cocarry.live`) applies a person's inputs there,
+        draws the viewer and keeps the loop to real time."""
         duration = self.options.duration_s or self._natural_duration()
         recorder = VideoRecorder(self.world, self.options.video) if self.options.video else None
         record = RunRecord(self.options.record) if self.options.record is not None else None
@@ -439,6 +444,8 @@ class CarryRun:
                 interrupted = True
                 log.warning("t=%.2f s: the run was interrupted", self.world.time_s)
                 break
+            if before_tick is not None:
+                before_tick(self.world.time_s)
             clock.start()
             sensors = self._noisy(self.world.read())
             pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)

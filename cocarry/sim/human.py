@@ -24,6 +24,11 @@ body every physics step. The model has two layers:
   force to its grip force while the legs take its reaction (the body's admittance
   does not feel it): the human pushes sideways and keeps its course.
 
+* **Steered** (optional, :meth:`HumanPartner.steer`): an outside source -- a person at
+  the keyboard of the live viewer (:mod:`cocarry.live`) -- sets the intended velocity,
+  which then replaces the path. A mouse dragging the hand moves it away from its place on
+  the body (:attr:`HumanPartner.hand_drag_m`): the hand spring pulls the object after it.
+
 * **Force mode** (optional). With a force profile (segments ramping a
   horizontal force, for sustained pushes and pulls) the human applies that
   force exactly: its hand follows the grip (no horizontal spring) and the
@@ -208,6 +213,11 @@ class HumanPartner:
         self.push_n = np.zeros(3)
         """A deliberate push the hand adds to its grip force, world frame [N]; the legs
         take its reaction, so the body keeps its course (set by the world)."""
+        self.steered_mps: np.ndarray | None = None
+        """The intended velocity set by :meth:`steer`, world frame [m/s], or None (the path)."""
+        self.hand_drag_m = np.zeros(3)
+        """How far someone has pulled the hand from its place on the body, world frame [m]
+        (a mouse drag in the live viewer); the hand spring pulls the object after it."""
         self.log = HumanLog()
         self._stiffness = np.asarray(params.hand_stiffness_n_per_m, dtype=float)
         self._damping = np.asarray(params.hand_damping_n_s_per_m, dtype=float)
@@ -218,7 +228,7 @@ class HumanPartner:
     @property
     def p_world_hand_m(self) -> np.ndarray:
         """Hand position, world frame [m]."""
-        p = self.hand_offset_m.copy()
+        p = self.hand_offset_m + self.hand_drag_m
         p[:2] += self.p_world_body_m
         p[2] += self.hand_height_m
         return p
@@ -227,8 +237,23 @@ class HumanPartner:
         """Start the intention (and force profile) at time ``t_s`` [s]."""
         self.start_s = t_s
 
+    def steer(self, v_world_mps: np.ndarray | tuple[float, float]) -> None:
+        """Set the intended horizontal velocity from outside, world frame [m/s]: it
+        replaces the path from now on, and takes effect once the intention has started
+        (:meth:`start`; before it, the human holds still as with a path).
+
+        Raises:
+            InvalidValueError: not two finite numbers.
+        """
+        v = np.asarray(v_world_mps, dtype=float)
+        if v.shape != (2,) or not np.all(np.isfinite(v)):
+            raise InvalidValueError("HumanPartner.steer v_world_mps", v_world_mps, "2 finite [m/s]")
+        self.steered_mps = v.copy()
+
     def intent(self, t_s: float) -> np.ndarray:
         """Intended horizontal velocity [m/s]."""
+        if self.steered_mps is not None:
+            return self.steered_mps.copy() if t_s >= self.start_s else np.zeros(2)
         return path_velocity(self.path, t_s - self.start_s)
 
     def step(

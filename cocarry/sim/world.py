@@ -37,6 +37,8 @@ from cocarry.sim.objects import ObjectSpec
 log = logging.getLogger(__name__)
 
 OBJECT_BODY = "object"
+HUMAN_HAND_BODY = "human_hand"
+"""The mocap body drawn at the human partner's hand."""
 CONTACT_FORCE_FOR_GRASP_N = 2.0
 
 
@@ -190,6 +192,10 @@ class World:
         self.push_n = np.zeros(3)
         """The environment's pushes on the object now, world frame [N] (the partner's are
         in its own force, ``human.push_n``)."""
+        self.drag_wrench = np.zeros(6)
+        """An outside drag on the object, force and torque about its centre of mass, world
+        frame [N, N m]: a mouse pulling it in the live viewer (:mod:`cocarry.live`). Added to
+        the partner's force and the pushes at every physics step while it is set."""
         self.robot: RobotModel = load_robot(config.robot)
         self.object_spec = obj
         spec, self.elements = rs.robot_spec(self.robot, config.actuators)
@@ -358,9 +364,9 @@ class World:
             arm.rgba = np.array([0.2, 0.4, 0.7, 1.0])
             arm.contype = 0
             arm.conaffinity = 0
-        hand = spec.worldbody.add_body(name="human_hand", mocap=True)
+        hand = spec.worldbody.add_body(name=HUMAN_HAND_BODY, mocap=True)
         geom = hand.add_geom(
-            name="human_hand",
+            name=HUMAN_HAND_BODY,
             type=mujoco.mjtGeom.mjGEOM_SPHERE,
             size=[0.04, 0, 0],
             rgba=[0.9, 0.75, 0.6, 1],
@@ -653,8 +659,8 @@ class World:
             self.human.start(t_s)
 
     def step(self) -> None:
-        """Advance one control period (the human, its force and the pushes updated every
-        physics step)."""
+        """Advance one control period (the human, its force, the pushes and the drag applied
+        at every physics step)."""
         dt = self.config.timestep_s
         for _ in range(self.config.substeps):
             if self.pushes and self._carry_start_s is not None:
@@ -664,8 +670,11 @@ class World:
                     self.human.push_n = push_force_n(self.pushes, t, "partner")
             if self.human is not None:
                 self._apply_human_force(self.human, dt)
-            elif self.pushes:
+            elif self._object_body >= 0:
+                # no partner: the pushes and the drag are the only forces on the object
                 self.data.xfrc_applied[self._object_body, :3] = self.push_n
+                self.data.xfrc_applied[self._object_body, 3:] = 0.0
+                self.data.xfrc_applied[self._object_body] += self.drag_wrench
             mujoco.mj_step(self.model, self.data)
         if self.human is not None:
             self._update_avatar()
@@ -757,13 +766,14 @@ class World:
         self.data.xfrc_applied[b, 3] = r[1] * force[2] - r[2] * force[1]
         self.data.xfrc_applied[b, 4] = r[2] * force[0] - r[0] * force[2]
         self.data.xfrc_applied[b, 5] = r[0] * force[1] - r[1] * force[0]
+        self.data.xfrc_applied[b] += self.drag_wrench
 
     def _update_avatar(self) -> None:
         if self.human is None:
             return
         m = self.model
         body = m.body("human").mocapid[0]
-        hand = m.body("human_hand").mocapid[0]
+        hand = m.body(HUMAN_HAND_BODY).mocapid[0]
         self.data.mocap_pos[body] = np.append(self.human.p_world_body_m, 0.0)
         yaw = self.human.heading_rad
         self.data.mocap_quat[body] = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]

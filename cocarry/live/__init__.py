@@ -1,0 +1,1 @@
+"""Live mode (``cocarry live``): a person takes the simulated human partner's place."""
