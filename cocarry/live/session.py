@@ -20,6 +20,8 @@ from __future__ import annotations
 
 import dataclasses
 import queue
+import threading
+import time
 from typing import Any
 
 import mujoco
@@ -37,6 +39,10 @@ from cocarry.sim.world import OBJECT_BODY
 
 VIEWER_PERIOD_TICKS = 4
 """The viewer is drawn every this many control ticks (every 20 ms: 50 Hz) [-]."""
+OVERLAY_PERIOD_S = 0.2
+"""The overlay's texts are handed to the viewer this often, wall time [s]. The viewer's
+``set_texts`` waits for its render thread to take them (a whole frame: 35-60 ms with
+software OpenGL under Xvfb), so it is called from a thread of its own, never from the loop."""
 LIVE_CARRY_S = 3600.0
 """The live scenario's carry time [s]: the robot does not put the object down on its own
 after the scenario's carry time; the person says when (the ``place`` key)."""
@@ -76,6 +82,7 @@ class LiveSession:
         self._drag: ScriptInput | None = None
         self._drag_end_s = 0.0
         self._object = run.world.model.body(OBJECT_BODY).id
+        self._texts = ("", "")  # the overlay's status, for its thread
         human = run.world.human
         if human is None:
             raise InvalidValueError("scenario", run.scenario.name, "a scenario with a partner")
@@ -132,6 +139,7 @@ class LiveSession:
         """Draw into ``viewer``: ``mujoco.viewer.launch_passive`` on the run's model and
         data, with :meth:`press` as its key callback. Its camera tracks the object."""
         self.viewer = viewer
+        threading.Thread(target=self._show_texts, name="live-overlay", daemon=True).start()
         with viewer.lock():
             viewer.cam.type = mujoco.mjtCamera.mjCAMERA_TRACKING
             viewer.cam.trackbodyid = self._object
@@ -147,22 +155,31 @@ class LiveSession:
         if self._drag is not None and self._drag.drag is not None:
             with viewer.lock():
                 set_perturbation(world, self._drag.drag, viewer.perturb)
-        viewer.set_texts(
-            [
-                (None, mujoco.mjtGridPos.mjGRID_TOPLEFT, *status_text(self.status(t_s))),
-                (
-                    mujoco.mjtFontScale.mjFONTSCALE_100,
-                    mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
-                    *keys_text(),
-                ),
-            ]
-        )
+        self._texts = status_text(self.status(t_s))
         viewer.sync()
         # the viewer's sync cleared data.xfrc_applied and wrote its perturbation's force
         # there (on a dynamic body); the world overwrites the object's row every physics
         # step, so the force is read back now and added as the world's drag
         wrench = world.data.xfrc_applied[self._object].copy()
         apply_perturbation(world, viewer.perturb, wrench)
+
+    def _show_texts(self) -> None:
+        """The overlay thread: the latest status and the key list, every OVERLAY_PERIOD_S."""
+        viewer = self.viewer
+        keys = keys_text()
+        while viewer is not None and viewer.is_running():
+            texts = self._texts
+            viewer.set_texts(
+                [
+                    (None, mujoco.mjtGridPos.mjGRID_TOPLEFT, *texts),
+                    (
+                        mujoco.mjtFontScale.mjFONTSCALE_100,
+                        mujoco.mjtGridPos.mjGRID_BOTTOMLEFT,
+                        *keys,
+                    ),
+                ]
+            )
+            time.sleep(OVERLAY_PERIOD_S)
 
     def status(self, t_s: float) -> Status:
         """The overlay's figures now."""
