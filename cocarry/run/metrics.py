@@ -106,7 +106,7 @@ def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
     """Centred moving average of ``x`` (len, k) over ``n`` samples (edges shrink)."""
     if n <= 1 or len(x) == 0:
         return x
-    kernel = np.ones(n)
+    kernel = np.ones(min(n, len(x)))  # longer than the signal, "same" would lengthen it
     counts = np.convolve(np.ones(len(x)), kernel, mode="same")
     return np.column_stack(
         [np.convolve(x[:, i], kernel, mode="same") / counts for i in range(x.shape[1])]

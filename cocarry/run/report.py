@@ -268,6 +268,7 @@ def plot_collaboration(signals: Signals, path: Path, title: str) -> None:
     com = signals.array("com")[:, :2]
     v_robot = np.linalg.norm(np.gradient(com, t, axis=0), axis=1) if len(t) > 1 else t * 0
     window = max(1, round(0.8 / float(np.median(np.diff(t))))) if len(t) > 1 else 1
+    window = min(window, len(t))  # a run shorter than the window: "same" would lengthen it
     v_robot = np.convolve(v_robot, np.ones(window) / window, mode="same")
     axes[1].plot(
         t,

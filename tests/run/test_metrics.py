@@ -62,3 +62,28 @@ def test_outcome_classes() -> None:
     assert outcome(False, False, True, False) == "dropped"
     assert outcome(False, False, False, True) == "refused"
     assert outcome(False, False, False, False) == "timed_out"
+
+
+def test_a_run_shorter_than_the_averaging_windows_is_plotted_and_measured(tmp_path) -> None:
+    """0.5 s of log (100 ticks) against the 0.8 s windows: the plot and the metrics keep
+    the log's length (a run stopped early by --duration or a signal)."""
+    from cocarry.run.metrics import _moving_average
+    from cocarry.run.report import plot_collaboration
+    from cocarry.run.signals import Signals
+
+    x = np.arange(100.0)[:, None]
+    assert _moving_average(x, 160).shape == (100, 1)
+    signals = Signals()
+    for i in range(100):
+        signals.add(
+            t=0.005 * i,
+            state=0.0,
+            human_force=np.array([1.0, 0.0, 0.0]),
+            push=np.zeros(2),
+            com=np.array([0.001 * i, 0.0, 0.9]),
+            human_intent=np.zeros(2),
+            human_vel=np.zeros(2),
+            zmp_margin=0.05,
+        )
+    plot_collaboration(signals, tmp_path / "fig13.png", "short")
+    assert (tmp_path / "fig13.png").stat().st_size > 10_000
