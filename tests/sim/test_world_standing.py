@@ -31,7 +31,8 @@ def test_stands_ten_seconds(name: str) -> None:
     assert total_fz == pytest.approx(robot.mass_kg * 9.81, rel=1e-3)
 
 
-def test_a_diverging_simulation_is_reported_as_unstable() -> None:
+def test_a_diverging_simulation_is_reported_as_unstable(tmp_path, monkeypatch) -> None:
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warning to MUJOCO_LOG.TXT here
     world = World(WorldConfig(robot="talos"))
     assert world.instability() is None
     world.step()
