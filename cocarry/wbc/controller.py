@@ -110,8 +110,10 @@ class WbcParams:
             axis (six entries, the last three for roll, pitch, yaw). Without it the
             QP reaches for far grasp targets by pitching the whole upper body, which
             a position-controlled humanoid does not survive. Zero weights switch it off.
-        base: Base orientation task on the floating base (the pelvis), the same kind:
-            level, its yaw free (weights per world axis, as ``torso``). The torso task
+        base: Base orientation task on the floating base (the pelvis): level, facing
+            ``WbcTargets.heading_rad`` (weights per world axis, as ``torso``; the yaw
+            weight 0 by default: the yaw row then only follows the integrated yaw, and
+            at 1 the full stretcher fell at 27 s). The torso task
             alone leaves the pelvis to weak posture terms, and the QP tilts it to help
             the other tasks: 37 deg while reaching down for the stretcher's handles,
             20 deg while releasing a hugged box. Weak (1): the stretcher's low handles
@@ -147,7 +149,7 @@ class WbcParams:
         default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 10.0, 10.0, 1.0))
     )
     base: TaskGains = field(
-        default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 1.0, 1.0, 1.0))
+        default_factory=lambda: TaskGains(stiffness=100.0, weight=(0.0, 0.0, 0.0, 1.0, 1.0, 0.0))
     )
     force_weight: float = 1e-6
     hold_stiffness: float = 400.0
