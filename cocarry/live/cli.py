@@ -19,27 +19,25 @@ turn key turns the direction of the walk, not the bodies).
 from __future__ import annotations
 
 import argparse
-import logging
 import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from cocarry import arguments
 from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
 from cocarry.carry.scenario import Scenario
 from cocarry.errors import CocarryError
 from cocarry.live.inputs import BINDINGS
 from cocarry.live.script import Script, load_script, script_names
 from cocarry.live.session import LiveSession, live_scenario
-from cocarry.robot.robots import robot_names
 from cocarry.run.cli import (
     DURATION_MAX_S,
-    DURATION_MIN_S,
     EXIT_REFUSED,
     _checked_inputs,
     _print_summary,
+    add_run_arguments,
+    configure_logging,
 )
 from cocarry.run.interrupt import stop_on_signals
 from cocarry.run.report import write_report
@@ -106,8 +104,7 @@ def main(argv: list[str]) -> int:
         epilog=_keys_help(),
         formatter_class=argparse.RawDescriptionHelpFormatter,
     )
-    parser.add_argument("scenario", help="shipped scenario name or path of a TOML file")
-    parser.add_argument("--robot", choices=robot_names(), help="robot (default: the scenario's)")
+    add_run_arguments(parser, "out/live-SCENARIO")
     parser.add_argument(
         "--script",
         help=f"timed inputs: a TOML file or a shipped script ({', '.join(script_names())})",
@@ -116,24 +113,8 @@ def main(argv: list[str]) -> int:
         "--viewer", action="store_true", help="open the viewer with --script too (real time)"
     )
     parser.add_argument("--fast", action="store_true", help="do not throttle the viewer")
-    parser.add_argument(
-        "--duration",
-        type=arguments.real(DURATION_MIN_S, DURATION_MAX_S, "s"),
-        help=f"longest simulated time [s], in [{DURATION_MIN_S:g}, {DURATION_MAX_S:g}]",
-    )
-    parser.add_argument(
-        "--out", type=arguments.output_folder, help="output folder (default: out/live-SCENARIO)"
-    )
-    parser.add_argument(
-        "--seed", type=arguments.seed, default=0, help="seed of the sensor noise, in [0, 2^32)"
-    )
-    parser.add_argument("--short", action="store_true", help="the scenario's short (CI) version")
-    parser.add_argument("-v", "--verbose", action="store_true", help="log FSM transitions")
     args = parser.parse_args(argv)
-    logging.basicConfig(
-        level=logging.INFO if args.verbose else logging.WARNING,
-        format="%(levelname)s %(name)s: %(message)s",
-    )
+    configure_logging(args.verbose)
     show = args.viewer or args.script is None
     try:
         if args.out is None:

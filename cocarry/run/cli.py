@@ -85,9 +85,8 @@ def _print_summary(summary: dict[str, object]) -> None:
         print(f"{key:<{width}}  {shown}")
 
 
-def main(argv: list[str]) -> int:
-    """Run one scenario and write its outputs."""
-    parser = argparse.ArgumentParser(prog="cocarry run", description=__doc__)
+def add_run_arguments(parser: argparse.ArgumentParser, default_out: str) -> None:
+    """The arguments every command that runs a scenario takes (``run``, ``live``)."""
     parser.add_argument("scenario", help="shipped scenario name or path of a TOML file")
     parser.add_argument("--robot", choices=robot_names(), help="robot (default: the scenario's)")
     parser.add_argument(
@@ -96,19 +95,30 @@ def main(argv: list[str]) -> int:
         help=f"longest simulated time [s], in [{DURATION_MIN_S:g}, {DURATION_MAX_S:g}]",
     )
     parser.add_argument(
-        "--out", type=arguments.output_folder, help="output folder (default: out/SCENARIO)"
+        "--out", type=arguments.output_folder, help=f"output folder (default: {default_out})"
     )
     parser.add_argument(
         "--seed", type=arguments.seed, default=0, help="seed of the sensor noise, in [0, 2^32)"
     )
-    parser.add_argument("--video", action="store_true", help="write an MP4 of the run")
     parser.add_argument("--short", action="store_true", help="the scenario's short (CI) version")
     parser.add_argument("-v", "--verbose", action="store_true", help="log FSM transitions")
-    args = parser.parse_args(argv)
+
+
+def configure_logging(verbose: bool) -> None:
+    """INFO (the FSM's transitions) with ``-v``, else warnings only."""
     logging.basicConfig(
-        level=logging.INFO if args.verbose else logging.WARNING,
+        level=logging.INFO if verbose else logging.WARNING,
         format="%(levelname)s %(name)s: %(message)s",
     )
+
+
+def main(argv: list[str]) -> int:
+    """Run one scenario and write its outputs."""
+    parser = argparse.ArgumentParser(prog="cocarry run", description=__doc__)
+    add_run_arguments(parser, "out/SCENARIO")
+    parser.add_argument("--video", action="store_true", help="write an MP4 of the run")
+    args = parser.parse_args(argv)
+    configure_logging(args.verbose)
     try:
         scenario, out = _checked_inputs(args)
     except CocarryError as err:
