@@ -22,6 +22,7 @@ robot (+x) pulling it forward makes ``f_x`` positive.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -71,6 +72,32 @@ class LowPassFilter:
         self._state[1] = self._state[0]
         self._state[0] = w
         return y
+
+
+class SidewaysLowPass:
+    """A world wrench ``[f; n]`` (6,) [N, N m] with its sideways force and its yaw torque,
+    in a heading frame, low-passed (second-order Butterworth); the rest passes as it is.
+
+    For the hand wrenches the whole-body dynamics get as known external wrenches: fed at
+    the sensors' rate, their sideways part closed a loop through the arms that oscillated
+    at about 4.6 Hz (10 N standard deviation) under a sideways push by the partner; the
+    forward force must stay fast (a partner pushing or pulling 40 N along the heading).
+    """
+
+    def __init__(self, cutoff_hz: float, sample_period_s: float) -> None:
+        self._filter = LowPassFilter(cutoff_hz, sample_period_s, 2)
+
+    def __call__(self, w_world: np.ndarray, heading_rad: float) -> np.ndarray:
+        """Filter one sample; ``heading_rad`` is the robot's heading (x forward) [rad]."""
+        c, s = math.cos(heading_rad), math.sin(heading_rad)
+        forward = c * w_world[0] + s * w_world[1]
+        sideways = -s * w_world[0] + c * w_world[1]
+        slow_sideways, slow_yaw = self._filter(np.array([sideways, w_world[5]]))
+        out = np.array(w_world, dtype=float)
+        out[0] = c * forward - s * slow_sideways
+        out[1] = s * forward + c * slow_sideways
+        out[5] = slow_yaw
+        return out
 
 
 @dataclass(frozen=True)

@@ -38,7 +38,12 @@ from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
 from cocarry.control.stabilizer import DcmStabilizer
 from cocarry.control.trajectory import ConfigurationTrajectory, PoseTrajectory, min_jerk
-from cocarry.estimation.wrist_ft import ExternalWrench, WristWrenchEstimator, shift_wrench
+from cocarry.estimation.wrist_ft import (
+    ExternalWrench,
+    SidewaysLowPass,
+    WristWrenchEstimator,
+    shift_wrench,
+)
 from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
@@ -71,6 +76,13 @@ from cocarry.wpg.timing import FootPose
 log = logging.getLogger(__name__)
 
 FALL_DROP_M = 0.25
+WBC_WRENCH_CUTOFF_HZ: float | None = 0.3
+"""Cut-off of the low-pass on the sideways force and yaw torque of the hand wrenches the
+whole-body dynamics get [Hz] (:class:`~cocarry.estimation.wrist_ft.SidewaysLowPass`;
+None: the estimator's own 10 Hz filter only). On 50 drawn follower variants (seed 11,
+short) 12 complete against 6 without; the whole wrench at 0.3 Hz gave 14 but the full
+``sustained-force`` (40 N along the heading) fell; at 1.5 Hz the lag made the 4.6 Hz loop
+worse (23 N standard deviation)."""
 DROP_HEIGHT_M = 0.05
 """The object is on the floor when its lowest point is below this height [m]."""
 CONTAINMENT_TOLERANCE_M = 1e-3
@@ -405,6 +417,7 @@ class CarryRun:
         self._measured_com = (np.zeros(3), np.zeros(3))
         """This tick's measured CoM position [m] and velocity [m/s], world frame."""
         self._state_index = {state: i for i, state in enumerate(CarryState)}
+        self._wbc_wrench_filters: dict[str, SidewaysLowPass] = {}
         self._base_z0 = float(self.world.read().q[2])
         """The base's height at the start, for the fall test [m]."""
         self._object_bottom_m = _object_bottom_m(self.object)
@@ -844,6 +857,9 @@ class CarryRun:
             for h in SIDES:
                 if f"{h}_grasp" in press:
                     wrenches.pop(f"{h}_wrist_ft", None)
+            if WBC_WRENCH_CUTOFF_HZ is not None:
+                heading = _heading_rad(ref.feet)
+                wrenches = {k: self._wbc_wrench_filter(k)(w, heading) for k, w in wrenches.items()}
         targets = WbcTargets(
             com=PointReference(c_target, ref.v_world_com, ref.a_world_com),
             swing_foot=swing,
@@ -855,6 +871,13 @@ class CarryRun:
             heading_rad=_heading_rad(ref.feet),
         )
         return problem, targets
+
+    def _wbc_wrench_filter(self, frame: str) -> SidewaysLowPass:
+        """The filter of the wrench the whole-body dynamics get at ``frame``."""
+        if frame not in self._wbc_wrench_filters:
+            assert WBC_WRENCH_CUTOFF_HZ is not None
+            self._wbc_wrench_filters[frame] = SidewaysLowPass(WBC_WRENCH_CUTOFF_HZ, self.dt)
+        return self._wbc_wrench_filters[frame]
 
     def _approach(self, out: FsmOutput, t_s: float) -> tuple[np.ndarray, np.ndarray] | None:
         """The reference configuration of the approach to the planned grasp and its

@@ -154,3 +154,28 @@ def test_standing_calibration_keeps_the_prior_where_the_readings_say_nothing(see
     load = calibrate_hand_load(readings, rotations, prior_com_sensor_m=prior)
     assert load.mass_kg == pytest.approx(mass, rel=1e-3)
     np.testing.assert_allclose(load.com_sensor_m, com, atol=1e-3)
+
+
+def test_the_sideways_low_pass_slows_only_the_sideways_force_and_the_yaw_torque() -> None:
+    """A 10 N step on every axis: the forward force, f_z and the roll and pitch torques
+    pass at once; the sideways force and the yaw torque rise with the 0.3 Hz filter; the
+    heading turns the frame (at 90 deg, world x is sideways)."""
+    import math
+
+    from cocarry.estimation.wrist_ft import SidewaysLowPass
+
+    step = np.full(6, 10.0)
+    for heading, sideways_axis in ((0.0, 1), (math.pi / 2, 0)):
+        filt = SidewaysLowPass(0.3, 0.005)
+        filt(np.zeros(6), heading)  # at rest
+        first = filt(step, heading)
+        forward_axis = 1 - sideways_axis
+        assert abs(first[forward_axis] - 10.0) < 1e-9
+        assert np.allclose(first[[2, 3, 4]], 10.0)
+        assert abs(first[sideways_axis]) < 0.1 and abs(first[5]) < 0.1
+        for _ in range(round(0.5 / 0.005)):
+            half_second = filt(step, heading)
+        assert 0.5 < half_second[sideways_axis] < 6.0  # still rising after 0.5 s
+        for _ in range(round(5.0 / 0.005)):
+            settled = filt(step, heading)
+        assert np.allclose(settled, step, atol=0.05)
