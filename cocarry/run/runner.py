@@ -726,10 +726,12 @@ class CarryRun:
             h_used[:2] = 0.0
         pull_used = h[:2] if self._carry_started and walking_allowed else np.zeros(2)
         # the measured DCM against the model's, for the capture adjustment of the landing
-        model = self.wpg.state
-        c_meas, v_meas = self._measured_com
-        omega = np.sqrt(GRAVITY_MPS2 / self.wpg.params.robot.com_height_m)
-        dcm_error = (c_meas[:2] + v_meas[:2] / omega) - (model[0] + model[1] / omega)
+        dcm_error = None
+        if self.wpg.params.step_adjustment_gain > 0.0:
+            model = self.wpg.state
+            c_meas, v_meas = self._measured_com
+            omega = np.sqrt(GRAVITY_MPS2 / self.wpg.params.robot.com_height_m)
+            dcm_error = (c_meas[:2] + v_meas[:2] / omega) - (model[0] + model[1] / omega)
         return self.wpg.update(
             h_used, f_world_pull=pull_used, f_world_follower=f_follower, dcm_error_m=dcm_error
         )
@@ -845,6 +847,7 @@ class CarryRun:
                 # 1.7 m/s and the robot fell)
                 held_path = self._smooth(f"{frame}:held", lifted * in_grasp, t, now * in_grasp)
                 frames = {frame: _shifted(held_path, walk_shift)}
+        heading = _heading_rad(ref.feet)
         wrenches = {}
         if wrench is not None:
             press = self.scenario.grasp.press_frames
@@ -858,7 +861,6 @@ class CarryRun:
                 if f"{h}_grasp" in press:
                     wrenches.pop(f"{h}_wrist_ft", None)
             if WBC_WRENCH_CUTOFF_HZ is not None:
-                heading = _heading_rad(ref.feet)
                 wrenches = {k: self._wbc_wrench_filter(k)(w, heading) for k, w in wrenches.items()}
         targets = WbcTargets(
             com=PointReference(c_target, ref.v_world_com, ref.a_world_com),
@@ -868,7 +870,7 @@ class CarryRun:
             object_in_grasp=self._object_in_grasp() if out.holding else None,
             posture=posture,
             wrenches=wrenches,
-            heading_rad=_heading_rad(ref.feet),
+            heading_rad=heading,
         )
         return problem, targets
 
