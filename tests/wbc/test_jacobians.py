@@ -168,3 +168,27 @@ def test_upright_task_is_the_yaw_only_reference(talos: RobotModel) -> None:
     term = explicit.cost(kin, layout)
     assert np.allclose(upright.b, term.b, atol=1e-12) and np.allclose(upright.A, term.A)
     assert np.abs(upright.b).max() > 1e-3  # the state is tilted: the test sees the error
+
+
+def test_a_heading_task_levels_the_frame_toward_the_reference_yaw() -> None:
+    """Upright mode 2 (the pelvis facing the feet): the orientation error is the rotation
+    from the frame to the level frame with the reference's yaw."""
+    from cocarry.wbc.tasks import UPRIGHT_HEADING, UPRIGHT_OWN_YAW, _pose_residual
+
+    def rz(yaw: float) -> np.ndarray:
+        return pin.rpy.rpyToMatrix(0.0, 0.0, yaw)
+
+    R = pin.rpy.rpyToMatrix(0.0, 0.1, 0.3)  # pitched, yawed 0.3 rad
+    zeros = np.zeros(6)
+    K, B = np.ones(3), np.zeros(3)
+
+    def error(mode: int, R_ref: np.ndarray) -> np.ndarray:
+        return _pose_residual(
+            np.zeros(3), R_ref, zeros, zeros, np.zeros(3), R, zeros, zeros, K, B, 3, 6, mode
+        )
+
+    own = error(UPRIGHT_OWN_YAW, np.eye(3))
+    toward = error(UPRIGHT_HEADING, rz(0.5))
+    assert abs(own[2]) < 1e-3  # its own yaw: almost no yaw error, the pitch corrected
+    assert toward[2] == pytest.approx(0.2, abs=0.02)  # turns 0.2 rad toward the heading
+    np.testing.assert_allclose(toward[:2], own[:2], atol=0.03)  # the same levelling

@@ -1,5 +1,6 @@
 """Bad setups fail at construction with errors naming the value."""
 
+import numpy as np
 import pytest
 
 from cocarry.errors import InvalidValueError, UnknownNameError
@@ -42,3 +43,18 @@ def test_roles_are_validated() -> None:
         Role.make("blend", 1.5)
     with pytest.raises(InvalidValueError, match="path"):
         WalkingPatternGenerator(WalkingParams(), role="leader")  # no path to lead along
+
+
+def test_the_braking_damping_acts_only_where_the_force_opposes_the_velocity() -> None:
+    from cocarry.wpg.params import Impedance
+
+    imp = Impedance(mass_kg=30.0, damping_ns_per_m=4.0, braking_damping_ns_per_m=60.0)
+    damping = imp.damping_per_axis(np.array([-2.0, 1.0]), np.array([0.1, 0.05]))
+    assert damping.tolist() == [60.0, 4.0]  # x brakes, y pushes along
+    off = Impedance(mass_kg=30.0, damping_ns_per_m=4.0)
+    assert off.damping_per_axis(np.array([-2.0, 1.0]), np.array([0.1, 0.05])).tolist() == [
+        4.0,
+        4.0,
+    ]
+    with pytest.raises(ValueError, match="braking_damping_ns_per_m"):
+        Impedance(braking_damping_ns_per_m=-1.0)
