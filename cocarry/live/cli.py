@@ -19,7 +19,6 @@ turn key turns the direction of the walk, not the bodies).
 from __future__ import annotations
 
 import argparse
-import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -42,6 +41,7 @@ from cocarry.run.cli import (
 from cocarry.run.interrupt import stop_on_signals
 from cocarry.run.report import write_report
 from cocarry.run.runner import CarryRun, RunOptions
+from cocarry.sim.render import has_display
 
 SCRIPT_MARGIN_S = 15.0
 """Simulated time a script's run has after the script's last input, for the robot to stop
@@ -122,7 +122,7 @@ def main(argv: list[str]) -> int:
             args.out = Path("out") / f"live-{name}"
         scenario, out = _checked_inputs(args)
         script = load_script(args.script) if args.script is not None else None
-        if show and not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+        if show and not has_display():
             raise CocarryError(
                 "the viewer needs a display (DISPLAY is not set); valid: a display, or "
                 "--script KEYS.toml without --viewer for a headless run"

@@ -11,7 +11,8 @@ import sys
 from pathlib import Path
 
 from cocarry.errors import CocarryError
-from cocarry.run.replay import has_display, replay
+from cocarry.run.replay import replay
+from cocarry.sim.render import has_display
 
 
 def main(argv: list[str]) -> int:

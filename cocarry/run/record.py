@@ -232,7 +232,12 @@ class RunRecord:
 
     def write_fsm_log(self, fsm_log: list[dict[str, object]]) -> None:
         """Write ``fsm_log.json``."""
-        _write_atomic(self.folder / FSM_FILE, json.dumps(fsm_log, indent=2) + "\n")
+        write_fsm_log(self.folder, fsm_log)
+
+
+def write_fsm_log(folder: Path, fsm_log: list[dict[str, object]]) -> None:
+    """Write a run's ``fsm_log.json`` into ``folder`` (whole, then renamed)."""
+    _write_atomic(Path(folder) / FSM_FILE, json.dumps(fsm_log, indent=2) + "\n")
 
 
 # ------------------------------------------------------------------ reading

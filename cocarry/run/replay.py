@@ -8,7 +8,6 @@ Nothing is integrated, so the replay shows exactly what was simulated.
 
 from __future__ import annotations
 
-import os
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
@@ -106,8 +105,3 @@ def replay(folder: Path, video: Path | None = None, viewer: bool = False) -> Rep
         # with its render thread under Xvfb (GLXBadDrawable, then a hang); the window's
         # own close button ends it cleanly
     return Replay(np.array(times), np.array(positions), recorder.frames if recorder else 0)
-
-
-def has_display() -> bool:
-    """Whether a window can be opened (an X or Wayland display is set)."""
-    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))

@@ -54,7 +54,7 @@ from cocarry.run.metrics import (
     collaboration_metrics,
     outcome,
 )
-from cocarry.run.record import RunResult
+from cocarry.run.record import RunResult, write_fsm_log
 from cocarry.run.runner import CALIBRATION_S
 from cocarry.run.signals import Signals
 
@@ -327,7 +327,7 @@ def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, 
     _write_json(out / "summary.json", summary)
     if timing:
         _write_json(out / "timing.json", timing)
-    (out / "fsm_log.json").write_text(json.dumps(result.fsm_log, indent=2) + "\n")
+    write_fsm_log(out, result.fsm_log)
     if len(result.signals) and plots:
         title = f"{result.scenario.name} ({result.robot})"
         plot_com_zmp(result.signals, out / "fig06_com_zmp.png", title)

@@ -18,6 +18,11 @@ import numpy as np
 from cocarry.sim.world import World
 
 
+def has_display() -> bool:
+    """Whether a window can be opened (an X or Wayland display is set)."""
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
 class VideoRecorder:
     """Render frames of a world at a fixed rate and write them to an MP4 file."""
 

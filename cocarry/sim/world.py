@@ -417,13 +417,11 @@ class World:
             d.mocap_pos[k][2] + m.geom_pos[g][2] + m.geom_size[g][2]
             for k, g in zip(mocap, self._support_geoms, strict=True)
         )
-        for k, g in zip(mocap, self._support_geoms, strict=True):
+        for k in mocap:
             d.mocap_pos[k][:2] += np.asarray(p_world_xy_m) - centre
             if top_m is not None:
                 d.mocap_pos[k][2] += top_m - top
-            m.geom_contype[g] = rs.FLOOR_BIT
-            m.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT
-            m.geom_rgba[g, 3] = 1.0
+        self._set_supports(True)
 
     @property
     def supports_on(self) -> bool:
@@ -433,10 +431,15 @@ class World:
     def remove_supports(self) -> None:
         """Take the supports away (a helper removes the trestles once the object is lifted):
         they stop colliding and turn transparent."""
+        self._set_supports(False)
+
+    def _set_supports(self, on: bool) -> None:
+        """Supports in place (colliding, opaque) or taken away (no contact, transparent)."""
+        m = self.model
         for g in self._support_geoms:
-            self.model.geom_contype[g] = 0
-            self.model.geom_conaffinity[g] = 0
-            self.model.geom_rgba[g, 3] = 0.15
+            m.geom_contype[g] = rs.FLOOR_BIT if on else 0
+            m.geom_conaffinity[g] = rs.FEET_BIT | rs.BODY_BIT | rs.OBJECT_BIT if on else 0
+            m.geom_rgba[g, 3] = 1.0 if on else 0.15
 
     def grasp_points(self) -> list[GraspPoint]:
         """Every robot frame that may hold the object, with the MuJoCo body that holds."""
@@ -569,12 +572,7 @@ class World:
         d.mocap_quat[:] = np.reshape(state.mocap_quat, d.mocap_quat.shape)
         d.time = time_s
         if self._support_geoms and state.supports_on != self.supports_on:
-            if state.supports_on:
-                for g in self._support_geoms:
-                    m.geom_contype[g] = rs.FLOOR_BIT
-                    m.geom_rgba[g, 3] = 1.0
-            else:
-                self.remove_supports()
+            self._set_supports(state.supports_on)
         mujoco.mj_kinematics(m, d)
 
     def actuator_torques_nm(self) -> np.ndarray:
