@@ -17,6 +17,7 @@ transmits any wrench, so slipping out of a weak grasp is not modelled.
 from __future__ import annotations
 
 import logging
+import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -42,6 +43,9 @@ HUMAN_HAND_BODY = "human_hand"
 CONTACT_FORCE_FOR_GRASP_N = 2.0
 
 
+_CONES = {"elliptic": mujoco.mjtCone.mjCONE_ELLIPTIC, "pyramidal": mujoco.mjtCone.mjCONE_PYRAMIDAL}
+
+
 @dataclass(frozen=True)
 class WorldConfig:
     """How to build a world.
@@ -55,6 +59,17 @@ class WorldConfig:
         object_anchor_damping_n_s_per_m: If set, the object is not free: it
             slides along world x on a viscous anchor of this damping [N s/m]
             (used to test the human partner against a known resistance).
+        friction_cone: MuJoCo's friction cone, ``"elliptic"`` or ``"pyramidal"``.
+        friction_impratio: MuJoCo's ratio of frictional to normal constraint impedance
+            [-] (elliptic cones). MuJoCo's friction is soft: at its default of 1 with
+            pyramidal cones, a stance foot under the 25 N m of yaw that a 20 N sideways
+            push on a stretcher's far end makes turned on the floor at 5 deg/s, well
+            inside the friction limit, which rubber soles do not. Standing Talos under
+            30 N m of yaw on its pelvis for 3 s: its soles turn by 7.7 deg (pyramidal,
+            1), 1.3 deg (pyramidal, 10), 0.47 deg (elliptic, 10: the default;
+            ``tests/sim/test_friction.py``), 0.05 deg (elliptic, 100). At 100, two of
+            the follower variants of a campaign that complete at 10 fell (a stretcher
+            and a table under 29 N sideways; the same seeds, both rerun).
     """
 
     robot: str = "talos"
@@ -63,9 +78,16 @@ class WorldConfig:
     control_period_s: float = 0.005
     floor_friction: float = 1.0
     object_anchor_damping_n_s_per_m: float | None = None
+    friction_cone: str = "elliptic"
+    friction_impratio: float = 10.0
 
     def __post_init__(self) -> None:
         require_choice("actuator mode", self.actuators, rs.ACTUATOR_MODES)
+        require_choice("friction cone", self.friction_cone, tuple(_CONES))
+        if not (math.isfinite(self.friction_impratio) and self.friction_impratio >= 1.0):
+            raise InvalidValueError(
+                "WorldConfig.friction_impratio", self.friction_impratio, ">= 1 (finite)"
+            )
         if not self.timestep_s > 0:
             raise InvalidValueError("WorldConfig.timestep_s", self.timestep_s, "> 0 [s]")
         ratio = self.control_period_s / self.timestep_s
@@ -260,7 +282,8 @@ class World:
     def _add_environment(self, spec: mujoco.MjSpec) -> None:
         spec.option.timestep = self.config.timestep_s
         spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-        spec.option.cone = mujoco.mjtCone.mjCONE_PYRAMIDAL
+        spec.option.cone = _CONES[self.config.friction_cone]
+        spec.option.impratio = self.config.friction_impratio
         spec.visual.global_.offwidth = 1280
         spec.visual.global_.offheight = 720
         floor = spec.worldbody.add_geom(
