@@ -20,3 +20,30 @@ def skew(p: np.ndarray) -> np.ndarray:
     """Cross-product matrix: ``skew(p) @ u == cross(p, u)``."""
     x, y, z = p.tolist()
     return np.array([[0.0, -z, y], [z, 0.0, -x], [-y, x, 0.0]])
+
+
+def arc(
+    speed_mps: np.ndarray | float,
+    heading_rad: np.ndarray | float,
+    turn_rate_radps: np.ndarray | float,
+    tau_s: np.ndarray | float,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A planar walk at constant speed whose direction of motion turns at a constant rate.
+
+    Starting along ``heading_rad`` and turning at ``turn_rate_radps`` (a straight line
+    at 0, a circle of radius ``speed / rate`` otherwise), after ``tau_s`` [s] it has
+    moved by ``(dx, dy)`` [m] and heads along ``heading + rate tau`` [rad]. Element-wise
+    on arrays.
+
+    Returns:
+        ``(dx, dy, heading)``.
+    """
+    v, h0, w, t = (
+        np.asarray(a, dtype=float) for a in (speed_mps, heading_rad, turn_rate_radps, tau_s)
+    )
+    h = h0 + w * t
+    straight = np.abs(w) < 1e-9
+    w_safe = np.where(straight, 1.0, w)
+    dx = np.where(straight, v * t * np.cos(h0), v / w_safe * (np.sin(h) - np.sin(h0)))
+    dy = np.where(straight, v * t * np.sin(h0), v / w_safe * (np.cos(h0) - np.cos(h)))
+    return dx, dy, h

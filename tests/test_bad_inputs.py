@@ -180,6 +180,11 @@ BAD_FILES: dict[str, tuple[Callable[[], bytes], str, str]] = {
         "human.heading_deg",
         "[-360, 360] deg",
     ),
+    "path-turn": (
+        _edit("duration_s = 8.0", "duration_s = 8.0\nturn_deg = 720.0"),
+        "human.path[0].turn_deg",
+        "[-360, 360] deg",
+    ),
     "weight-share": (
         _edit("weight_share = 0.5", "weight_share = 1.5"),
         "human.weight_share",

@@ -50,7 +50,9 @@ component; ``deg`` angles lie in [-360, 360])::
     [human]     position_m [x,y] |x| <= 20, within 0.8 m (arm's reach) of the object's human
                 handle, heading_deg, weight_share? 0.5 [0, 1],
                 admittance_mass_kg? 5 (0, 200], admittance_damping_n_s_per_m? 60 (0, 2000]
-    [[human.path]]     speed_mps [0, 1], heading_deg? 0, duration_s (0, 600]
+    [[human.path]]     speed_mps [0, 1], heading_deg? 0, duration_s (0, 600], turn_deg? 0
+                       [-360, 360] (the motion and the facing turn by it over the
+                       segment, at a constant rate: an arc, or a turn on the spot)
     [[human.force]]    force_n [-300, 300], heading_deg? 0, duration_s (0, 600]
     [leader]  [[leader.path]]      (required when the robot ever leads)
     [approach] [[approach.path]]   (optional walk to the object before the grasp)
@@ -108,6 +110,7 @@ from cocarry.errors import CocarryError
 from cocarry.robot import get_description, robot_names
 from cocarry.sim.disturbance import PUSHERS
 from cocarry.sim.objects import get_object
+from cocarry.spatial import arc
 
 GRAVITY_MPS2 = 9.81
 """Gravity used to convert the paper's object weights [N] to masses [kg] [m/s^2]."""
@@ -374,20 +377,29 @@ class PathSegment:
 
     Attributes:
         speed_mps: Walking speed [m/s]; 0 is a stop.
-        heading_deg: Direction of motion in the world frame [deg].
+        heading_deg: Direction of motion in the world frame at the segment's start [deg].
         duration_s: Duration [s].
+        turn_deg: How far the direction of motion and the walker's facing turn over the
+            segment, at a constant rate [deg] (0: a straight line; with speed 0, a turn
+            on the spot). The facing is not the direction of motion: a walker faces
+            where it faced at the path's start, turned by the segments' turns.
     """
 
     speed_mps: float
     heading_deg: float
     duration_s: float
+    turn_deg: float = 0.0
 
     @property
     def displacement_m(self) -> tuple[float, float]:
         """Planar displacement over the segment (x, y) [m]."""
-        d = self.speed_mps * self.duration_s
-        h = math.radians(self.heading_deg)
-        return (d * math.cos(h), d * math.sin(h))
+        dx, dy, _ = arc(
+            self.speed_mps,
+            math.radians(self.heading_deg),
+            math.radians(self.turn_deg) / self.duration_s,
+            self.duration_s,
+        )
+        return (float(dx), float(dy))
 
 
 @dataclass(frozen=True)
@@ -645,14 +657,15 @@ def sample_path(path: tuple[PathSegment, ...], time_s: float) -> PathSample:
     start = 0.0
     t = max(time_s, 0.0)
     for seg in path:
-        h = math.radians(seg.heading_deg)
-        c, s_ = math.cos(h), math.sin(h)
         if t < start + seg.duration_s:
-            d = seg.speed_mps * (t - start)
+            rate = math.radians(seg.turn_deg) / seg.duration_s
+            ax, ay, h = arc(seg.speed_mps, math.radians(seg.heading_deg), rate, t - start)
             v = seg.speed_mps
-            return PathSample((x + d * c, y + d * s_), (v * c, v * s_), False)
-        x += seg.speed_mps * seg.duration_s * c
-        y += seg.speed_mps * seg.duration_s * s_
+            velocity = (v * math.cos(float(h)), v * math.sin(float(h)))
+            return PathSample((x + float(ax), y + float(ay)), velocity, False)
+        step = seg.displacement_m
+        x += step[0]
+        y += step[1]
         start += seg.duration_s
     return PathSample((x, y), (0.0, 0.0), True)
 
@@ -944,6 +957,7 @@ def _path(owner: _Table, name: str, required: bool = False) -> tuple[PathSegment
                 speed_mps=t.number("speed_mps", minimum=0.0, maximum=WALK_SPEED_MAX_MPS),
                 heading_deg=_heading(t),
                 duration_s=_segment_duration(t),
+                turn_deg=_heading(t, "turn_deg"),
             )
         )
         t.done()

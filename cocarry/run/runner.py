@@ -38,11 +38,11 @@ from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
 from cocarry.control.stabilizer import DcmStabilizer
 from cocarry.control.trajectory import ConfigurationTrajectory, PoseTrajectory, min_jerk
+from cocarry.estimation.hold_wrench import hand_wrenches_for_dynamics
 from cocarry.estimation.wrist_ft import (
     ExternalWrench,
     SidewaysLowPass,
     WristWrenchEstimator,
-    shift_wrench,
 )
 from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
@@ -226,7 +226,10 @@ def _leader_path(segments: tuple) -> LeaderPath:
     """The scenario's leader path (headings in degrees) as the WPG's reference path."""
     return LeaderPath(
         tuple(
-            VelocitySegment(s.speed_mps, np.radians(s.heading_deg), s.duration_s) for s in segments
+            VelocitySegment(
+                s.speed_mps, np.radians(s.heading_deg), s.duration_s, np.radians(s.turn_deg)
+            )
+            for s in segments
         )
     )
 
@@ -315,6 +318,7 @@ def build_world(scenario: Scenario, robot: str) -> World:
                 abs(s.speed_mps),
                 np.radians(s.heading_deg) + (np.pi if s.speed_mps < 0 else 0.0),
                 s.duration_s,
+                np.radians(s.turn_deg),
             )
             for s in sc.human.path
         ),
@@ -397,6 +401,7 @@ class CarryRun:
         self._carry_started = False
         self._role: Role | None = None
         self._com_at_carry = np.zeros(3)
+        self._heading_at_carry = 0.0
         self._trajectories: dict[str, list[PoseTrajectory]] = {}
         self._approach_path: tuple[str, ConfigurationTrajectory] | None = None
         self._com_height_path: tuple[float, float, float] | None = None
@@ -410,8 +415,8 @@ class CarryRun:
         timing = self.wpg.params.timing
         self._pull_ticks = round(2 * (timing.single_support_s + timing.transition_s) / self.dt)
         self._pull_window: list[np.ndarray] = []
-        self._pull_sum = np.zeros(2)
-        self._pull_mean = np.zeros(2)
+        self._pull_sum = np.zeros(3)
+        self._pull_mean = np.zeros(3)
         self._pull_tare = np.zeros(2)
         self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
         self._measured_com = (np.zeros(3), np.zeros(3))
@@ -467,9 +472,10 @@ class CarryRun:
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
             h[:2] -= self._pull_tare
             f_follower = h[:2].copy()
-            h[:2] = self._pull_average(h[:2])
+            averaged = self._pull_average(h[[0, 1, 5]])
+            h[:2] = averaged[:2]
             clock.lap("sensing")
-            ref = self._walking_step(h, f_follower, out)
+            ref = self._walking_step(h, f_follower, float(averaged[2]), out)
             if ref.qp.solved:
                 wpg_ms.append(ref.qp.solve_ms)
             clock.lap("walking")
@@ -640,15 +646,16 @@ class CarryRun:
             ),
         )
 
-    def _pull_average(self, f_xy: np.ndarray) -> np.ndarray:
-        """The partner's horizontal pull averaged over one gait cycle (two steps) [N].
+    def _pull_average(self, f_xy_n_z: np.ndarray) -> np.ndarray:
+        """The partner's horizontal pull and vertical torque at the CoM averaged over one
+        gait cycle (two steps) [N, N, N m].
 
         The robot's own sway makes the measured force oscillate at the stepping
         rate, forward at each step and sideways at every second one (about +-1.5 N
         with a stretcher); decisions on a 1 N threshold need that component gone. A
         moving average over exactly one gait cycle removes it, with one step of lag.
         """
-        self._pull_window.append(np.array(f_xy, dtype=float))  # a copy, never a view
+        self._pull_window.append(np.array(f_xy_n_z, dtype=float))  # a copy, never a view
         self._pull_sum += self._pull_window[-1]
         if len(self._pull_window) > self._pull_ticks:
             self._pull_sum -= self._pull_window.pop(0)
@@ -701,12 +708,13 @@ class CarryRun:
 
     # ------------------------------------------------------------ walking
     def _walking_step(
-        self, h: np.ndarray, f_follower: np.ndarray, out: FsmOutput | None
+        self, h: np.ndarray, f_follower: np.ndarray, n_z_nm: float, out: FsmOutput | None
     ) -> WalkingReference:
         """One MPC iteration with the wrench ``h`` at the CoM (its model of the ZMP, eq. 3,
-        and the follower's impedance, eq. 17) and the gait-averaged ``pull`` (its
-        decisions to start and stop, zero where the FSM does not let it walk). Before the
-        carry the horizontal force is not fed at all (the robot stands)."""
+        and the follower's impedance, eq. 17), the gait-averaged ``pull`` (its
+        decisions to start and stop, zero where the FSM does not let it walk) and the
+        gait-averaged vertical torque ``n_z_nm`` [N m] (the follower's turning). Before
+        the carry the horizontal force is not fed at all (the robot stands)."""
         if out is not None and out.wpg.carry_time_s is not None and not self._carry_started:
             self._start_carry()
         if out is not None and self._carry_started:
@@ -733,7 +741,11 @@ class CarryRun:
             omega = np.sqrt(GRAVITY_MPS2 / self.wpg.params.robot.com_height_m)
             dcm_error = (c_meas[:2] + v_meas[:2] / omega) - (model[0] + model[1] / omega)
         return self.wpg.update(
-            h_used, f_world_pull=pull_used, f_world_follower=f_follower, dcm_error_m=dcm_error
+            h_used,
+            f_world_pull=pull_used,
+            f_world_follower=f_follower,
+            dcm_error_m=dcm_error,
+            n_follower_z_nm=n_z_nm if self._carry_started and walking_allowed else 0.0,
         )
 
     def _start_carry(self) -> None:
@@ -741,12 +753,13 @@ class CarryRun:
         (the hand model's calibration leaves a bias of about 1 N once the arms have moved
         the hands into their holding orientation; the partner is still at this moment)."""
         self._carry_started = True
-        self._pull_tare = self._pull_tare + self._pull_mean
+        self._pull_tare = self._pull_tare + self._pull_mean[:2]
         self._pull_window.clear()
-        self._pull_sum = np.zeros(2)
-        self._pull_mean = np.zeros(2)
+        self._pull_sum = np.zeros(3)
+        self._pull_mean = np.zeros(3)
         self._pull_tare = np.zeros(2)
         self._com_at_carry = self.wpg.state[0].copy()
+        self._heading_at_carry = _heading_rad(self.wpg.machine.feet)
         self.wpg.set_equilibrium(self.wpg.state[0].copy())
         self.world.start_carry(self.world.time_s)
         log.info("t=%.2f s: carry starts", self.world.time_s)
@@ -827,17 +840,14 @@ class CarryRun:
                 frames[f] = self._smooth(f, T, t, self._commanded_pose(f), rise_first=True)
         obj_target = None
         if out.holding:
-            walk_shift = np.zeros(3)
-            if self._carry_started:
-                walk_shift[:2] = ref.p_world_com[:2] - self._com_at_carry[:2]
+            walk = self._walk_motion(ref)
             held = self._object_at_hold()
             lifted = self._lifted(held, out.object_lift_m - self._place_descent_m(out, t))
-            # where the object is now in the controller's model, without the walk's shift
-            now = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
-            now.translation = now.translation - walk_shift
-            obj_target = _shifted(self._smooth("object", lifted, t, now), walk_shift)
+            # where the object is now in the controller's model, without the walk's motion
+            now = walk.inverse() * self._commanded_pose(self.frames[0]) * self._object_in_grasp()
+            obj_target = _moved(self._smooth("object", lifted, t, now), walk)
             # where it will be put down: the pose it was held at, moved by the walk
-            self._object_target_xy = held.translation[:2] + walk_shift[:2]
+            self._object_target_xy = walk.act(held.translation)[:2]
             if len(self.frames) == 1:
                 frame = self.frames[0]
                 in_grasp = self._object_in_grasp().inverse()
@@ -846,22 +856,26 @@ class CarryRun:
                 # behind the hand as the walk had gone (0.9 m: the hand was yanked back at
                 # 1.7 m/s and the robot fell)
                 held_path = self._smooth(f"{frame}:held", lifted * in_grasp, t, now * in_grasp)
-                frames = {frame: _shifted(held_path, walk_shift)}
-        heading = _heading_rad(ref.feet)
+                frames = {frame: _moved(held_path, walk)}
+        heading = ref.heading_rad
         wrenches = {}
         if wrench is not None:
             press = self.scenario.grasp.press_frames
             holding = tuple(
                 h for h in SIDES if f"{h}_grasp" in self.frames and f"{h}_grasp" not in press
             )
-            wrenches = _net_hand_wrenches(wrench, holding)
+
+            def smooth(key: str, w: np.ndarray) -> np.ndarray:
+                if WBC_WRENCH_CUTOFF_HZ is None:
+                    return w
+                return self._wbc_wrench_filter(key)(w, heading)
+
+            wrenches = hand_wrenches_for_dynamics(wrench, holding, smooth)
             # a hand that presses on an object another body part holds squeezes it against
             # that part: an internal force, left out like the squeeze between two hands
             for h in SIDES:
                 if f"{h}_grasp" in press:
                     wrenches.pop(f"{h}_wrist_ft", None)
-            if WBC_WRENCH_CUTOFF_HZ is not None:
-                wrenches = {k: self._wbc_wrench_filter(k)(w, heading) for k, w in wrenches.items()}
         targets = WbcTargets(
             com=PointReference(c_target, ref.v_world_com, ref.a_world_com),
             swing_foot=swing,
@@ -873,6 +887,17 @@ class CarryRun:
             heading_rad=heading,
         )
         return problem, targets
+
+    def _walk_motion(self, ref: WalkingReference) -> pin.SE3:
+        """How the walk has moved the robot since the carry started: the rigid motion about
+        the vertical taking the CoM and heading it had then to the reference's now [m, rad].
+        What the robot holds moves with it (a turn turns the object about the CoM)."""
+        if not self._carry_started:
+            return pin.SE3.Identity()
+        turn = pin.rpy.rpyToMatrix(0.0, 0.0, ref.heading_rad - self._heading_at_carry)
+        c0 = np.r_[self._com_at_carry[:2], 0.0]
+        c1 = np.r_[ref.p_world_com[:2], 0.0]
+        return pin.SE3(turn, c1 - turn @ c0)
 
     def _wbc_wrench_filter(self, frame: str) -> SidewaysLowPass:
         """The filter of the wrench the whole-body dynamics get at ``frame``."""
@@ -1143,7 +1168,7 @@ class CarryRun:
             zmp_in_support=float(margin >= -CONTAINMENT_TOLERANCE_M),
             zmp_margin=margin,
             h=wrench.at_com if wrench is not None else _ZERO6,
-            pull=self._pull_mean,
+            pull=self._pull_mean[:2],
             wrist_left=_reading(wrench, "left"),
             wrist_right=_reading(wrench, "right"),
             hand_left_world=wrench.hands_world["left"] if wrench is not None else _ZERO6,
@@ -1231,31 +1256,6 @@ def _phase(support: str) -> Phase:
     return "double"
 
 
-def _net_hand_wrenches(wrench: ExternalWrench, holding: tuple[Side, ...]) -> dict[str, np.ndarray]:
-    """The measured hand wrenches for the whole-body dynamics, internal forces removed.
-
-    When both hands hold one rigid object, part of what they measure is the squeeze
-    between them (equal and opposite). Compensating it in the torques would make
-    each arm push back against the other and the squeeze grow (a positive feedback
-    through the closed chain). Only the net wrench, which moves the robot, is kept:
-    shared equally by the hands that hold, about the midpoint of their sensors (their
-    total force and moment equal the measured net wrench). A hand that does not hold
-    the object (one-hand and body grasps) keeps its own measured wrench.
-    """
-    wrenches = {f"{s}_wrist_ft": wrench.hands_world[s].copy() for s in SIDES if s not in holding}
-    if not holding:
-        return wrenches
-    points = np.array([wrench.p_world_sensor_m[s] for s in holding])
-    mid = points.mean(axis=0)
-    net = np.zeros(6)
-    for s in holding:
-        net += shift_wrench(wrench.hands_world[s], wrench.p_world_sensor_m[s], mid)
-    n = len(holding)
-    for s in holding:
-        wrenches[f"{s}_wrist_ft"] = np.concatenate([net[:3] / n, net[3:] / n])
-    return wrenches
-
-
 def _sample_legs(legs: list[PoseTrajectory], t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
     """Sample a chain of trajectories: the first one not finished at ``t_s`` (or the last)."""
     for leg in legs:
@@ -1264,11 +1264,12 @@ def _sample_legs(legs: list[PoseTrajectory], t_s: float) -> tuple[pin.SE3, np.nd
     return legs[-1].sample(t_s)
 
 
-def _shifted(ref: PoseReference, shift_m: np.ndarray) -> PoseReference:
-    """A pose reference translated by ``shift_m`` [m] (world)."""
-    T = ref.T_world_target.copy()
-    T.translation = T.translation + shift_m
-    return PoseReference(T, ref.velocity, ref.acceleration)
+def _moved(ref: PoseReference, motion: pin.SE3) -> PoseReference:
+    """A pose reference carried by the rigid ``motion`` (world frame): the pose moved, its
+    velocity and acceleration turned with it."""
+    R = motion.rotation
+    turn = np.kron(np.eye(2), R)
+    return PoseReference(motion * ref.T_world_target, turn @ ref.velocity, turn @ ref.acceleration)
 
 
 def _reading(wrench: ExternalWrench | None, side: str) -> np.ndarray:

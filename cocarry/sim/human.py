@@ -59,13 +59,17 @@ class PathSegment:
 
     Attributes:
         speed_mps: Walking speed [m/s] (0 for a stop).
-        heading_rad: Walking direction in the world frame [rad] (0 = +x).
+        heading_rad: Walking direction in the world frame at the segment's start [rad]
+            (0 = +x).
         duration_s: Duration of the segment [s].
+        turn_rad: How far the walking direction and the human's facing turn over the
+            segment, at a constant rate [rad] (an arc; with speed 0, on the spot).
     """
 
     speed_mps: float
     heading_rad: float
     duration_s: float
+    turn_rad: float = 0.0
 
     def __post_init__(self) -> None:
         if not self.duration_s > 0:
@@ -113,9 +117,21 @@ def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
     start = 0.0
     for seg in path:
         if start <= t_s < start + seg.duration_s:
-            return seg.speed_mps * np.array([np.cos(seg.heading_rad), np.sin(seg.heading_rad)])
+            h = seg.heading_rad + seg.turn_rad * (t_s - start) / seg.duration_s
+            return seg.speed_mps * np.array([np.cos(h), np.sin(h)])
         start += seg.duration_s
     return np.zeros(2)
+
+
+def path_turn(path: tuple[PathSegment, ...], t_s: float) -> float:
+    """How far the path has turned the facing at ``t_s`` [s] [rad] (0 before it starts)."""
+    turned, start = 0.0, 0.0
+    for seg in path:
+        if t_s < start + seg.duration_s:
+            return turned + seg.turn_rad * max(0.0, t_s - start) / seg.duration_s
+        turned += seg.turn_rad
+        start += seg.duration_s
+    return turned
 
 
 @dataclass(frozen=True)
@@ -203,6 +219,9 @@ class HumanPartner:
         self.force_profile = force_profile
         self.start_s = params.start_delay_s
         self.heading_rad = heading_rad
+        """The direction the human faces now [rad]: the start's, turned by the path."""
+        self._heading_start_rad = heading_rad
+        self._body_offset_m = body_offset_m
         self.object_mass_kg = object_mass_kg
         facing = np.array([np.cos(heading_rad), np.sin(heading_rad)])
         self.p_world_body_m = np.asarray(p_world_grip_m[:2], dtype=float) - body_offset_m * facing
@@ -233,6 +252,15 @@ class HumanPartner:
         p[2] += self.hand_height_m
         return p
 
+    def _face(self, heading_rad: float) -> None:
+        """Turn the body to face ``heading_rad`` [rad]; the hand turns with it about the
+        body's centre."""
+        if heading_rad == self.heading_rad:
+            return
+        self.heading_rad = heading_rad
+        facing = np.array([np.cos(heading_rad), np.sin(heading_rad)])
+        self.hand_offset_m = np.append(self._body_offset_m * facing, 0.0)
+
     def start(self, t_s: float) -> None:
         """Start the intention (and force profile) at time ``t_s`` [s]."""
         self.start_s = t_s
@@ -261,6 +289,8 @@ class HumanPartner:
     ) -> np.ndarray:
         """Advance the human by ``dt_s`` and return its force on the object, world frame [N]."""
         p = self.params
+        if self.steered_mps is None and t_s >= self.start_s:
+            self._face(self._heading_start_rad + path_turn(self.path, t_s - self.start_s))
         if self.force_profile:
             # force mode: the hand rides on the grip and pushes with the profile
             self.p_world_body_m = p_world_grip_m[:2] - self.hand_offset_m[:2]

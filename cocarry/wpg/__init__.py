@@ -29,6 +29,7 @@ from cocarry.wpg.params import (
     TrackingGains,
     WalkingParams,
     WrenchBounds,
+    YawImpedance,
 )
 from cocarry.wpg.roles import LeaderPath, Role, VelocitySegment
 from cocarry.wpg.timing import FootPose, SupportBox
@@ -52,5 +53,6 @@ __all__ = [
     "WalkingPatternGenerator",
     "WalkingReference",
     "WrenchBounds",
+    "YawImpedance",
     "feet_side_by_side",
 ]

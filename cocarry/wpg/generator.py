@@ -116,6 +116,10 @@ class WalkingReference:
         mode: ``"standing"``, ``"walking"`` or ``"stopping"``.
         role: The active role's name.
         qp: Solver report.
+        heading_rad: The body's heading [rad]: the mean yaw of the stance foot and the
+            swing foot where it is now (of both feet in double support), continuous
+            through lift-off and touchdown; the pelvis and the held object turn with it.
+        heading_rate_radps: Its rate [rad/s].
     """
 
     t_s: float
@@ -134,6 +138,8 @@ class WalkingReference:
     mode: str
     role: str
     qp: QpReport
+    heading_rad: float = 0.0
+    heading_rate_radps: float = 0.0
 
 
 def feet_side_by_side(
@@ -186,6 +192,7 @@ class WalkingPatternGenerator:
         self._state[0] = mid
         self._path: LeaderPath | None = None
         self._path_anchor = np.zeros(2)
+        self._path_facing = 0.0  # the facing when the path started [rad]
         self._path_t0 = 0.0
         self._equilibrium = mid.copy()
         self._role = Role.make("follower")
@@ -200,6 +207,8 @@ class WalkingPatternGenerator:
         self._recovering = False  # walking because the stance could not hold the DCM
         self._v_follower = np.zeros(2)
         self._p_follower = mid.copy()
+        self._yaw_follower = self.machine.heading_rad  # the yaw impedance's heading [rad]
+        self._yaw_rate_follower = 0.0  # and its rate [rad/s]
         self.set_role(role, leader_weight=leader_weight, path=path)
 
     # ----- configuration (any tick) -----------------------------------------
@@ -244,6 +253,7 @@ class WalkingPatternGenerator:
         (at :meth:`resume` if the generator is halted)."""
         self._path = path
         self._path_anchor = self._state[0].copy()
+        self._path_facing = self._body_heading(None)[0]
         self._path_t0 = self.t_s if self._halted_at is None else self._halted_at
         self._replan = True
 
@@ -350,6 +360,7 @@ class WalkingPatternGenerator:
         f_world_pull: FloatArray | None = None,
         f_world_follower: FloatArray | None = None,
         dcm_error_m: FloatArray | None = None,
+        n_follower_z_nm: float | None = None,
     ) -> WalkingReference:
         """Advance one control period with the measured wrench at the CoM.
 
@@ -369,6 +380,9 @@ class WalkingPatternGenerator:
                 omega`` [m], or None. With ``step_adjustment_gain`` > 0 the landing of
                 the swing foot moves with it (:meth:`_capture_shift`); the model's own
                 state is left as it is.
+            n_follower_z_nm: The vertical torque the follower's yaw impedance
+                (:class:`~cocarry.wpg.params.YawImpedance`) is fed [N m] (e.g. averaged
+                over a gait cycle); default the torque of ``h_world_com``.
 
         Returns:
             The reference at the next tick (``t_s + control_period``).
@@ -384,6 +398,8 @@ class WalkingPatternGenerator:
         pull = h[:2] if f_world_pull is None else np.asarray(f_world_pull, dtype=float)[:2]
         if not np.all(np.isfinite(pull)):
             pull = np.zeros(2)
+        n_z = float(h[5]) if n_follower_z_nm is None else float(n_follower_z_nm)
+        self._advance_follower_yaw(n_z if math.isfinite(n_z) else 0.0, timing.control_period_s)
         self._decide_walking(pull, t_now)
 
         tps = timing.ticks_per_sample
@@ -487,6 +503,7 @@ class WalkingPatternGenerator:
             self._state[0], self._state[2], h_zmp, robot.mass_kg, robot.com_height_m
         )
         z = robot.com_height_m
+        heading, heading_rate = self._body_heading(swing_ref)
         return WalkingReference(
             t_s=self.t_s,
             p_world_com=np.array([self._state[0, 0], self._state[0, 1], z]),
@@ -512,7 +529,21 @@ class WalkingPatternGenerator:
                 n_variables=n_variables,
                 solved=solve,
             ),
+            heading_rad=heading,
+            heading_rate_radps=heading_rate,
         )
+
+    def _body_heading(self, swing: SwingReference | None) -> tuple[float, float]:
+        """The body's heading and its rate [rad, rad/s] (:attr:`WalkingReference.heading_rad`)."""
+        machine = self.machine
+        if swing is None:
+            yaws = [machine.feet[s].yaw_rad for s in SIDES]
+            rate = 0.0
+        else:
+            yaws = [machine.feet[other_side(swing.side)].yaw_rad, swing.yaw_rad]
+            rate = 0.5 * swing.yaw_rate_radps
+        half = 0.5 * math.remainder(yaws[1] - yaws[0], 2.0 * math.pi)
+        return yaws[0] + half, rate
 
     def _solve_due(self, anchored: bool) -> bool:
         """Whether this tick solves the MPC (else it samples the last plan): every
@@ -688,6 +719,30 @@ class WalkingPatternGenerator:
         lead = self._p_follower + dt_s * self._v_follower - self._state[0]
         self._p_follower = self._state[0] + np.clip(lead, -allowed, allowed)
 
+    def _advance_follower_yaw(self, n_z_nm: float, dt_s: float) -> None:
+        """Integrate the follower's yaw impedance (:class:`~cocarry.wpg.params.YawImpedance`)
+        under the vertical torque ``n_z_nm`` [N m] for one control period, and turn the
+        future footsteps towards where it will be a step from now. Standing, leading, or
+        with the turning off, it rests on the stance's heading."""
+        imp, machine = self.params.yaw_impedance, self.machine
+        if not imp.enabled or machine.mode == "standing" or self._role.leader_weight > 0.0:
+            self._yaw_follower = self._body_heading(None)[0]
+            self._yaw_rate_follower = 0.0
+            return
+        size = abs(n_z_nm)
+        torque = math.copysign(max(0.0, size - imp.deadzone_nm), n_z_nm)
+        accel = (torque - imp.damping_nms_per_rad * self._yaw_rate_follower) / imp.inertia_kg_m2
+        rate = self._yaw_rate_follower + dt_s * accel
+        self._yaw_rate_follower = min(max(rate, -imp.max_rate_radps), imp.max_rate_radps)
+        # leading the body by at most a step's turn: a torque the feet cannot keep up
+        # with winds up no heading to run to afterwards (FOLLOWER_LEAD_M's reason)
+        body = self._body_heading(None)[0]
+        limit = self.params.robot.max_turn_per_step_rad
+        lead = math.remainder(self._yaw_follower + dt_s * self._yaw_rate_follower - body, math.tau)
+        self._yaw_follower = body + min(max(lead, -limit), limit)
+        ahead = self.params.timing.step_period_s * self._yaw_rate_follower
+        machine.heading_rad = self._yaw_follower + ahead
+
     def _decide_walking(self, pull: FloatArray, t_now: float) -> None:
         p, machine = self.params, self.machine
         rho = self._role.leader_weight
@@ -734,9 +789,8 @@ class WalkingPatternGenerator:
         elif machine.mode == "walking" and not wants and self._capturable():
             machine.stop()
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
-            heading = self._path.heading_at(tau + horizon_s / 2)
-            if heading is not None:
-                machine.heading_rad = heading
+            ahead = tau + p.timing.step_period_s
+            machine.heading_rad = self._path_facing + self._path.turned_rad(ahead)
 
     def _capturable(self) -> bool:
         """Whether the walk may stop now: the CoM's capture offset ``|c_dot| / omega``

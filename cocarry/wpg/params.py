@@ -285,6 +285,46 @@ class Impedance:
 
 
 @dataclass(frozen=True)
+class YawImpedance:
+    """The follower's turning: an impedance about the vertical, the yaw analogue of eq. 16.
+
+    ``I psi_dd + B psi_d = n_z``, with ``n_z`` the vertical torque of the interaction
+    wrench at the CoM (eq. 3 carries it; the paper's follower leaves it out). ``psi`` is
+    the heading the footsteps turn towards (at most ``RobotParams.max_turn_per_step_rad``
+    a step), the object turning with the robot. A partner who pushes the far end of a
+    stretcher sideways, or walks off at an angle, turns the robot instead of twisting its
+    wrists: Talos's wrists hold 3 N m, and 20 N at the end of a 1.5 m pole is 30 N m.
+
+    Attributes:
+        inertia_kg_m2: Virtual inertia I [kg m^2].
+        damping_nms_per_rad: Virtual damping B [N m s/rad]; 0 (the default) turns the
+            follower's turning off: its feet keep their heading. In closed loop it does
+            not help yet: a stretcher pushed sideways at its far end by 20-30 N fell
+            sooner with B = 60 than without (the object turned about the robot's CoM,
+            while the partner's grip holds its far end).
+        deadzone_nm: The torque magnitude under this is ignored [N m] (the robot's own
+            sway and the sensors' bias make a few N m).
+        max_rate_radps: Largest turning rate [rad/s].
+    """
+
+    inertia_kg_m2: float = 20.0
+    damping_nms_per_rad: float = 0.0
+    deadzone_nm: float = 3.0
+    max_rate_radps: float = 0.3
+
+    def __post_init__(self) -> None:
+        require_positive("inertia_kg_m2", self.inertia_kg_m2)
+        _require_nonnegative("damping_nms_per_rad", self.damping_nms_per_rad)
+        _require_nonnegative("deadzone_nm", self.deadzone_nm)
+        require_positive("max_rate_radps", self.max_rate_radps)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the follower turns at all."""
+        return self.damping_nms_per_rad > 0.0
+
+
+@dataclass(frozen=True)
 class TrackingGains:
     """Leader tracking law (eq. 19): ``cdd = cdd_ref + B (cd_ref - cd) + K (c_ref - c)``.
 
@@ -409,6 +449,7 @@ class WalkingParams:
         step_adjustment_deadband_m: The DCM error under this is ignored [m] (the
             model and the robot differ by a few millimetres while walking well).
         step_adjustment_max_m: Largest shift of a landing [m].
+        yaw_impedance: The follower's turning under the vertical torque (:class:`YawImpedance`).
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -430,6 +471,7 @@ class WalkingParams:
     step_adjustment_gain: float = 0.0
     step_adjustment_deadband_m: float = 0.01
     step_adjustment_max_m: float = 0.10
+    yaw_impedance: YawImpedance = field(default_factory=YawImpedance)
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)

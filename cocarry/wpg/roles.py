@@ -1,9 +1,12 @@
 """Roles of the walking MPC: follower (eq. 16-18), leader (eq. 19-22), blend (eq. 47).
 
 A :class:`Role` is data: which objective weights the MPC uses. The leader's
-intention is a :class:`LeaderPath`, a sequence of constant-velocity segments
-(speed, heading, duration; a zero speed is a stop) turned into the reference
-CoM trajectory ``c_ref(t), cd_ref(t), cdd_ref(t)`` from an anchor point.
+intention is a :class:`LeaderPath`, a sequence of segments of constant speed
+(speed, direction of motion, duration, and a turn; a zero speed is a stop) turned
+into the reference CoM trajectory ``c_ref(t), cd_ref(t), cdd_ref(t)`` from an anchor
+point. A segment's direction of motion is not where the robot faces: it faces where
+it faced when the path started, turned by the segments' turns (a carry walks sideways
+and backwards without turning; a corner turns both the motion and the facing).
 """
 
 from __future__ import annotations
@@ -14,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cocarry.errors import InvalidValueError, require_choice, require_positive
+from cocarry.spatial import arc
 from cocarry.wpg.model import FloatArray
 
 ROLE_NAMES = ("follower", "leader", "blend")
@@ -66,19 +70,28 @@ class VelocitySegment:
     Attributes:
         speed_mps: CoM speed along the heading [m/s] (negative walks backwards,
             0 is a stop).
-        heading_rad: Direction of motion in the world frame [rad].
+        heading_rad: Direction of motion in the world frame at the segment's start [rad].
         duration_s: How long the segment lasts [s].
+        turn_rad: How far the direction of motion and the robot's facing turn over the
+            segment, at a constant rate [rad] (an arc; 0: a straight line). A stop may
+            turn on the spot.
     """
 
     speed_mps: float
     heading_rad: float
     duration_s: float
+    turn_rad: float = 0.0
 
     def __post_init__(self) -> None:
         require_positive("duration_s", self.duration_s)
-        for name in ("speed_mps", "heading_rad"):
+        for name in ("speed_mps", "heading_rad", "turn_rad"):
             if not math.isfinite(getattr(self, name)):
                 raise InvalidValueError(name, getattr(self, name), "a finite number")
+
+    @property
+    def turn_rate_radps(self) -> float:
+        """The constant turning rate [rad/s]."""
+        return self.turn_rad / self.duration_s
 
 
 @dataclass(frozen=True)
@@ -117,47 +130,55 @@ class LeaderPath:
         return float(sum(s.duration_s for s in self.segments))
 
     def _tables(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        starts = np.concatenate([[0.0], np.cumsum([s.duration_s for s in self.segments])])
-        vel = np.array(
-            [
-                [s.speed_mps * math.cos(s.heading_rad), s.speed_mps * math.sin(s.heading_rad)]
-                for s in self.segments
-            ]
-            + [[0.0, 0.0]]
+        """Per segment (one more row: the rest after the path): start times [s], rows of
+        ``(speed, heading, turn rate)`` [m/s, rad, rad/s], start positions [m]."""
+        segs = self.segments
+        starts = np.concatenate([[0.0], np.cumsum([s.duration_s for s in segs])])
+        motion = np.array(
+            [[s.speed_mps, s.heading_rad, s.turn_rate_radps] for s in segs] + [[0.0, 0.0, 0.0]]
         )
         pos = np.zeros((len(starts), 2))
-        for i, seg in enumerate(self.segments):
-            pos[i + 1] = pos[i] + vel[i] * seg.duration_s
-        return starts, vel, pos
+        for i, seg in enumerate(segs):
+            dx, dy, _ = arc(seg.speed_mps, seg.heading_rad, seg.turn_rate_radps, seg.duration_s)
+            pos[i + 1] = pos[i] + np.array([float(dx), float(dy)])
+        return starts, motion, pos
 
     def sample(self, t_s: FloatArray, p_world_start: FloatArray) -> CoMReferenceSamples:
         """Reference at times t [s] since the path's start, from ``p_world_start`` (2,) [m]."""
         t = np.asarray(t_s, dtype=float)
-        starts, vel, pos = self._tables()
+        starts, motion, pos = self._tables()
         index = np.clip(np.searchsorted(starts, t, side="right") - 1, 0, len(starts) - 1)
         tau = np.clip(t - starts[index], 0.0, None)
-        v = vel[index]
-        v[t < 0] = 0.0
+        speed, heading0, rate = (motion[index, k].copy() for k in range(3))
+        speed[t < 0] = 0.0
         tau[t < 0] = 0.0
-        p = np.asarray(p_world_start, dtype=float)[:2] + pos[index] + v * tau[:, None]
-        return CoMReferenceSamples(p, v, np.zeros_like(p))
+        dx, dy, heading = arc(speed, heading0, rate, tau)
+        direction = np.column_stack((np.cos(heading), np.sin(heading)))
+        normal = np.column_stack((-np.sin(heading), np.cos(heading)))
+        p = np.asarray(p_world_start, dtype=float)[:2] + pos[index] + np.column_stack((dx, dy))
+        v = speed[:, None] * direction
+        a = (speed * rate)[:, None] * normal
+        return CoMReferenceSamples(p, v, a)
+
+    def turned_rad(self, t_s: float) -> float:
+        """How far the path has turned the facing at t [s since start] [rad] (0 before
+        the start; the whole turn after the end)."""
+        turned, start = 0.0, 0.0
+        for seg in self.segments:
+            if t_s < start + seg.duration_s:
+                return turned + seg.turn_rate_radps * max(0.0, t_s - start)
+            turned += seg.turn_rad
+            start += seg.duration_s
+        return turned
 
     def moving_between(self, t0_s: float, t1_s: float) -> bool:
         """Whether the reference moves at some time in [t0, t1] [s since start]."""
-        starts, vel, _ = self._tables()
+        starts, motion, _ = self._tables()
         for i in range(len(self.segments)):
-            if starts[i] < t1_s and starts[i + 1] > t0_s and np.any(vel[i] != 0.0):
+            moving = motion[i, 0] != 0.0 or motion[i, 2] != 0.0
+            if starts[i] < t1_s and starts[i + 1] > t0_s and moving:
                 return True
         return False
-
-    def heading_at(self, t_s: float) -> float | None:
-        """Heading [rad] of the segment at t [s since start], or None at rest or past the end."""
-        start = 0.0
-        for seg in self.segments:
-            if start <= t_s < start + seg.duration_s:
-                return seg.heading_rad if seg.speed_mps != 0.0 else None
-            start += seg.duration_s
-        return None
 
     def direction_at(self, t_s: float) -> FloatArray:
         """Unit-free reference velocity (2,) [m/s] at t (0 at rest)."""

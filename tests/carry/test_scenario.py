@@ -88,6 +88,20 @@ def test_role_switch_leads_two_decimetres_backwards_in_ten_seconds() -> None:
     assert dx == pytest.approx(-0.2) and moving_time == pytest.approx(10.0)
 
 
+def test_a_path_segment_may_turn_along_an_arc() -> None:
+    from cocarry.carry.scenario import PathSegment, sample_path
+
+    quarter = PathSegment(speed_mps=0.1, heading_deg=0.0, duration_s=10.0, turn_deg=90.0)
+    r = 1.0 / (math.pi / 2)
+    assert quarter.displacement_m == pytest.approx((r, r))
+    mid = sample_path((quarter,), 5.0)
+    eighth = math.pi / 4
+    assert mid.displacement_m == pytest.approx((r * math.sin(eighth), r * (1 - math.cos(eighth))))
+    assert mid.velocity_mps == pytest.approx((0.1 * math.cos(eighth), 0.1 * math.sin(eighth)))
+    straight = PathSegment(speed_mps=0.1, heading_deg=90.0, duration_s=10.0)
+    assert straight.displacement_m == pytest.approx((0.0, 1.0), abs=1e-12)
+
+
 def test_sustained_force_ramps_both_ways_to_40_newtons() -> None:
     forces = [seg.force_n for seg in load_scenario("sustained-force").human.force_profile]
     assert max(forces) == pytest.approx(40.0) and min(forces) == pytest.approx(-40.0)

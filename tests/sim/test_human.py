@@ -7,7 +7,7 @@ import pytest
 from cocarry.control.posture import PostureHoldController
 from cocarry.errors import InvalidValueError
 from cocarry.robot import load_robot
-from cocarry.sim.human import HumanParams, HumanPartner, PathSegment, path_velocity
+from cocarry.sim.human import HumanParams, HumanPartner, PathSegment, path_turn, path_velocity
 from cocarry.sim.objects import get_object
 from cocarry.sim.world import HumanSetup, World, WorldConfig
 
@@ -21,6 +21,30 @@ def test_path_velocity_segments() -> None:
     np.testing.assert_allclose(
         path_velocity((PathSegment(0.2, np.pi / 2, 1.0),), 0.5), [0.0, 0.2], atol=1e-12
     )
+
+
+def test_a_turning_segment_turns_the_walk_and_the_facing() -> None:
+    # a quarter circle to the left in 10 s at 0.1 m/s, then a stop
+    corner = (PathSegment(0.1, 0.0, 10.0, turn_rad=np.pi / 2), PathSegment(0.0, 0.0, 5.0))
+    np.testing.assert_allclose(path_velocity(corner, 0.0), [0.1, 0.0], atol=1e-12)
+    np.testing.assert_allclose(path_velocity(corner, 9.999999), [0.0, 0.1], atol=1e-6)
+    assert path_turn(corner, 5.0) == pytest.approx(np.pi / 4)
+    assert path_turn(corner, 99.0) == pytest.approx(np.pi / 2)
+    human = HumanPartner(
+        HumanParams(), corner, np.array([1.0, 0.0, 0.9]), heading_rad=0.0, object_mass_kg=1.0
+    )
+    hand_from_body = human.p_world_hand_m[:2] - human.p_world_body_m
+    body0 = human.p_world_body_m.copy()
+    dt = 0.001
+    for i in range(15000):
+        human.step(i * dt, dt, human.p_world_hand_m, np.append(human.v_world_body_mps, 0.0))
+    assert human.heading_rad == pytest.approx(np.pi / 2)
+    # the hand turned with the body: now on its left
+    turned = human.p_world_hand_m[:2] - human.p_world_body_m
+    np.testing.assert_allclose(turned, [-hand_from_body[1], hand_from_body[0]], atol=1e-9)
+    # round the arc of radius 1 / (pi / 2), within the admittance's lag
+    radius = 1.0 / (np.pi / 2)
+    np.testing.assert_allclose(human.p_world_body_m - body0, [radius, radius], atol=0.03)
 
 
 def test_unresisted_human_walks_its_path() -> None:

@@ -1,5 +1,7 @@
 """Follower (eq. 16-18): impedance walking under a pull, stop and restart."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 from wpg_helpers import assert_steps_in_bounds, max_jump
@@ -168,3 +170,61 @@ def test_a_measured_dcm_error_moves_the_landing_to_capture_it() -> None:
         lateral = (pose.y_m - stance.y_m) * (1.0 if side == "left" else -1.0)
         assert robot.feet_distance_min_m - 1e-9 <= lateral <= robot.feet_distance_max_m + 1e-9
         feet[side] = pose
+
+
+TURNING = dataclasses.replace(
+    PARAMS, yaw_impedance=dataclasses.replace(PARAMS.yaw_impedance, damping_nms_per_rad=60.0)
+)
+"""The follower with its yaw impedance on (it is off by default)."""
+
+
+def _turned_deg(log) -> float:
+    """The last landing's yaw [deg]."""
+    return float(np.degrees(log.touchdowns[-1][2].yaw_rad))
+
+
+@pytest.mark.parametrize("torque_nm", [12.0, -12.0])
+def test_a_vertical_torque_turns_the_follower_towards_it(torque_nm: float) -> None:
+    # a pull walks it, the torque about the vertical turns its footsteps (the yaw
+    # impedance: I psi_dd + B psi_d = n_z, beyond the dead zone), at most a step's turn
+    gen = make_generator("follower", TURNING)
+    log = simulate(gen, constant_profile(np.array([8.0, 0.0, 0.0, 0.0, 0.0, torque_nm])), 8.0)
+    imp, robot = TURNING.yaw_impedance, TURNING.robot
+    rate = (abs(torque_nm) - imp.deadzone_nm) / imp.damping_nms_per_rad  # steady [rad/s]
+    turned = _turned_deg(log)
+    assert np.sign(turned) == np.sign(torque_nm)
+    # within the yaw impedance's steady rate over the walk (the feet lag it by a step)
+    walked_s = log.touchdowns[-1][0] - log.touchdowns[0][0] + PARAMS.timing.step_period_s
+    assert abs(turned) <= np.degrees(rate * walked_s) + np.degrees(robot.max_turn_per_step_rad)
+    assert abs(turned) >= 0.5 * np.degrees(rate * (walked_s - 2 * PARAMS.timing.step_period_s))
+    yaws = [pose.yaw_rad for _, _, pose in log.touchdowns]
+    assert np.max(np.abs(np.diff(yaws))) <= robot.max_turn_per_step_rad + 1e-9
+    assert log.zmp_violation_m.max() < 1e-9  # in the turned soles' boxes
+
+
+def test_a_torque_inside_the_dead_zone_or_without_damping_does_not_turn() -> None:
+    small = TURNING.yaw_impedance.deadzone_nm * 0.9
+    log = simulate(
+        make_generator("follower", TURNING),
+        constant_profile(np.array([8.0, 0.0, 0.0, 0.0, 0.0, small])),
+        6.0,
+    )
+    assert _turned_deg(log) == 0.0
+    assert not PARAMS.yaw_impedance.enabled  # off by default
+    log = simulate(
+        make_generator("follower", PARAMS),
+        constant_profile(np.array([8.0, 0.0, 0.0, 0.0, 0.0, 12.0])),
+        6.0,
+    )
+    assert _turned_deg(log) == 0.0
+
+
+def test_the_body_heading_is_continuous_while_the_feet_turn() -> None:
+    gen = make_generator("follower", TURNING)
+    log = simulate(
+        gen, constant_profile(np.array([8.0, 0.0, 0.0, 0.0, 0.0, 12.0])), 8.0, keep_references=True
+    )
+    heading = np.unwrap([ref.heading_rad for ref in log.references])
+    dt = PARAMS.timing.control_period_s
+    assert np.max(np.abs(np.diff(heading))) < TURNING.yaw_impedance.max_rate_radps * 2 * dt + 1e-6
+    assert heading[-1] > 0.1  # it turned

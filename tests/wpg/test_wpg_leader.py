@@ -116,18 +116,35 @@ def test_leader_stops_where_its_path_stops_and_walks_again() -> None:
     assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
 
 
-def test_leader_turns_its_feet_with_the_path_heading() -> None:
-    path = LeaderPath((VelocitySegment(0.1, 0.0, 3.0), VelocitySegment(0.1, np.pi / 2, 7.0)))
-    log = simulate(make_generator("leader", PARAMS, path=path), load_profile("none"), 10.2)
+def test_leader_turns_its_feet_with_the_path_turn_not_with_its_direction() -> None:
+    # 3 s straight, then a quarter circle to the left in 7 s: the facing turns with it
+    path = LeaderPath(
+        (VelocitySegment(0.1, 0.0, 3.0), VelocitySegment(0.1, 0.0, 7.0, turn_rad=np.pi / 2))
+    )
+    log = simulate(make_generator("leader", PARAMS, path=path), load_profile("none"), 11.0)
     yaws = np.array([pose.yaw_rad for _, _, pose in log.touchdowns])
     limit = PARAMS.robot.max_turn_per_step_rad
     assert np.all(np.abs(np.diff(np.concatenate(([0.0], yaws)))) <= limit + 1e-12)
-    assert yaws[-1] == pytest.approx(np.pi / 2)
-    window = (log.t_s >= 7.0) & (log.t_s < 10.2)  # two whole step pairs along +y
-    v = log.v_world_com[window].mean(axis=0)
-    assert v[1] == pytest.approx(0.1, rel=0.05) and abs(v[0]) < 0.01
+    assert yaws[-1] == pytest.approx(np.pi / 2, abs=1e-9)
+    # the CoM went round the arc: radius 0.7 / (pi / 2) = 0.446 m about (0.3, 0.446)
+    radius = 0.7 / (np.pi / 2)
+    end = path.sample(np.array([10.0]), np.zeros(2)).p_world_com[0]
+    assert end == pytest.approx([0.3 + radius, radius], abs=1e-9)
+    assert log.p_world_com[-1, :2] == pytest.approx(end + log.p_world_com[0, :2], abs=0.05)
     assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
     assert_steps_in_bounds(log, PARAMS.robot)  # in each rotated preceding-foot frame
+
+
+def test_a_sideways_path_walks_sideways_without_turning() -> None:
+    # a carry's leader walks where the path goes and keeps facing its partner
+    path = LeaderPath((VelocitySegment(0.04, np.pi / 2, 6.0),))
+    log = simulate(make_generator("leader", PARAMS, path=path), load_profile("none"), 8.5)
+    yaws = np.array([pose.yaw_rad for _, _, pose in log.touchdowns])
+    assert len(yaws) >= 6 and np.all(yaws == 0.0)
+    # sideways steps are short (the feet distance bounds): it lags the 0.24 m path
+    assert 0.12 < log.p_world_com[-1, 1] - log.p_world_com[0, 1] < 0.26
+    assert np.abs(log.p_world_com[:, 0]).max() < 0.01
+    assert log.qp_failures == 0 and log.zmp_violation_m.max() < 1e-9
 
 
 def test_a_halted_leader_stops_and_its_path_waits_until_resumed() -> None:
