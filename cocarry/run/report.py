@@ -29,7 +29,9 @@ Files written into the output folder (the first three streamed while the run run
 * ``fig06_com_zmp.png`` (CoM and ZMP, reference vs achieved), ``fig10_follower.png``
   (CoM / ZMP with the pulling force), ``fig11_wrists.png`` (wrist F/T per hand),
   ``fig12_roles.png`` (role and interaction force), as in the paper;
-  ``fig13_collaboration.png`` (the partner's force and speeds, :mod:`cocarry.run.metrics`).
+  ``fig13_collaboration.png`` (the partner's force and speeds, :mod:`cocarry.run.metrics`);
+  ``fig14_top_view.png`` (paths, footsteps and the object seen from above,
+  :mod:`cocarry.run.topview`).
 * ``summary.json`` (see :func:`summarize`): the same bytes for the same scenario, robot
   and seed.
 * ``timing.json``: wall-clock figures (real-time factor, whole-body and MPC times), which
@@ -57,6 +59,8 @@ from cocarry.run.metrics import (
 from cocarry.run.record import RunResult, write_fsm_log
 from cocarry.run.runner import CALIBRATION_S
 from cocarry.run.signals import Signals
+from cocarry.run.topview import plot_top_view
+from cocarry.sim.objects import get_object
 
 
 def _stats_ms(values: list[float]) -> dict[str, float]:
@@ -335,5 +339,7 @@ def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, 
         plot_wrists(result.signals, out / "fig11_wrists.png", title)
         plot_roles(result.signals, out / "fig12_roles.png", title)
         plot_collaboration(result.signals, out / "fig13_collaboration.png", title)
+        spec = get_object(result.scenario.object.kind)
+        plot_top_view(result.signals, result.robot, spec, out / "fig14_top_view.png", title)
     # what a run prints: the summary and the timing's totals (the stages are in timing.json)
     return {**summary, **{k: v for k, v in timing.items() if k != "stages_ms"}}

@@ -291,17 +291,19 @@ class YawImpedance:
     ``I psi_dd + B psi_d = n_z``, with ``n_z`` the vertical torque of the interaction
     wrench at the CoM (eq. 3 carries it; the paper's follower leaves it out). ``psi`` is
     the heading the footsteps turn towards (at most ``RobotParams.max_turn_per_step_rad``
-    a step), the object turning with the robot. A partner who pushes the far end of a
-    stretcher sideways, or walks off at an angle, turns the robot instead of twisting its
-    wrists: Talos's wrists hold 3 N m, and 20 N at the end of a 1.5 m pole is 30 N m.
+    a step), the object turning with the robot about its CoM. A partner who pushes the
+    far end of a stretcher sideways, or turns a corner ahead of it, would turn the robot
+    instead of loading its arms with the moment (20 N at the end of a 1.5 m pole is
+    30 N m).
 
     Attributes:
         inertia_kg_m2: Virtual inertia I [kg m^2].
         damping_nms_per_rad: Virtual damping B [N m s/rad]; 0 (the default) turns the
             follower's turning off: its feet keep their heading. In closed loop it does
             not help yet: a stretcher pushed sideways at its far end by 20-30 N fell
-            sooner with B = 60 than without (the object turned about the robot's CoM,
-            while the partner's grip holds its far end).
+            with B = 60 and 150 and completes without it (the object turns about the
+            robot's CoM while the partner's grip holds its far end); behind a partner
+            turning a 90 deg corner the robot turned by 6 deg at B = 150.
         deadzone_nm: The torque magnitude under this is ignored [N m] (the robot's own
             sway and the sensors' bias make a few N m).
         max_rate_radps: Largest turning rate [rad/s].

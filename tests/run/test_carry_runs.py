@@ -250,3 +250,22 @@ def test_blend_role_walks_with_its_partner() -> None:
     assert s.array("object")[-1, 0] - s.array("object")[0, 0] > 0.15
     assert summary["max_interaction_force_n"] <= load_scenario("blend").role.leader_max_force_n
     assert summary["partner_effort_mean_n"] < 10.0
+
+
+def test_the_top_view_draws_every_footstep_on_the_floor(
+    stretcher: tuple[RunResult, dict], tmp_path
+) -> None:
+    from cocarry.run.topview import footsteps, plot_top_view
+    from cocarry.sim.objects import get_object
+
+    result, summary = stretcher
+    soles = footsteps(result.signals, result.robot)
+    touchdowns = int(np.sum(result.signals.array("touchdown") > 0.5))
+    assert touchdowns >= summary["steps"]
+    assert len(soles) == 2 * (1 + touchdowns)  # both soles at the start and each landing
+    assert max(abs(p[2]) for _, p, _ in soles) < 0.01  # every drawn sole on the floor
+    # the follower walked forward after its partner: the last soles ahead of the first
+    assert soles[-1][1][0] - soles[0][1][0] > 0.5 * summary["distance_walked_m"]
+    out = tmp_path / "top.png"
+    plot_top_view(result.signals, result.robot, get_object("stretcher"), out, "stretcher")
+    assert out.stat().st_size > 10_000

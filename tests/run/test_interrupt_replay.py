@@ -67,7 +67,12 @@ def test_a_signal_stops_the_run_at_its_tick_and_the_report_is_written(
     assert float(stop.group(1)) - DT_S - 0.01 <= t[-1] <= float(stop.group(1))
     assert t[-1] >= 3.0 - DT_S
     assert summary["sim_time_s"] == pytest.approx(t[-1] + DT_S)
-    for plot in ("fig06_com_zmp.png", "fig11_wrists.png", "fig13_collaboration.png"):
+    for plot in (
+        "fig06_com_zmp.png",
+        "fig11_wrists.png",
+        "fig13_collaboration.png",
+        "fig14_top_view.png",
+    ):
         assert (out / plot).stat().st_size > 10_000
 
 
