@@ -393,12 +393,8 @@ class PathSegment:
     @property
     def displacement_m(self) -> tuple[float, float]:
         """Planar displacement over the segment (x, y) [m]."""
-        dx, dy, _ = arc(
-            self.speed_mps,
-            math.radians(self.heading_deg),
-            math.radians(self.turn_deg) / self.duration_s,
-            self.duration_s,
-        )
+        rate = math.radians(self.turn_deg) / self.duration_s if self.duration_s > 0 else 0.0
+        dx, dy, _ = arc(self.speed_mps, math.radians(self.heading_deg), rate, self.duration_s)
         return (float(dx), float(dy))
 
 

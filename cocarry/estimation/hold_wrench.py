@@ -17,6 +17,10 @@ from cocarry.estimation.wrist_ft import ExternalWrench, shift_wrench
 from cocarry.robot.description import SIDES, Side
 from cocarry.spatial import cross
 
+COUPLE_MIN_SPAN_M = 0.05
+"""Two holding hands closer than this [m] share the net moment as wrist torques: the
+couple's forces grow as one over the span."""
+
 
 def hand_wrenches_for_dynamics(
     wrench: ExternalWrench,
@@ -35,9 +39,10 @@ def hand_wrenches_for_dynamics(
     equally, and the net moment's part across the line between the hands made by a
     couple of opposite forces at them, not by wrist torques (only the moment about
     that line is a torque, shared). A partner pushing the far end of a stretcher
-    sideways by 20 N puts 30 N m of yaw on the hands: as torques, twice Talos's
-    3 N m wrists, which the QP cannot hold, and its own model of the robot then
-    spun about the vertical; as a couple, 30 N along the poles at each hand.
+    sideways by 20 N puts 30 N m of yaw on the hands: as torques, 15 N m a wrist,
+    five times what Talos's ``arm_*_5`` joints hold, which the QP cannot give, and its
+    own model of the robot then spun about the vertical; as a couple, 60 N along the
+    poles at each hand (0.5 m apart).
     A hand that does not hold the object (one-hand and body grasps) keeps its own
     measured wrench, through ``smooth`` under its sensor's name.
     """
@@ -59,12 +64,16 @@ def hand_wrenches_for_dynamics(
         wrenches[f"{holding[0]}_wrist_ft"] = net
         return wrenches
     # two hands at mid +- r: forces F/2 +- f_c, torques M_line/2 each, with
-    # 2 r x f_c = M_across (f_c = M_across x r / (2 |r|^2))
+    # 2 r x f_c = M_across (f_c = M_across x r / (2 |r|^2)); hands closer than
+    # COUPLE_MIN_SPAN_M share the whole moment as torques (no lever for a couple)
     r = points[0] - mid
     r2 = float(r @ r)
     moment = net[3:]
-    along = (moment @ r) / r2 * r if r2 > 1e-12 else moment
-    couple = cross(moment - along, r) / (2.0 * r2) if r2 > 1e-12 else np.zeros(3)
+    if 2.0 * np.sqrt(r2) < COUPLE_MIN_SPAN_M:
+        along, couple = moment, np.zeros(3)
+    else:
+        along = (moment @ r) / r2 * r
+        couple = cross(moment - along, r) / (2.0 * r2)
     for sign, s in zip((1.0, -1.0), holding, strict=True):
         wrenches[f"{s}_wrist_ft"] = np.concatenate([net[:3] / n + sign * couple, along / n])
     return wrenches

@@ -417,7 +417,6 @@ class CarryRun:
         self._pull_window: list[np.ndarray] = []
         self._pull_sum = np.zeros(3)
         self._pull_mean = np.zeros(3)
-        self._pull_tare = np.zeros(2)
         self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
         self._measured_com = (np.zeros(3), np.zeros(3))
         """This tick's measured CoM position [m] and velocity [m/s], world frame."""
@@ -470,7 +469,6 @@ class CarryRun:
             self._measured_com = (self._data.com[0].copy(), self._data.vcom[0].copy())
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
-            h[:2] -= self._pull_tare
             f_follower = h[:2].copy()
             averaged = self._pull_average(h[[0, 1, 5]])
             h[:2] = averaged[:2]
@@ -749,15 +747,15 @@ class CarryRun:
         )
 
     def _start_carry(self) -> None:
-        """The carry starts: the partner's intention starts, the pull estimate is tared
-        (the hand model's calibration leaves a bias of about 1 N once the arms have moved
-        the hands into their holding orientation; the partner is still at this moment)."""
+        """The carry starts: the partner's intention starts, and the pull's gait-cycle
+        average starts again from the carry's first tick. The pull is not tared: the code
+        computed a tare here and then discarded it since it was written (e9fd07a), so no
+        run has ever used one; the hand calibration leaves a bias of a few tenths of a
+        newton, which ``FOLLOWER_DEADZONE_N`` absorbs."""
         self._carry_started = True
-        self._pull_tare = self._pull_tare + self._pull_mean[:2]
         self._pull_window.clear()
         self._pull_sum = np.zeros(3)
         self._pull_mean = np.zeros(3)
-        self._pull_tare = np.zeros(2)
         self._com_at_carry = self.wpg.state[0].copy()
         self._heading_at_carry = _heading_rad(self.wpg.machine.feet)
         self.wpg.set_equilibrium(self.wpg.state[0].copy())

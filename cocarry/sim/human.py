@@ -289,14 +289,19 @@ class HumanPartner:
     ) -> np.ndarray:
         """Advance the human by ``dt_s`` and return its force on the object, world frame [N]."""
         p = self.params
+        facing_before = self.heading_rad
         if self.steered_mps is None and t_s >= self.start_s:
             self._face(self._heading_start_rad + path_turn(self.path, t_s - self.start_s))
+        turn_rate = (self.heading_rad - facing_before) / dt_s  # [rad/s]
         if self.force_profile:
             # force mode: the hand rides on the grip and pushes with the profile
             self.p_world_body_m = p_world_grip_m[:2] - self.hand_offset_m[:2]
             self.v_world_body_mps = v_world_grip_mps[:2].copy()
         v_hand = np.zeros(3)
         v_hand[:2] = self.v_world_body_mps
+        # a turning body carries its hand round its centre
+        v_hand[0] -= turn_rate * self.hand_offset_m[1]
+        v_hand[1] += turn_rate * self.hand_offset_m[0]
         force = self._stiffness * (self.p_world_hand_m - p_world_grip_m)
         force += self._damping * (v_hand - v_world_grip_mps)
         force[2] += self._support_n

@@ -62,7 +62,7 @@ class WorldConfig:
         friction_cone: MuJoCo's friction cone, ``"elliptic"`` or ``"pyramidal"``.
         friction_impratio: MuJoCo's ratio of frictional to normal constraint impedance
             [-] (elliptic cones). MuJoCo's friction is soft: at its default of 1 with
-            pyramidal cones, a stance foot under the 25 N m of yaw that a 20 N sideways
+            pyramidal cones, a stance foot under the 30 N m of yaw that a 20 N sideways
             push on a stretcher's far end makes turned on the floor at 5 deg/s, well
             inside the friction limit, which rubber soles do not. Standing Talos under
             30 N m of yaw on its pelvis for 3 s: its soles turn by 7.7 deg (pyramidal,

@@ -723,11 +723,15 @@ class WalkingPatternGenerator:
         """Integrate the follower's yaw impedance (:class:`~cocarry.wpg.params.YawImpedance`)
         under the vertical torque ``n_z_nm`` [N m] for one control period, and turn the
         future footsteps towards where it will be a step from now. Standing, leading, or
-        with the turning off, it rests on the stance's heading."""
+        with the turning off, it rests on the feet's mean heading (and, on, a standing
+        follower's footsteps aim there too: a walk that starts again does not turn on a
+        lead left from the last one)."""
         imp, machine = self.params.yaw_impedance, self.machine
         if not imp.enabled or machine.mode == "standing" or self._role.leader_weight > 0.0:
             self._yaw_follower = self._body_heading(None)[0]
             self._yaw_rate_follower = 0.0
+            if imp.enabled and self._role.leader_weight == 0.0:
+                machine.heading_rad = self._yaw_follower
             return
         size = abs(n_z_nm)
         torque = math.copysign(max(0.0, size - imp.deadzone_nm), n_z_nm)

@@ -37,7 +37,12 @@ def test_a_turning_segment_turns_the_walk_and_the_facing() -> None:
     body0 = human.p_world_body_m.copy()
     dt = 0.001
     for i in range(15000):
-        human.step(i * dt, dt, human.p_world_hand_m, np.append(human.v_world_body_mps, 0.0))
+        # a grip that goes wherever the hand goes, at the hand's velocity (the body's,
+        # plus the turn carrying the hand round the body's centre)
+        rate = np.pi / 2 / 10.0 if i * dt < 10.0 else 0.0
+        offset = human.p_world_hand_m[:2] - human.p_world_body_m
+        v = np.append(human.v_world_body_mps + rate * np.array([-offset[1], offset[0]]), 0.0)
+        human.step(i * dt, dt, human.p_world_hand_m, v)
     assert human.heading_rad == pytest.approx(np.pi / 2)
     # the hand turned with the body: now on its left
     turned = human.p_world_hand_m[:2] - human.p_world_body_m
@@ -45,6 +50,34 @@ def test_a_turning_segment_turns_the_walk_and_the_facing() -> None:
     # round the arc of radius 1 / (pi / 2), within the admittance's lag
     radius = 1.0 / (np.pi / 2)
     np.testing.assert_allclose(human.p_world_body_m - body0, [radius, radius], atol=0.03)
+
+
+def test_a_grip_that_follows_a_turning_hand_feels_only_the_weight() -> None:
+    # a quarter turn on the spot in 10 s: the hand goes round the body's centre; a grip
+    # moving with it (position and velocity) leaves the hand's spring and damper idle
+    spin = (PathSegment(0.0, 0.0, 10.0, turn_rad=np.pi / 2),)
+    params = HumanParams()
+    human = HumanPartner(
+        params, spin, np.array([1.0, 0.0, 0.9]), heading_rad=0.0, object_mass_kg=1.0
+    )
+    dt = 0.001
+    rate = np.pi / 2 / 10.0
+    for i in range(1, 9000):
+        offset = human.p_world_hand_m[:2] - human.p_world_body_m
+        # where the hand will be once the body has turned this step, and its velocity
+        turn = path_turn(spin, i * dt) - path_turn(spin, (i - 1) * dt)
+        c, s = np.cos(turn), np.sin(turn)
+        grip = human.p_world_hand_m.copy()
+        grip[:2] = human.p_world_body_m + np.array(
+            [c * offset[0] - s * offset[1], s * offset[0] + c * offset[1]]
+        )
+        v_grip = np.zeros(3)
+        v_grip[:2] = rate * np.array(
+            [-grip[1] + human.p_world_body_m[1], grip[0] - human.p_world_body_m[0]]
+        )
+        force = human.step(i * dt, dt, grip, v_grip)
+        np.testing.assert_allclose(force[:2], 0.0, atol=1e-6)
+    assert human.heading_rad == pytest.approx(rate * 8.999, abs=1e-3)
 
 
 def test_unresisted_human_walks_its_path() -> None:
