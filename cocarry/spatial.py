@@ -6,6 +6,9 @@ take 1-2 us. Plain numpy arrays in and out.
 
 from __future__ import annotations
 
+from collections.abc import Iterable
+from typing import Protocol
+
 import numpy as np
 
 
@@ -47,3 +50,25 @@ def arc(
     dx = np.where(straight, v * t * np.cos(h0), v / w_safe * (np.sin(h) - np.sin(h0)))
     dy = np.where(straight, v * t * np.sin(h0), v / w_safe * (np.cos(h0) - np.cos(h)))
     return dx, dy, h
+
+
+class TurningSegment(Protocol):
+    """A piece of a path that lasts ``duration_s`` [s] and turns by ``turn_rad`` [rad]."""
+
+    @property
+    def duration_s(self) -> float: ...
+
+    @property
+    def turn_rad(self) -> float: ...
+
+
+def turned_rad(segments: Iterable[TurningSegment], t_s: float) -> float:
+    """How far a path of segments, each turning at a constant rate, has turned at ``t_s``
+    [s] from its start [rad]: 0 before it starts, the whole turn after its end."""
+    turned, start = 0.0, 0.0
+    for seg in segments:
+        if t_s < start + seg.duration_s:
+            return turned + seg.turn_rad * max(0.0, t_s - start) / seg.duration_s
+        turned += seg.turn_rad
+        start += seg.duration_s
+    return turned

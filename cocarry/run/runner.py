@@ -25,7 +25,7 @@ from __future__ import annotations
 import dataclasses
 import logging
 import time
-from collections.abc import Callable, Mapping
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -757,7 +757,7 @@ class CarryRun:
         self._pull_sum = np.zeros(3)
         self._pull_mean = np.zeros(3)
         self._com_at_carry = self.wpg.state[0].copy()
-        self._heading_at_carry = _heading_rad(self.wpg.machine.feet)
+        self._heading_at_carry = self.wpg.feet_heading_rad
         self.wpg.set_equilibrium(self.wpg.state[0].copy())
         self.world.start_carry(self.world.time_s)
         log.info("t=%.2f s: carry starts", self.world.time_s)
@@ -1232,13 +1232,6 @@ class CarryRun:
 _SUPPORT_INDEX = {"double": 0, "left": 1, "right": 2}
 """Log code of the walking support (column ``support``)."""
 _ZERO2, _ZERO3, _ZERO6 = np.zeros(2), np.zeros(3), np.zeros(6)
-
-
-def _heading_rad(feet: Mapping[Side, FootPose]) -> float:
-    """The feet's mean yaw [rad] (the pelvis faces it)."""
-    return float(
-        np.arctan2(*np.sum([[np.sin(f.yaw_rad), np.cos(f.yaw_rad)] for f in feet.values()], axis=0))
-    )
 
 
 def _xyz(vector: np.ndarray) -> tuple[float, float, float]:

@@ -49,6 +49,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cocarry.errors import InvalidValueError
+from cocarry.spatial import turned_rad
 
 GRAVITY_M_S2 = 9.81
 
@@ -125,13 +126,7 @@ def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
 
 def path_turn(path: tuple[PathSegment, ...], t_s: float) -> float:
     """How far the path has turned the facing at ``t_s`` [s] [rad] (0 before it starts)."""
-    turned, start = 0.0, 0.0
-    for seg in path:
-        if t_s < start + seg.duration_s:
-            return turned + seg.turn_rad * max(0.0, t_s - start) / seg.duration_s
-        turned += seg.turn_rad
-        start += seg.duration_s
-    return turned
+    return turned_rad(path, t_s)
 
 
 @dataclass(frozen=True)

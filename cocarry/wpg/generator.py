@@ -533,6 +533,11 @@ class WalkingPatternGenerator:
             heading_rate_radps=heading_rate,
         )
 
+    @property
+    def feet_heading_rad(self) -> float:
+        """The feet's mean yaw [rad] (where the body faces standing)."""
+        return self._body_heading(None)[0]
+
     def _body_heading(self, swing: SwingReference | None) -> tuple[float, float]:
         """The body's heading and its rate [rad, rad/s] (:attr:`WalkingReference.heading_rad`)."""
         machine = self.machine

@@ -17,7 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cocarry.errors import InvalidValueError, require_choice, require_positive
-from cocarry.spatial import arc
+from cocarry.spatial import arc, turned_rad
 from cocarry.wpg.model import FloatArray
 
 ROLE_NAMES = ("follower", "leader", "blend")
@@ -163,13 +163,7 @@ class LeaderPath:
     def turned_rad(self, t_s: float) -> float:
         """How far the path has turned the facing at t [s since start] [rad] (0 before
         the start; the whole turn after the end)."""
-        turned, start = 0.0, 0.0
-        for seg in self.segments:
-            if t_s < start + seg.duration_s:
-                return turned + seg.turn_rate_radps * max(0.0, t_s - start)
-            turned += seg.turn_rad
-            start += seg.duration_s
-        return turned
+        return turned_rad(self.segments, t_s)
 
     def moving_between(self, t0_s: float, t1_s: float) -> bool:
         """Whether the reference moves at some time in [t0, t1] [s since start]."""
