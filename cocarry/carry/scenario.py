@@ -391,9 +391,14 @@ class PathSegment:
     turn_deg: float = 0.0
 
     @property
+    def turn_rate_radps(self) -> float:
+        """The constant turning rate [rad/s] (0 for a segment of no duration)."""
+        return math.radians(self.turn_deg) / self.duration_s if self.duration_s > 0 else 0.0
+
+    @property
     def displacement_m(self) -> tuple[float, float]:
         """Planar displacement over the segment (x, y) [m]."""
-        rate = math.radians(self.turn_deg) / self.duration_s if self.duration_s > 0 else 0.0
+        rate = self.turn_rate_radps
         dx, dy, _ = arc(self.speed_mps, math.radians(self.heading_deg), rate, self.duration_s)
         return (float(dx), float(dy))
 
@@ -654,7 +659,7 @@ def sample_path(path: tuple[PathSegment, ...], time_s: float) -> PathSample:
     t = max(time_s, 0.0)
     for seg in path:
         if t < start + seg.duration_s:
-            rate = math.radians(seg.turn_deg) / seg.duration_s
+            rate = seg.turn_rate_radps
             ax, ay, h = arc(seg.speed_mps, math.radians(seg.heading_deg), rate, t - start)
             v = seg.speed_mps
             velocity = (v * math.cos(float(h)), v * math.sin(float(h)))

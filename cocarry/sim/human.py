@@ -124,11 +124,6 @@ def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
     return np.zeros(2)
 
 
-def path_turn(path: tuple[PathSegment, ...], t_s: float) -> float:
-    """How far the path has turned the facing at ``t_s`` [s] [rad] (0 before it starts)."""
-    return turned_rad(path, t_s)
-
-
 @dataclass(frozen=True)
 class HumanParams:
     """Compliance of the simulated human.
@@ -286,7 +281,7 @@ class HumanPartner:
         p = self.params
         facing_before = self.heading_rad
         if self.steered_mps is None and t_s >= self.start_s:
-            self._face(self._heading_start_rad + path_turn(self.path, t_s - self.start_s))
+            self._face(self._heading_start_rad + turned_rad(self.path, t_s - self.start_s))
         turn_rate = (self.heading_rad - facing_before) / dt_s  # [rad/s]
         if self.force_profile:
             # force mode: the hand rides on the grip and pushes with the profile

@@ -253,7 +253,7 @@ class WalkingPatternGenerator:
         (at :meth:`resume` if the generator is halted)."""
         self._path = path
         self._path_anchor = self._state[0].copy()
-        self._path_facing = self._body_heading(None)[0]
+        self._path_facing = self.feet_heading_rad
         self._path_t0 = self.t_s if self._halted_at is None else self._halted_at
         self._replan = True
 
@@ -727,15 +727,17 @@ class WalkingPatternGenerator:
     def _advance_follower_yaw(self, n_z_nm: float, dt_s: float) -> None:
         """Integrate the follower's yaw impedance (:class:`~cocarry.wpg.params.YawImpedance`)
         under the vertical torque ``n_z_nm`` [N m] for one control period, and turn the
-        future footsteps towards where it will be a step from now. Standing, leading, or
-        with the turning off, it rests on the feet's mean heading (and, on, a standing
-        follower's footsteps aim there too: a walk that starts again does not turn on a
-        lead left from the last one)."""
+        future footsteps towards where it will be a step from now. With the turning off it
+        does nothing; standing or leading, it rests on the feet's mean heading, where a
+        standing follower's footsteps aim too (a walk that starts again does not turn on
+        a lead left from the last one)."""
         imp, machine = self.params.yaw_impedance, self.machine
-        if not imp.enabled or machine.mode == "standing" or self._role.leader_weight > 0.0:
-            self._yaw_follower = self._body_heading(None)[0]
+        if not imp.enabled:
+            return
+        if machine.mode == "standing" or self._role.leader_weight > 0.0:
+            self._yaw_follower = self.feet_heading_rad
             self._yaw_rate_follower = 0.0
-            if imp.enabled and self._role.leader_weight == 0.0:
+            if self._role.leader_weight == 0.0:
                 machine.heading_rad = self._yaw_follower
             return
         size = abs(n_z_nm)
@@ -745,7 +747,7 @@ class WalkingPatternGenerator:
         self._yaw_rate_follower = min(max(rate, -imp.max_rate_radps), imp.max_rate_radps)
         # leading the body by at most a step's turn: a torque the feet cannot keep up
         # with winds up no heading to run to afterwards (FOLLOWER_LEAD_M's reason)
-        body = self._body_heading(None)[0]
+        body = self.feet_heading_rad
         limit = self.params.robot.max_turn_per_step_rad
         lead = math.remainder(self._yaw_follower + dt_s * self._yaw_rate_follower - body, math.tau)
         self._yaw_follower = body + min(max(lead, -limit), limit)

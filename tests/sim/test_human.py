@@ -7,9 +7,10 @@ import pytest
 from cocarry.control.posture import PostureHoldController
 from cocarry.errors import InvalidValueError
 from cocarry.robot import load_robot
-from cocarry.sim.human import HumanParams, HumanPartner, PathSegment, path_turn, path_velocity
+from cocarry.sim.human import HumanParams, HumanPartner, PathSegment, path_velocity
 from cocarry.sim.objects import get_object
 from cocarry.sim.world import HumanSetup, World, WorldConfig
+from cocarry.spatial import turned_rad
 
 WALK = (PathSegment(0.1, 0.0, 10.0), PathSegment(0.0, 0.0, 5.0))  # 1 m at 0.1 m/s, then stop
 
@@ -28,8 +29,8 @@ def test_a_turning_segment_turns_the_walk_and_the_facing() -> None:
     corner = (PathSegment(0.1, 0.0, 10.0, turn_rad=np.pi / 2), PathSegment(0.0, 0.0, 5.0))
     np.testing.assert_allclose(path_velocity(corner, 0.0), [0.1, 0.0], atol=1e-12)
     np.testing.assert_allclose(path_velocity(corner, 9.999999), [0.0, 0.1], atol=1e-6)
-    assert path_turn(corner, 5.0) == pytest.approx(np.pi / 4)
-    assert path_turn(corner, 99.0) == pytest.approx(np.pi / 2)
+    assert turned_rad(corner, 5.0) == pytest.approx(np.pi / 4)
+    assert turned_rad(corner, 99.0) == pytest.approx(np.pi / 2)
     human = HumanPartner(
         HumanParams(), corner, np.array([1.0, 0.0, 0.9]), heading_rad=0.0, object_mass_kg=1.0
     )
@@ -65,7 +66,7 @@ def test_a_grip_that_follows_a_turning_hand_feels_only_the_weight() -> None:
     for i in range(1, 9000):
         offset = human.p_world_hand_m[:2] - human.p_world_body_m
         # where the hand will be once the body has turned this step, and its velocity
-        turn = path_turn(spin, i * dt) - path_turn(spin, (i - 1) * dt)
+        turn = turned_rad(spin, i * dt) - turned_rad(spin, (i - 1) * dt)
         c, s = np.cos(turn), np.sin(turn)
         grip = human.p_world_hand_m.copy()
         grip[:2] = human.p_world_body_m + np.array(
