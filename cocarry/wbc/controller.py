@@ -37,7 +37,7 @@ from __future__ import annotations
 import itertools
 import logging
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Literal
 
 import numpy as np
@@ -53,6 +53,7 @@ from cocarry.errors import (
 from cocarry.robot import SIDES, RobotModel
 from cocarry.robot.model import BASE_FRAME
 from cocarry.wbc import states
+from cocarry.wbc.arm_load import carried_shares
 from cocarry.wbc.constraints import (
     Constraint,
     ContactConstraint,
@@ -136,6 +137,10 @@ class WbcParams:
         fast: Use the reduced (equality-eliminated) QP path, checked by KKT.
         torque_limits: ``(joint, limit)`` pairs overriding the model's effort
             limits [N m] (e.g. a derated actuator).
+        arm_load_margin: Fraction of the torque limits the static torques of an
+            external wrench may use in the arm and torso joints that carry it; the
+            model gets the share of a larger wrench that fits (:mod:`cocarry.wbc.arm_load`:
+            the arm yields). None: every wrench as measured [-].
     """
 
     dt_s: float = 0.005
@@ -160,6 +165,7 @@ class WbcParams:
     fallback_damping_1_s: float = 20.0
     fast: bool = True
     torque_limits: tuple[tuple[str, float], ...] = ()
+    arm_load_margin: float | None = 0.9
 
     def __post_init__(self) -> None:
         require_positive("dt_s", self.dt_s)
@@ -176,6 +182,9 @@ class WbcParams:
                 raise InvalidValueError(name, value, "a finite number >= 0")
         for joint, limit in self.torque_limits:
             require_positive(f"torque_limits[{joint!r}]", limit)
+        margin = self.arm_load_margin
+        if margin is not None and not (isinstance(margin, int | float) and 0 < margin <= 1):
+            raise InvalidValueError("arm_load_margin", margin, "None or a number in (0, 1]")
 
 
 @dataclass(frozen=True)
@@ -337,6 +346,7 @@ class WholeBodyController:
             FrictionConeConstraint(),
         ]
         gains = [robot.description.gains_for(j) for j in robot.joint_names]
+        self._tau_max = tau_max
         self._kp = np.array([g.kp for g in gains])
         self._kd = np.array([g.kd for g in gains])
         self.q_cmd = robot.q_reference.copy()
@@ -346,6 +356,8 @@ class WholeBodyController:
         # The fast tick's plans, per (state problem, external wrenches' frames).
         self._plans: dict[tuple, TickPlan | None] = {}
         self._built: tuple[tuple[Task, ...], list[Constraint]] = ((), [])
+        # The last tick's share of each external wrench the model took (cocarry.wbc.arm_load).
+        self.wrench_shares: dict[str, float] = {}
 
     # ------------------------------------------------------------ set-up
     def add_contact(self, contact: SurfaceContact) -> None:
@@ -497,11 +509,13 @@ class WholeBodyController:
             plan = self._plans.get((problem, tuple(targets.wrenches))) if self._fast else None
             if plan is not None and problem.holds == self._active_holds:
                 self.kin.update_dynamics(q, v)
+                targets = self._carried(targets)
                 result = self._planned(plan, problem, targets)
                 if result is not None:
                     return result
             else:
                 self.kin.update(q, v)
+                targets = self._carried(targets)
             qp = self.build(problem, targets)
             solution = solve_qp(qp, self._fast)
             if self._fast is not None and solution.ok and solution.path == "reduced":
@@ -516,6 +530,19 @@ class WholeBodyController:
                 problem, solution, f"QP {solution.status.value}; conflicts: {names}"
             )
         return self._command(problem, qp, solution)
+
+    def _carried(self, targets: WbcTargets) -> WbcTargets:
+        """The targets with each external wrench cut to the share its arm carries."""
+        margin = self.params.arm_load_margin
+        self.wrench_shares = {}
+        if margin is None or not targets.wrenches:
+            return targets
+        shares = carried_shares(self.kin, targets.wrenches, self._tau_max, margin)
+        self.wrench_shares = shares
+        if all(share >= 1.0 for share in shares.values()):
+            return targets
+        wrenches = {n: shares[n] * np.asarray(w, dtype=float) for n, w in targets.wrenches.items()}
+        return replace(targets, wrenches=wrenches)
 
     def _make_plan(self, problem: StateProblem, targets: WbcTargets, qp: QpProblem) -> None:
         """The fast tick's plan of this problem's structure, from the tick just built."""

@@ -235,7 +235,7 @@ class KinematicState:
             fid = self._frame_ids[name] = self.robot.frame_id(name)
         return fid
 
-    def _support(self, name: str) -> np.ndarray:
+    def support_mask(self, name: str) -> np.ndarray:
         """Columns of ``qd`` that move a frame: its parent joint's supporting joints (nv,)."""
         mask = self._supports.get(name)
         if mask is None:
@@ -259,7 +259,7 @@ class KinematicState:
         if names:
             if names != self._batch:
                 self._batch = names
-                self._batch_masks = np.array([self._support(n) for n in names])
+                self._batch_masks = np.array([self.support_mask(n) for n in names])
                 self._batch_ids = tuple([self.frame_id(n) for n in names])
             frames = self._compute(self._batch_ids, self._batch_masks)
             self._frames = dict(zip(names, frames, strict=True))
@@ -301,7 +301,7 @@ class KinematicState:
         cached = self._frames.get(name)
         if cached is not None:
             return cached
-        (kin,) = self._compute((self.frame_id(name),), self._support(name)[None, :])
+        (kin,) = self._compute((self.frame_id(name),), self.support_mask(name)[None, :])
         self._frames[name] = kin
         return kin
 

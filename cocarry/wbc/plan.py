@@ -566,7 +566,7 @@ class TickPlan:
         while size < len(self._entries):
             size *= 2
         self._poses = np.tile(np.eye(4), (size, 1, 1))
-        self._masks = np.array([kin._support(name) for name, _ in self._entries])
+        self._masks = np.array([kin.support_mask(name) for name, _ in self._entries])
         self._ids = [kin.frame_id(name) for name, _ in self._entries]
         self._layout = qp.layout
         self._reg = float(qp.regularisation)

@@ -35,6 +35,7 @@ from cocarry.wpg.timing import (
     SupportBox,
     WalkingStateMachine,
     double_support_box,
+    step_captures,
     within_step_bounds,
 )
 from cocarry.wpg.trajectories import SwingFoot, SwingReference
@@ -205,6 +206,8 @@ class WalkingPatternGenerator:
         self._halted_at: float | None = None
         self._last_wrench = np.zeros(6)
         self._recovering = False  # walking because the stance could not hold the DCM
+        self._first_step_waited_s = 0.0  # how long the first lift-off has waited [s]
+        self._recovery_walk = False  # the walk started as a recovery step (never waits)
         self._v_follower = np.zeros(2)
         self._p_follower = mid.copy()
         self._yaw_follower = self.machine.heading_rad  # the yaw impedance's heading [rad]
@@ -401,6 +404,7 @@ class WalkingPatternGenerator:
         n_z = float(h[5]) if n_follower_z_nm is None else float(n_follower_z_nm)
         self._advance_follower_yaw(n_z if math.isfinite(n_z) else 0.0, timing.control_period_s)
         self._decide_walking(pull, t_now)
+        self._gate_first_step(t_now)
 
         tps = timing.ticks_per_sample
         dt = timing.control_period_s
@@ -785,7 +789,7 @@ class WalkingPatternGenerator:
             self._recovering = False  # the feet now hold it: the walk may stop
         wants = wants or self._recovering
         if machine.mode == "standing" and outside is not None and not self.halted:
-            self._recovering = True
+            self._recovering = self._recovery_walk = True
             machine.start("left" if float(outside[1]) > 0 else "right")
             log.info("walking MPC at t = %.3f s: recovery step (DCM outside the stance)", t_now)
         elif machine.mode == "standing" and wants and (rho > 0.0 or pulled):
@@ -802,6 +806,47 @@ class WalkingPatternGenerator:
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
             ahead = tau + p.timing.step_period_s
             machine.heading_rad = self._path_facing + self._path.turned_rad(ahead)
+
+    def _gate_first_step(self, t_now: float) -> None:
+        """Postpone a walk's first lift-off while that step could not capture the DCM.
+
+        At the last tick before the first foot lifts, the model's DCM under the wrench
+        (``xi + offset(h)``, eq. 3) is checked against what a step over the swing time
+        can reach (:func:`~cocarry.wpg.timing.step_captures`). A partner's sideways force
+        that leans the robot toward the swing side leaves it outside: lifting then
+        commits the stance foot to a DCM it cannot hold, and the plan runs away with it
+        (a stretcher pushed sideways at 28 N fell 0.7 s after such a lift-off). The
+        ZMP is then free around both feet again for one more sample (the transition
+        starts again after it), the MPC's preview of the coming stance shifting the
+        CoM toward it, for at most ``timing.first_step_delay_max_s`` in all. A
+        recovery step never waits."""
+        machine, p = self.machine, self.params
+        if machine.mode != "walking":
+            self._first_step_waited_s, self._recovery_walk = 0.0, False
+            return
+        if self._recovery_walk or machine.tick != machine.lift_off_tick - 1:
+            return
+        if not machine.before_first_lift_off:
+            return
+        if self._first_step_waited_s >= p.timing.first_step_delay_max_s - 1e-9:
+            return
+        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        xi = self._state[0] + self._state[1] / omega
+        xi = xi + zmp_offset_m(self._last_wrench, p.robot.mass_kg, p.robot.com_height_m)
+        stance = machine.feet[machine.support_side]
+        swing = other_side(machine.support_side)
+        if step_captures(xi, stance, swing, p.robot, p.timing.single_support_s, omega):
+            return
+        if machine.postpone_first_lift_off():
+            self._first_step_waited_s += p.timing.sample_period_s
+            self._replan = True
+            log.info(
+                "walking MPC at t = %.3f s: first lift-off postponed by %.1f s (the %s step "
+                "could not capture the DCM)",
+                t_now,
+                self._first_step_waited_s,
+                swing,
+            )
 
     def _capturable(self) -> bool:
         """Whether the walk may stop now: the CoM's capture offset ``|c_dot| / omega``

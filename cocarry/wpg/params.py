@@ -176,7 +176,12 @@ class TimingParams:
             period, at most the sample period; the paper: faster than 10 Hz), and at
             once when a walk starts or stops, a foot lands, or the role, the path or
             the equilibrium changes. In between, the last plan is sampled: the CoM
-            follows the planned jerk of the interval that holds the tick.
+            follows the planned jerk of the interval that holds the tick. Every tick by
+            default: at 40 Hz (0.025) the shipped ``blend --short`` falls.
+        first_step_delay_max_s: A walk's first lift-off waits, a sample at a time, while
+            that step could not capture the DCM under the wrench
+            (:func:`cocarry.wpg.timing.step_captures`): the initial double support grows
+            by at most this much [s]; 0: never waits (the paper's fixed timing).
     """
 
     control_period_s: float = 0.005
@@ -187,6 +192,7 @@ class TimingParams:
     initial_double_support_s: float = 0.3
     freeze_before_touchdown_s: float = 0.15
     solve_period_s: float = 0.005
+    first_step_delay_max_s: float = 1.0
 
     def __post_init__(self) -> None:
         require_positive("control_period_s", self.control_period_s)
@@ -214,6 +220,7 @@ class TimingParams:
                 f"<= sample_period_s = {self.sample_period_s}",
             )
         _require_nonnegative("freeze_before_touchdown_s", self.freeze_before_touchdown_s)
+        _require_nonnegative("first_step_delay_max_s", self.first_step_delay_max_s)
         if self.freeze_before_touchdown_s >= self.single_support_s:
             raise InvalidValueError(
                 "freeze_before_touchdown_s",

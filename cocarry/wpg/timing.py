@@ -77,6 +77,44 @@ def within_step_bounds(
     )
 
 
+def step_captures(
+    p_world_dcm: FloatArray,
+    stance: FootPose,
+    swing: Side,
+    robot: RobotParams,
+    duration_s: float,
+    omega_1_s: float,
+) -> bool:
+    """Whether a step of ``swing`` that lifts now can land under the DCM.
+
+    With the ZMP held at ``z`` in the stance foot's ZMP box for ``duration_s`` (the
+    swing), the DCM ``xi`` goes to ``z + (xi - z) exp(omega T)``
+    (LIPM). The step captures it if, for some ``z`` of the box, that point falls where
+    the ZMP can go once the foot is down: between the stance foot's box and the box of
+    a landing within the step length bounds (eq. 14) and at most the nominal feet
+    distance sideways, per axis of the stance foot. The nominal width, not the widest
+    step (eq. 15), keeps the rest of the step bounds for a wrench that grows during the
+    swing and for the steps after it (a sideways push ramping to 30 N lifted the foot
+    with the DCM 5.9 cm from the stance foot, capturable by the widest step, and the
+    walk diverged; a forward start lifts at 4.2 cm). A DCM midway between the feet is
+    not captured (a lift-off then falls toward the swing side). ``p_world_dcm`` is the
+    DCM shifted by the external wrench's ZMP offset (eq. 3): the point the ZMP must
+    reach to hold it still [m].
+    """
+    c, s = math.cos(stance.yaw_rad), math.sin(stance.yaw_rad)
+    dx, dy = p_world_dcm[0] - stance.x_m, p_world_dcm[1] - stance.y_m
+    r = np.array([c * dx + s * dy, -s * dx + c * dy])
+    half = np.array([robot.zmp_half_length_m, robot.zmp_half_width_m])
+    grow = math.exp(omega_1_s * duration_s)
+    reach_lo, reach_hi = grow * r - (grow - 1.0) * half, grow * r + (grow - 1.0) * half
+    # the stance box, the nominal landing's box and all between (the step bounds hold 0)
+    width = robot.feet_distance_m
+    lateral = (0.0, width) if swing == "left" else (-width, 0.0)
+    land_lo = np.array([robot.step_length_min_m, lateral[0]]) - half
+    land_hi = np.array([robot.step_length_max_m, lateral[1]]) + half
+    return bool(np.all(reach_hi >= land_lo) and np.all(reach_lo <= land_hi))
+
+
 @dataclass(frozen=True)
 class SupportBox:
     """A ZMP box: centre, yaw and half extents (margins already removed).
@@ -225,6 +263,7 @@ class WalkingStateMachine:
         self.support_start = 0  # a0 [tick]
         self.walk_start = 0  # t0 [tick]
         self.steps_landed = 0
+        self._steps_at_start = 0  # steps landed when the current walk started
         self.frozen_target: FootPose | None = None
         self.landing_shift_m = np.zeros(2)
         """A world shift (2,) of the stop step's landing [m]: the generator's capture
@@ -291,6 +330,7 @@ class WalkingStateMachine:
         self.frozen_target = None
         self.stop_index = None
         self.mode = "walking"
+        self._steps_at_start = self.steps_landed
 
     def stop(self) -> None:
         """Stop with the feet side by side as soon as the timing allows."""
@@ -301,6 +341,29 @@ class WalkingStateMachine:
             return
         self.stop_index = 2 if self.frozen_target is not None else 1
         self.mode = "stopping"
+
+    @property
+    def before_first_lift_off(self) -> bool:
+        """Whether the walk's first foot has not left the ground yet."""
+        return (
+            self.mode == "walking"
+            and self.steps_landed == self._steps_at_start
+            and self.tick < self.lift_off_tick
+        )
+
+    def postpone_first_lift_off(self) -> bool:
+        """Keep the ZMP free around both feet one MPC sample longer before a walk's
+        first step.
+
+        Only before the first lift-off of a walk (in the initial double support or its
+        last transition, whose ZMP box around the stance foot opens again around both
+        feet); the whole step sequence moves by a sample, so that every event still
+        falls on a sample boundary. Returns whether it did.
+        """
+        if not self.before_first_lift_off:
+            return False
+        self.support_start += self._tps
+        return True
 
     def freeze(self, target: FootPose) -> None:
         """Stop optimising the next landing: it will be ``target``."""

@@ -1,0 +1,94 @@
+"""The part of a measured hand wrench an arm can carry within its torque limits.
+
+The wrist F/T sensors measure what the object and the partner apply to the
+hands, and the whole-body dynamics take it as a known external wrench (the
+``tau_ext`` of eq. 38). A wrench the arm cannot hold statically (a 40 N push on
+a bucket held by one hand: 80 N at the wrist, against elbow and wrist joints of
+18 and 3 N m on Talos) has no answer that keeps every torque inside eq. 39's
+bounds without the arm accelerating away, so the QP either turns infeasible or
+spends the whole body's freedom (pelvis tilt, torso, yaw) on the hand task. The
+real arm, whose servos are torque-limited as well, yields under the push and
+passes at most its joints' limits to the body.
+
+The controller's model therefore gets, per external wrench, the largest share
+``alpha`` in [0, 1] of it whose static joint torques, the gravity and velocity
+terms ``nle`` included, stay within ``margin x`` the limits on the joints that
+carry it: those between its frame and the floating base (arm, wrist, torso).
+Legs are left out: they carry the load through the contact forces, which the
+QP distributes. The joints one wrench loads alone bound its own share; joints
+several wrenches load (the torso, for two hands) then scale all of them by one
+common factor. A joint already beyond the bound without the wrench bounds
+nothing, unless the wrench pushes it further (its share is then 0).
+
+Static torques at a joint ``j``, with the shares ``alpha_e`` (eq. 38 at
+``qdd = 0``, no contact in the arm's chain):
+``tau_j = nle_j - sum_e alpha_e (J_e^T w_e)_j``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+
+import numpy as np
+
+from cocarry.wbc.kinematics import KinematicState
+
+
+def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
+    """Largest ``a`` in [0, 1] with ``|g + a u| <= bound`` where ``|g| <= bound``.
+
+    Joints already beyond the bound give 1 if ``u`` lowers ``|g|``, else 0.
+    """
+    if g.size == 0:
+        return 1.0
+    full = g + u
+    over = np.abs(full) > bound
+    if not np.any(over):
+        return 1.0
+    share = 1.0
+    for gj, uj, bj in zip(g[over], u[over], bound[over], strict=True):
+        if abs(gj) > bj:  # beyond the bound before the wrench: only forbid making it worse
+            if abs(gj + uj) > abs(gj):
+                return 0.0
+            continue
+        limit = bj if uj > 0 else -bj
+        share = min(share, (limit - gj) / uj)
+    return float(min(1.0, max(0.0, share)))
+
+
+def carried_shares(
+    kin: KinematicState,
+    wrenches: Mapping[str, np.ndarray],
+    tau_max: np.ndarray,
+    margin: float,
+) -> dict[str, float]:
+    """Each external wrench's share the arm carries (module docstring) [-].
+
+    Args:
+        kin: Kinematics at the tick (``nle`` and the frames' Jacobians).
+        wrenches: Frame name -> wrench on the robot, world axes ``[f; n]`` [N, N m].
+        tau_max: Torque limits of the actuated joints [N m] (nv - 6).
+        margin: Fraction of the limits the static torques may use [-].
+
+    Returns:
+        Frame name -> share in [0, 1] (1: the whole wrench).
+    """
+    if not wrenches:
+        return {}
+    names = list(wrenches)
+    bias = kin.nle[6:]
+    bound = margin * tau_max
+    masks = np.array([kin.support_mask(name)[6:] for name in names])
+    # minus the joint torques each wrench causes: tau_j = nle_j + alpha * u_ej
+    u = np.array([-(kin.frame(n).J.T @ np.asarray(wrenches[n], dtype=float))[6:] for n in names])
+    shared = masks.sum(axis=0) > 1
+    shares = np.ones(len(names))
+    for i in range(len(names)):
+        own = masks[i] & ~shared
+        shares[i] = _largest_share(bias[own], u[i, own], bound[own])
+    if np.any(shared):
+        common = _largest_share(
+            bias[shared], (shares[:, None] * u[:, shared]).sum(axis=0), bound[shared]
+        )
+        shares *= common
+    return dict(zip(names, shares.tolist(), strict=True))
