@@ -18,7 +18,8 @@ Legs are left out: they carry the load through the contact forces, which the
 QP distributes. The joints one wrench loads alone bound its own share; joints
 several wrenches load (the torso, for two hands) then scale all of them by one
 common factor. A joint already beyond the bound without the wrench bounds
-nothing, unless the wrench pushes it further (its share is then 0).
+nothing, unless the wrench pushes it further (its share is then 0, even where a part
+of it would bring the joint back within: a rare case, kept simple).
 
 Static torques at a joint ``j``, with the shares ``alpha_e`` (eq. 38 at
 ``qdd = 0``, no contact in the arm's chain):
@@ -87,8 +88,9 @@ def carried_shares(
         own = masks[i] & ~shared
         shares[i] = _largest_share(bias[own], u[i, own], bound[own])
     if np.any(shared):
+        loads = (masks & shared).any(axis=1)  # the wrenches that reach a shared joint
         common = _largest_share(
-            bias[shared], (shares[:, None] * u[:, shared]).sum(axis=0), bound[shared]
+            bias[shared], (shares[loads, None] * u[loads][:, shared]).sum(axis=0), bound[shared]
         )
-        shares *= common
+        shares[loads] *= common
     return dict(zip(names, shares.tolist(), strict=True))

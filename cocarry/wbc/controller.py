@@ -183,7 +183,9 @@ class WbcParams:
         for joint, limit in self.torque_limits:
             require_positive(f"torque_limits[{joint!r}]", limit)
         margin = self.arm_load_margin
-        if margin is not None and not (isinstance(margin, int | float) and 0 < margin <= 1):
+        if margin is not None and (
+            isinstance(margin, bool) or not (isinstance(margin, int | float) and 0 < margin <= 1)
+        ):
             raise InvalidValueError("arm_load_margin", margin, "None or a number in (0, 1]")
 
 
@@ -501,6 +503,7 @@ class WholeBodyController:
     ) -> WbcResult:
         """One control tick: build, solve, integrate (34), torques (38). Never raises."""
         targets = targets or WbcTargets()
+        self.wrench_shares = {}
         try:
             if measured is not None and self.params.feedback == "measured":
                 q, v = np.asarray(measured.q, dtype=float), np.asarray(measured.v, dtype=float)
@@ -668,6 +671,7 @@ class WholeBodyController:
     ) -> WbcResult:
         """Hold the last feasible posture, joint velocities damped; flagged."""
         log.warning("whole-body fallback in state %s: %s", problem.name, message)
+        self.wrench_shares = {}  # the fallback uses no wrench
         nv, dt = self.robot.model.nv, self.params.dt_s
         last = self._last_feasible
         q_hold = self.q_cmd if last is None else last.q_command

@@ -819,7 +819,8 @@ class WalkingPatternGenerator:
         ZMP is then free around both feet again for one more sample (the transition
         starts again after it), the MPC's preview of the coming stance shifting the
         CoM toward it, for at most ``timing.first_step_delay_max_s`` in all. A
-        recovery step never waits."""
+        recovery step never waits, nor a walk whose DCM has left the box around both
+        feet (only a step holds it then)."""
         machine, p = self.machine, self.params
         if machine.mode != "walking":
             self._first_step_waited_s, self._recovery_walk = 0.0, False
@@ -828,7 +829,9 @@ class WalkingPatternGenerator:
             return
         if not machine.before_first_lift_off:
             return
-        if self._first_step_waited_s >= p.timing.first_step_delay_max_s - 1e-9:
+        if self._first_step_waited_s + p.timing.sample_period_s > (
+            p.timing.first_step_delay_max_s + 1e-9
+        ):
             return
         omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
         xi = self._state[0] + self._state[1] / omega
@@ -837,8 +840,11 @@ class WalkingPatternGenerator:
         swing = other_side(machine.support_side)
         if step_captures(xi, stance, swing, p.robot, p.timing.single_support_s, omega):
             return
-        if machine.postpone_first_lift_off():
-            self._first_step_waited_s += p.timing.sample_period_s
+        if self._outside_stance() is not None:
+            return  # beyond both feet: waiting cannot bring it back, the step must go
+        delay = machine.postpone_first_lift_off()
+        if delay:
+            self._first_step_waited_s += delay * p.timing.control_period_s
             self._replan = True
             log.info(
                 "walking MPC at t = %.3f s: first lift-off postponed by %.1f s (the %s step "

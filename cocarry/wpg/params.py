@@ -181,7 +181,8 @@ class TimingParams:
         first_step_delay_max_s: A walk's first lift-off waits, a sample at a time, while
             that step could not capture the DCM under the wrench
             (:func:`cocarry.wpg.timing.step_captures`): the initial double support grows
-            by at most this much [s]; 0: never waits (the paper's fixed timing).
+            by at most this much [s] (a multiple of the sample period); 0: never waits
+            (the paper's fixed timing).
     """
 
     control_period_s: float = 0.005
@@ -220,7 +221,13 @@ class TimingParams:
                 f"<= sample_period_s = {self.sample_period_s}",
             )
         _require_nonnegative("freeze_before_touchdown_s", self.freeze_before_touchdown_s)
-        _require_nonnegative("first_step_delay_max_s", self.first_step_delay_max_s)
+        if self.first_step_delay_max_s != 0.0:
+            _require_multiple(
+                "first_step_delay_max_s",
+                self.first_step_delay_max_s,
+                "sample_period_s",
+                self.sample_period_s,
+            )
         if self.freeze_before_touchdown_s >= self.single_support_s:
             raise InvalidValueError(
                 "freeze_before_touchdown_s",

@@ -336,8 +336,8 @@ class WalkingStateMachine:
         """Stop with the feet side by side as soon as the timing allows."""
         if self.mode != "walking":
             return
-        if self.steps_landed == 0 and self.tick <= self.lift_off_tick:
-            self.mode = "standing"  # no foot has left the ground yet
+        if self.steps_landed == self._steps_at_start and self.tick <= self.lift_off_tick:
+            self.mode = "standing"  # no foot of this walk has left the ground yet
             return
         self.stop_index = 2 if self.frozen_target is not None else 1
         self.mode = "stopping"
@@ -351,19 +351,24 @@ class WalkingStateMachine:
             and self.tick < self.lift_off_tick
         )
 
-    def postpone_first_lift_off(self) -> bool:
-        """Keep the ZMP free around both feet one MPC sample longer before a walk's
-        first step.
+    def postpone_first_lift_off(self) -> int:
+        """Keep the ZMP free around both feet until the next sample end at least,
+        before a walk's first step.
 
         Only before the first lift-off of a walk (in the initial double support or its
         last transition, whose ZMP box around the stance foot opens again around both
-        feet); the whole step sequence moves by a sample, so that every event still
-        falls on a sample boundary. Returns whether it did.
+        feet). The whole step sequence moves by whole samples (so that every event
+        still falls on a sample boundary): by one, or more if the transition is longer
+        than a sample. Returns the delay [ticks] (0: not before the first lift-off).
         """
         if not self.before_first_lift_off:
-            return False
-        self.support_start += self._tps
-        return True
+            return 0
+        tps = self._tps
+        next_end = -(-(self.tick + 1) // tps) * tps  # the next sample end after this tick
+        start = max(self.support_start + tps, next_end)
+        delay = start - self.support_start
+        self.support_start = start
+        return delay
 
     def freeze(self, target: FootPose) -> None:
         """Stop optimising the next landing: it will be ``target``."""

@@ -7,6 +7,7 @@ import pytest
 
 from cocarry.errors import InvalidValueError
 from cocarry.robot import RobotModel
+from cocarry.robot.model import BASE_FRAME
 from cocarry.wbc.arm_load import _largest_share, carried_shares
 from cocarry.wbc.controller import WbcParams, WbcTargets, WholeBodyController
 from cocarry.wbc.kinematics import KinematicState
@@ -76,6 +77,9 @@ def test_two_hands_share_the_torso(talos: RobotModel) -> None:
     assert both["left_grasp"] < 1.0  # two hands load the torso twice
     cut = {n: both[n] * w for n, w in wrenches.items()}
     assert np.abs(_static_torques(kin, cut))[torso].max() == pytest.approx(1.2 * one, rel=1e-9)
+    # a wrench on the pelvis loads no joint: the torso's factor leaves it whole
+    with_pelvis = {**wrenches, BASE_FRAME: pull}
+    assert carried_shares(kin, with_pelvis, tau_max, 1.0)[BASE_FRAME] == 1.0
 
 
 def test_the_controller_stays_feasible_under_a_push_the_arm_cannot_hold(
@@ -112,7 +116,7 @@ def test_the_controller_stays_feasible_under_a_push_the_arm_cannot_hold(
     assert np.max(np.abs(cut_qdd)) < 2.0  # with the cut, the body stays near rest
 
 
-@pytest.mark.parametrize("margin", [0.0, 1.5, "high"])
+@pytest.mark.parametrize("margin", [0.0, 1.5, "high", True])
 def test_bad_margin_is_refused(margin: object) -> None:
     with pytest.raises(InvalidValueError, match="arm_load_margin"):
         WbcParams(arm_load_margin=margin)  # type: ignore[arg-type]

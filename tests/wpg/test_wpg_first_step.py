@@ -10,7 +10,7 @@ from cocarry.wpg import WalkingParams
 from cocarry.wpg.params import GRAVITY_MPS2, TimingParams
 from cocarry.wpg.profiles import ForceProfile
 from cocarry.wpg.standalone import make_generator, simulate, summarise
-from cocarry.wpg.timing import FootPose, step_captures
+from cocarry.wpg.timing import FootPose, WalkingStateMachine, step_captures
 
 ROBOT = WalkingParams().robot
 OMEGA = math.sqrt(GRAVITY_MPS2 / ROBOT.com_height_m)
@@ -73,6 +73,43 @@ def test_a_sideways_push_toward_the_swing_side_waits_for_the_lean() -> None:
     assert first >= first_fixed + 0.1 - 1e-9  # one sample later, at least
 
 
-def test_a_negative_delay_is_refused() -> None:
+@pytest.mark.parametrize("delay_s", [-0.1, 0.05])
+def test_a_delay_that_is_not_whole_samples_is_refused(delay_s: float) -> None:
     with pytest.raises(InvalidValueError, match="first_step_delay_max_s"):
-        TimingParams(first_step_delay_max_s=-0.1)
+        TimingParams(first_step_delay_max_s=delay_s)
+
+
+def _machine(timing: TimingParams) -> WalkingStateMachine:
+    feet = {"left": LEFT, "right": FootPose(0.0, -LEFT.y_m)}
+    return WalkingStateMachine(ROBOT, timing, feet)
+
+
+def test_a_second_walk_stopped_before_its_first_lift_off_stands_again() -> None:
+    machine = _machine(TimingParams())
+    machine.start("right")
+    while machine.steps_landed < 1:
+        machine.advance(None)
+    machine.stop()
+    while machine.mode != "standing":
+        machine.advance(None)
+    landed = machine.steps_landed
+    machine.start("right")  # the second walk
+    assert machine.before_first_lift_off
+    assert machine.postpone_first_lift_off() == TimingParams().ticks_per_sample
+    machine.stop()  # before its first foot lifts: no stop step to take
+    assert machine.mode == "standing"
+    assert machine.steps_landed == landed
+    assert machine.postpone_first_lift_off() == 0  # only while walking
+
+
+def test_a_long_transition_is_opened_up_to_the_next_sample_end() -> None:
+    timing = TimingParams(transition_s=0.2, initial_double_support_s=0.4)
+    machine = _machine(timing)
+    machine.start("right")
+    while machine.tick < machine.lift_off_tick - 1:
+        machine.advance(None)
+    delay = machine.postpone_first_lift_off()
+    # the tick is back before the ZMP binds to the stance foot, on a sample boundary
+    assert machine.tick < machine.support_start
+    assert machine.support_start % timing.ticks_per_sample == 0
+    assert delay == 2 * timing.ticks_per_sample
