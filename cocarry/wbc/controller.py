@@ -537,7 +537,6 @@ class WholeBodyController:
     def _carried(self, targets: WbcTargets) -> WbcTargets:
         """The targets with each external wrench cut to the share its arm carries."""
         margin = self.params.arm_load_margin
-        self.wrench_shares = {}
         if margin is None or not targets.wrenches:
             return targets
         shares = carried_shares(self.kin, targets.wrenches, self._tau_max, margin)

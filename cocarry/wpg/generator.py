@@ -688,14 +688,19 @@ class WalkingPatternGenerator:
         (the paper's footstep variables, standing). Returns the point's offset from
         the box's centre."""
         p = self.params
-        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
-        # where the ZMP must be to hold the DCM still under the wrench (eq. 3)
-        xi = self._state[0] + self._state[1] / omega
-        xi = xi + zmp_offset_m(self._last_wrench, p.robot.mass_kg, p.robot.com_height_m)
+        xi = self._dcm_under_wrench()
         box = double_support_box(self.machine.feet, p.robot)
         if box.violation_m(xi) <= 0.0:
             return None
         return xi - box.p_world_centre
+
+    def _dcm_under_wrench(self) -> FloatArray:
+        """Where the ZMP must be to hold the model's DCM still under the wrench (2,) [m]:
+        ``xi + offset(h)``, ``xi = c + c_dot / omega`` (eq. 3)."""
+        p = self.params
+        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        xi = self._state[0] + self._state[1] / omega
+        return xi + zmp_offset_m(self._last_wrench, p.robot.mass_kg, p.robot.com_height_m)
 
     def _advance_follower(self, f_world: FloatArray, dt_s: float) -> None:
         """Integrate the impedance (eq. 16, K = 0) under the force it is fed for one
@@ -834,8 +839,7 @@ class WalkingPatternGenerator:
         ):
             return
         omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
-        xi = self._state[0] + self._state[1] / omega
-        xi = xi + zmp_offset_m(self._last_wrench, p.robot.mass_kg, p.robot.com_height_m)
+        xi = self._dcm_under_wrench()
         stance = machine.feet[machine.support_side]
         swing = other_side(machine.support_side)
         if step_captures(xi, stance, swing, p.robot, p.timing.single_support_s, omega):
