@@ -51,6 +51,13 @@ class FootPose:
         """Sole centre (2,) [m]."""
         return np.array([self.x_m, self.y_m])
 
+    def local(self, p_world: FloatArray | tuple[float, float]) -> tuple[float, float]:
+        """A world point (2,) [m] in this foot's frame: (forward, lateral) from the sole
+        centre [m]."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        dx, dy = p_world[0] - self.x_m, p_world[1] - self.y_m
+        return c * dx + s * dy, -s * dx + c * dy
+
     def offset(self, dx_m: float, dy_m: float) -> FootPose:
         """The pose displaced by (dx, dy) [m] in this foot's frame, same yaw."""
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
@@ -65,8 +72,7 @@ def within_step_bounds(
     """``landing`` of the ``side`` foot moved into the step box of the ``stance`` foot (its
     frame: step length and lateral feet distance bounds), same yaw."""
     c, s = math.cos(stance.yaw_rad), math.sin(stance.yaw_rad)
-    dx, dy = landing.x_m - stance.x_m, landing.y_m - stance.y_m
-    forward, lateral = c * dx + s * dy, -s * dx + c * dy
+    forward, lateral = stance.local((landing.x_m, landing.y_m))
     sign = 1.0 if side == "left" else -1.0
     forward = min(max(forward, robot.step_length_min_m), robot.step_length_max_m)
     lateral = sign * min(max(sign * lateral, robot.feet_distance_min_m), robot.feet_distance_max_m)
@@ -101,9 +107,7 @@ def step_captures(
     DCM shifted by the external wrench's ZMP offset (eq. 3): the point the ZMP must
     reach to hold it still [m].
     """
-    c, s = math.cos(stance.yaw_rad), math.sin(stance.yaw_rad)
-    dx, dy = p_world_dcm[0] - stance.x_m, p_world_dcm[1] - stance.y_m
-    r = np.array([c * dx + s * dy, -s * dx + c * dy])
+    r = np.array(stance.local(p_world_dcm))
     half = np.array([robot.zmp_half_length_m, robot.zmp_half_width_m])
     grow = math.exp(omega_1_s * duration_s)
     reach_lo, reach_hi = grow * r - (grow - 1.0) * half, grow * r + (grow - 1.0) * half
