@@ -806,7 +806,7 @@ class WalkingPatternGenerator:
             if abs(lateral) > 0.5 * abs(direction[0]):
                 first = "left" if lateral > 0 else "right"
             machine.start(first)
-        elif machine.mode == "walking" and not wants and self._capturable():
+        elif machine.mode == "walking" and not wants and self._may_stop():
             machine.stop()
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
             ahead = tau + p.timing.step_period_s
@@ -857,6 +857,22 @@ class WalkingPatternGenerator:
                 self._first_step_waited_s,
                 swing,
             )
+
+    def _may_stop(self) -> bool:
+        """Whether a walk may stop now: capturable, and not in the second half of a swing
+        (a foot that far through its swing lands where the plan puts it, and the stop
+        step is the next one; earlier, the swing becomes the stop step).
+
+        Stopping late in flight made the swinging foot the stop step, beside the stance
+        foot: a front-wrap leader stopping at 0.115 m/s had its swing foot's landing moved
+        back by 15 cm in the last 50 ms of the swing, its DCM 12 cm ahead of both feet
+        and beyond their toes; it fell forward."""
+        machine, timing = self.machine, self.params.timing
+        if machine.swing_side is not None and not machine.target_frozen:
+            remaining_s = (machine.touchdown_tick - machine.tick) * timing.control_period_s
+            if remaining_s < 0.5 * timing.single_support_s:
+                return False
+        return self._capturable()
 
     def _capturable(self) -> bool:
         """Whether the walk may stop now: the CoM's capture offset ``|c_dot| / omega``

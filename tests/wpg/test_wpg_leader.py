@@ -109,7 +109,9 @@ def test_leader_stops_where_its_path_stops_and_walks_again() -> None:
     log = simulate(make_generator("leader", PARAMS, path=path), load_profile("none"), 14.0)
     landed = np.array([t for t, _, _ in log.touchdowns])
     assert np.sum(landed < 4.5) >= 4 and np.sum(landed > 8.0) >= 4
-    assert not np.any((landed > 4.5) & (landed < 7.4))  # stands during the stop
+    # stands during the stop (a foot past half its swing when the path's end comes into
+    # view lands where the plan has it, then the stop step: by 5.0 s)
+    assert not np.any((landed > 5.05) & (landed < 7.4))
     pause = (log.t_s > 6.2) & (log.t_s < 7.2)
     assert np.abs(log.v_world_com[pause]).max() < 0.01
     assert log.p_world_com[pause, 0].mean() == pytest.approx(0.4, abs=0.03)
