@@ -36,8 +36,10 @@ from cocarry.carry.feasibility import FeasibilityReport, check_feasibility
 from cocarry.carry.fsm import CarryFsm, CarryState, FsmOutput, SensedState, WpgMode
 from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
+from cocarry.control.balance_monitor import BalanceMonitor
 from cocarry.control.stabilizer import DcmStabilizer
 from cocarry.control.trajectory import ConfigurationTrajectory, PoseTrajectory, min_jerk
+from cocarry.estimation.centroidal_wrench import CentroidalWrenchObserver
 from cocarry.estimation.hold_wrench import hand_wrenches_for_dynamics
 from cocarry.estimation.wrist_ft import (
     ExternalWrench,
@@ -87,8 +89,6 @@ DROP_HEIGHT_M = 0.05
 """The object is on the floor when its lowest point is below this height [m]."""
 CONTAINMENT_TOLERANCE_M = 1e-3
 """A measured CoP this far outside the support polygon still counts as inside it [m]."""
-RISK_DIVERGENCE_DEG = 8.0
-"""Fall risk: the measured base orientation strays this far from the commanded one [deg]."""
 QP_FAILURE_S = 0.1
 """A QP failure for the FSM (its safe state): the whole-body QP has returned its fallback
 command this long in a row [s]. Shorter failures are bridged by the fallback command,
@@ -362,6 +362,11 @@ class CarryRun:
         self.T_world_object_plan = sc.object.T_world_object()
         self.dt = self.config.control_period_s
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
+        # a body grasp carries on the chest, forearms or a shoulder, where no sensor is:
+        # the wrench at the CoM comes from the feet and the momentum instead
+        self.observer = (
+            CentroidalWrenchObserver(self.robot, self.dt) if sc.grasp.type == "body" else None
+        )
         wbc_params = WbcParams(
             dt_s=self.dt,
             posture=TaskGains(
@@ -375,6 +380,7 @@ class CarryRun:
         self.wbc.reset(self.robot.q_reference)
         rp = _robot_params(self.robot)
         self.stabilizer = DcmStabilizer(rp.com_height_m, gain=self.options.dcm_gain)
+        self.balance = BalanceMonitor()
         q = self.robot.q_reference
         feet: dict[Side, FootPose] = {}
         for side in SIDES:
@@ -590,7 +596,12 @@ class CarryRun:
         return dataclasses.replace(sensors, wrists=wrists)
 
     def _estimate(self, sensors: RobotSensors) -> ExternalWrench | None:
-        """Calibrate the hands during the first standing period, then process every tick."""
+        """Calibrate the hands during the first standing period, then process every tick.
+
+        Under a body grasp the wrench at the CoM (eq. 3's) is the centroidal observer's
+        (:mod:`cocarry.estimation.centroidal_wrench`); the hands' own readings stay the
+        wrist sensors'."""
+        at_com = self.observer.update(sensors) if self.observer is not None else None
         if self.estimator.loads is None:
             if sensors.time_s > 0.5 * CALIBRATION_S:
                 self._calibration.append(sensors)
@@ -598,7 +609,10 @@ class CarryRun:
             if sensors.time_s >= CALIBRATION_S:
                 self.estimator.calibrate(self._calibration)
             return None
-        return self.estimator.update(sensors)
+        wrench = self.estimator.update(sensors)
+        if at_com is not None:
+            wrench = dataclasses.replace(wrench, at_com=at_com)
+        return wrench
 
     def _sensed(
         self,
@@ -624,7 +638,6 @@ class CarryRun:
             distances[frame] = float(np.linalg.norm(p - p_target))
         h = self._pull_mean
         contact = self._grasp_contacts(out)
-        divergence = _angle_deg(sensors.q, self.wbc.q_cmd)
         return SensedState(
             time_s=sensors.time_s,
             contact_force_n=contact,
@@ -638,7 +651,7 @@ class CarryRun:
             object_height_m=self._robot_end_height(),
             support_force_n=self.world.support_force_n(),
             wbc_ok=self._fallback_s < QP_FAILURE_S - 1e-9,
-            fall_risk=divergence > RISK_DIVERGENCE_DEG,
+            fall_risk=self.balance.fall_risk(sensors.q, self.wbc.q_cmd),
             follower_moving=bool(
                 np.linalg.norm(self.wpg.v_world_follower) > self.wpg.params.follower_moving_mps
             ),
@@ -1268,13 +1281,6 @@ def _reading(wrench: ExternalWrench | None, side: str) -> np.ndarray:
         return np.zeros(6)
     r = wrench.filtered[side]  # type: ignore[index]
     return np.concatenate([r.force_n, r.torque_nm])
-
-
-def _angle_deg(q_a: np.ndarray, q_b: np.ndarray) -> float:
-    """Angle between the base orientations of two configurations [deg]."""
-    R_a = pin.Quaternion(q_a[3:7]).toRotationMatrix()
-    R_b = pin.Quaternion(q_b[3:7]).toRotationMatrix()
-    return float(np.degrees(np.linalg.norm(pin.log3(R_a.T @ R_b))))
 
 
 def _hull_equations(points: np.ndarray) -> np.ndarray:
