@@ -4,11 +4,14 @@ A control tick reads top to bottom (every 5 ms):
 
 1. read the robot's sensors (:class:`cocarry.interface.RobotSensors`);
 2. estimate: wrist wrenches filtered, compensated and moved to the CoM (the
-   ``h`` of eq. 3), measured CoM, measured ZMP from the foot contacts;
+   ``h`` of eq. 3; under a body grasp, which no wrist feels, ``h`` comes from the
+   centroidal observer on the feet, :mod:`cocarry.estimation.centroidal_wrench`),
+   measured CoM, measured ZMP from the foot contacts;
 3. walking pattern generator (Sec. IV): one MPC iteration with the measured
    wrench, in the role the FSM asks for;
-4. carrying FSM (Sec. II-B, Fig. 2): one step with the sensed values; it
-   selects the whole-body problem (41-46);
+4. carrying FSM (Sec. II-B, Fig. 2): one step with the sensed values (the fall
+   risk from :mod:`cocarry.control.balance_monitor`); it selects the whole-body
+   problem (41-46);
 5. whole-body QP (Sec. V) on that problem, the CoM target shifted by the DCM
    stabiliser (:mod:`cocarry.control.stabilizer`);
 6. joint set-points to the simulator; log.

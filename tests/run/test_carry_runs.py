@@ -191,6 +191,14 @@ def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
     assert "at every grasp frame" in str(squeezed["cause"])
     placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
     assert "support carries" in str(placed["cause"])
+    # no wrist feels a hugged box; the centroidal observer on the feet does: while
+    # walking, the wrench at the CoM carries the robot's share of its weight (15 N, the
+    # partner holding the other half) and the partner it drags behind
+    walking = result.signals.array("walking").ravel() > 0
+    h = result.signals.array("h")[walking].mean(axis=0)
+    weight = sc.object.mass_kg * 9.81
+    assert -weight < h[2] < -0.25 * weight
+    assert h[0] < 0.0
 
 
 def test_a_stop_halts_the_leader_mid_walk_and_resume_walks_on() -> None:
