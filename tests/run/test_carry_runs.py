@@ -158,10 +158,15 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
     for state in ("squeeze", "hold_lift", "hold_walk_right", "hold_place", "release", "done"):
         assert state in states
     assert "safe" not in states
-    # the leader walks its own path at its speed (mean within 10 %), the human following,
-    # and the interaction force stays inside the leader's bounds
+    # the leader walks its own path, its length within 10 %, the human following, and
+    # the interaction force stays inside the leader's bounds. (Its mean speed from the
+    # first walking tick to the last counts the stop: 0.079 m/s on a 0.1 m/s path since
+    # a walk no longer stops late in a swing, which takes one step more to stop in this
+    # 4-step walk; 0.093 m/s on the full 11-step one.)
+    length = sum(abs(s.speed_mps) * s.duration_s for s in sc.leader_path)
+    assert abs(summary["distance_walked_m"] - length) <= 0.1 * length
     speed = max(abs(s.speed_mps) for s in sc.leader_path)
-    assert abs(summary["mean_walking_speed_mps"] - speed) <= 0.1 * speed
+    assert summary["mean_walking_speed_mps"] >= 0.7 * speed
     assert summary["max_interaction_force_n"] <= sc.role.leader_max_force_n
     assert summary["leader_fraction"] > 0.99
     # the wrists do not carry a body grasp's load: no share is claimed
