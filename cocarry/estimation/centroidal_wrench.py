@@ -35,11 +35,10 @@ import numpy as np
 import pinocchio as pin
 
 from cocarry.errors import require_positive
+from cocarry.estimation.wrist_ft import GRAVITY_WORLD_M_S2
 from cocarry.interface import RobotSensors
 from cocarry.robot.model import RobotModel
 from cocarry.spatial import cross
-
-GRAVITY_WORLD_M_S2 = np.array([0.0, 0.0, -9.81])
 
 
 class CentroidalWrenchObserver:
@@ -64,12 +63,6 @@ class CentroidalWrenchObserver:
         self._r = np.zeros(6)  # the observer's residual, yaw torque included
         self.estimate = np.zeros(6)
         """The last estimate ``[f; n]`` [N, N m] (world axes, about the CoM; n_z zero)."""
-
-    def reset(self) -> None:
-        """Start again at the next update (the estimate zero, the momentum's origin then)."""
-        self._h0 = None
-        self._r = np.zeros(6)
-        self.estimate = np.zeros(6)
 
     def _momentum(self, sensors: RobotSensors) -> tuple[np.ndarray, np.ndarray]:
         """``h_G`` (6,) [kg m/s, kg m^2/s] and the CoM (3,) [m] at the measured state."""
