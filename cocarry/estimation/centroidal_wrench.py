@@ -61,8 +61,6 @@ class CentroidalWrenchObserver:
         self._integral = np.zeros(6)
         self._known_prev = np.zeros(6)
         self._r = np.zeros(6)  # the observer's residual, yaw torque included
-        self.estimate = np.zeros(6)
-        """The last estimate ``[f; n]`` [N, N m] (world axes, about the CoM; n_z zero)."""
 
     def _momentum(self, sensors: RobotSensors) -> tuple[np.ndarray, np.ndarray]:
         """``h_G`` (6,) [kg m/s, kg m^2/s] and the CoM (3,) [m] at the measured state."""
@@ -88,12 +86,11 @@ class CentroidalWrenchObserver:
         known = self._known_wrench(sensors, p_com)
         if self._h0 is None:
             self._h0 = h
-            self._integral = np.zeros(6)
         else:
             # the previous tick's known wrench and estimate held over the period
             self._integral += (self._known_prev + self._r) * self.dt_s
         self._known_prev = known
         self._r = self.gain_1_s * (h - self._h0 - self._integral)
-        self.estimate = self._r.copy()
-        self.estimate[5] = 0.0  # the feet's free yaw moments are not measured
-        return self.estimate.copy()
+        estimate = self._r.copy()
+        estimate[5] = 0.0  # the feet's free yaw moments are not measured
+        return estimate
