@@ -17,6 +17,7 @@ import dataclasses
 import logging
 import math
 import time
+from collections import deque
 from collections.abc import Mapping
 from dataclasses import dataclass
 from types import MappingProxyType
@@ -212,9 +213,42 @@ class WalkingPatternGenerator:
         self._p_follower = mid.copy()
         self._yaw_follower = self.machine.heading_rad  # the yaw impedance's heading [rad]
         self._yaw_rate_follower = 0.0  # and its rate [rad/s]
+        self._partner_coupled = False
+        cycle = round(2 * p.timing.step_period_s / p.timing.control_period_s)
+        self._com_window: deque[FloatArray] = deque(maxlen=max(1, cycle))
+        self._com_sum = np.zeros(2)
         self.set_role(role, leader_weight=leader_weight, path=path)
 
     # ----- configuration (any tick) -----------------------------------------
+    @property
+    def partner_coupled(self) -> bool:
+        """Whether a partner holds the other end, so that the ZMP model has its spring
+        (``params.partner_stiffness``, :class:`~cocarry.wpg.params.PartnerStiffness`).
+        Setting it starts the CoM's gait-cycle mean again from the CoM now."""
+        return self._partner_coupled
+
+    @partner_coupled.setter
+    def partner_coupled(self, coupled: bool) -> None:
+        if bool(coupled) != self._partner_coupled:
+            self._com_window.clear()
+            self._com_sum = np.zeros(2)
+        self._partner_coupled = bool(coupled)
+
+    def _partner_spring(self) -> tuple[FloatArray, FloatArray] | None:
+        """``(K, c_mean)`` of the partner's spring for this tick, or None: K (2, 2) world
+        axes for the feet's heading [N/m], c_mean (2,) the model CoM's mean over the last
+        gait cycle (two steps, the window of the force's own average) [m]."""
+        stiffness = self.params.partner_stiffness
+        if not (self._partner_coupled and stiffness.enabled):
+            return None
+        c = self._state[0].copy()
+        if len(self._com_window) == self._com_window.maxlen:
+            self._com_sum -= self._com_window[0]
+        self._com_window.append(c)
+        self._com_sum += c
+        c_mean = self._com_sum / len(self._com_window)
+        return stiffness.world_matrix(self.feet_heading_rad), c_mean
+
     @property
     def t_s(self) -> float:
         """Current time of the generator [s]."""
@@ -428,6 +462,7 @@ class WalkingPatternGenerator:
             wrench_objective = self._saturate_follower_force(fed)
         else:
             wrench_objective = self._saturate_follower_force(wrench[:rows])
+        partner = self._partner_spring()
         started = time.perf_counter()
         if solve:
             objective = self._objective(sample_t, wrench[-2], schedule.box)
@@ -446,6 +481,7 @@ class WalkingPatternGenerator:
                     objective,
                     tick_box,
                     follower_force=wrench_objective,
+                    partner=partner,
                 )
                 status = solution.status
             except (CocarryError, ValueError, np.linalg.LinAlgError) as err:  # never raise mid-walk
@@ -506,6 +542,10 @@ class WalkingPatternGenerator:
         p_zmp = zmp_from_wrench(
             self._state[0], self._state[2], h_zmp, robot.mass_kg, robot.com_height_m
         )
+        if partner is not None:  # the partner's spring at this CoM (PartnerStiffness)
+            K, c_mean = partner
+            psi_f = robot.com_height_m / (robot.mass_kg * GRAVITY_MPS2 - float(h_zmp[2]))
+            p_zmp = p_zmp - psi_f * (K @ (self._state[0] - c_mean))
         z = robot.com_height_m
         heading, heading_rate = self._body_heading(swing_ref)
         return WalkingReference(

@@ -283,6 +283,7 @@ class WalkingMpc:
         objective: MpcObjective,
         tick_box: SupportBox | None = None,
         follower_force: FloatArray | None = None,
+        partner: tuple[FloatArray, FloatArray] | None = None,
     ) -> MpcSolution:
         """One MPC iteration.
 
@@ -300,6 +301,10 @@ class WalkingMpc:
                 ZMP there is constrained to it), or None to skip that constraint.
             follower_force: (N, 2) force for the impedance objective (eq. 17)
                 [N]; default the predicted one.
+            partner: The partner's spring (:class:`~cocarry.wpg.params.PartnerStiffness`):
+                ``(K, c_mean)``, K (2, 2) in world axes [N/m] and the CoM mean (2,) [m]
+                at which the wrench samples hold; the force at CoM ``c`` is then
+                ``f - K (c - c_mean)`` in every ZMP row (eq. 3). None: eq. 3 as it is.
         """
         started = time.perf_counter()
         p = self.params
@@ -348,6 +353,15 @@ class WalkingMpc:
         D = np.zeros((2 * N, nv))
         D[:N, ou : ou + N] = Zu
         D[N:, ou + N :] = Zu
+        if partner is not None:  # z -= psi_f K (c - c_mean), c = pos0 + pos_u u
+            K, c_mean = partner
+            for i in range(2):
+                for j in range(2):
+                    if K[i, j] != 0.0:
+                        D[i * N : (i + 1) * N, ou + j * N : ou + (j + 1) * N] -= (psi_f * K[i, j])[
+                            :, None
+                        ] * cond.pos_u
+            z0 -= psi_f[:, None] * ((pos0 - np.asarray(c_mean)[None, :]) @ K.T)
         D[:N, :nd] = -P_mat[:, 0, :]
         D[N:, :nd] = -P_mat[:, 1, :]
         if with_wrench:
@@ -376,7 +390,9 @@ class WalkingMpc:
             a_const[: 2 * N] = e0
         a_lim[:N], a_lim[N : 2 * N] = hx, hy
         if n_rows > 2 * N and tick_box is not None:
-            row, const = self._tick_rows(s0, tick_dt_s, wrench_tick, with_wrench, nv, ou, ow, N)
+            row, const = self._tick_rows(
+                s0, tick_dt_s, wrench_tick, with_wrench, nv, ou, ow, N, partner
+            )
             const = const - tick_box.p_world_centre
             c0, s0_ = math.cos(tick_box.yaw_rad), math.sin(tick_box.yaw_rad)
             A[2 * N] = c0 * row[0] + s0_ * row[1]
@@ -551,8 +567,10 @@ class WalkingMpc:
         ou: int,
         ow: int,
         N: int,
+        partner: tuple[FloatArray, FloatArray] | None = None,
     ) -> tuple[FloatArray, FloatArray]:
-        """Global ZMP at the next control tick: rows (2, nv) and constant (2,)."""
+        """Global ZMP at the next control tick: rows (2, nv) and constant (2,) (with the
+        partner's spring of :meth:`solve`, if any)."""
         robot = self.params.robot
         if abs(tick_dt - self.params.timing.control_period_s) < 1e-12:
             A1, b1 = self._tick_integrator
@@ -580,6 +598,13 @@ class WalkingMpc:
         else:
             const[0] += psi_n * wrench_tick[4] + psi_f * wrench_tick[0]
             const[1] += -psi_n * wrench_tick[3] + psi_f * wrench_tick[1]
+        if partner is not None:
+            K, c_mean = partner
+            row[0, ou] -= psi_f * K[0, 0] * b1[0]
+            row[0, ou + N] -= psi_f * K[0, 1] * b1[0]
+            row[1, ou] -= psi_f * K[1, 0] * b1[0]
+            row[1, ou + N] -= psi_f * K[1, 1] * b1[0]
+            const -= psi_f * (K @ (s_t[0] - np.asarray(c_mean)))
         return row, const
 
 

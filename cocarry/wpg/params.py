@@ -299,6 +299,49 @@ class Impedance:
 
 
 @dataclass(frozen=True)
+class PartnerStiffness:
+    """How the partner's force changes with the robot's own motion (an extension of eq. 3).
+
+    Eq. 3 takes the interaction force as given, whatever the CoM does. A partner's grip
+    is a spring, though: when the robot's CoM sways sideways with its steps, the hands
+    move the object against the partner's hand, and the force swings with the sway
+    (+-15 N at the stepping rate for a shoulder-carried box, with the simulated partner's
+    800 N/m hand). That force pulls the CoM back towards the middle, as a spring beside
+    the pendulum's gravity (``m g / c_z``, about 1070 N/m on Talos), and a plan that
+    ignores it under-shoots every sway: in single support the CoM stays between the
+    feet, the CoP on the stance foot's inner edge. The model here is
+    ``f(c) = f_mean - K (c - c_mean)``: the measured (gait-averaged) force ``f_mean``
+    holds at the gait-cycle mean ``c_mean`` of the model's CoM, and ``K`` (per axis of
+    the feet's heading) is the partner's stiffness as the robot feels it at the stepping
+    rate. The ZMP of eq. 3 then reads ``z = (I - psi_f K) c - alpha cdd + psi_f (f_mean +
+    K c_mean) + psi_n [n_y, -n_x]``: the MPC's ZMP rows change, nothing else. 0 (the
+    default) is the paper's eq. 3.
+
+    Attributes:
+        forward_n_per_m: Stiffness along the feet's heading [N/m].
+        lateral_n_per_m: Stiffness across it [N/m].
+    """
+
+    forward_n_per_m: float = 0.0
+    lateral_n_per_m: float = 0.0
+
+    def __post_init__(self) -> None:
+        _require_nonnegative("forward_n_per_m", self.forward_n_per_m)
+        _require_nonnegative("lateral_n_per_m", self.lateral_n_per_m)
+
+    @property
+    def enabled(self) -> bool:
+        """Whether the model has a partner spring at all."""
+        return self.forward_n_per_m > 0.0 or self.lateral_n_per_m > 0.0
+
+    def world_matrix(self, yaw_rad: float) -> np.ndarray:
+        """``K`` (2, 2) in world axes for feet heading ``yaw_rad`` [N/m]."""
+        c, s = math.cos(yaw_rad), math.sin(yaw_rad)
+        R = np.array([[c, -s], [s, c]])
+        return R @ np.diag([self.forward_n_per_m, self.lateral_n_per_m]) @ R.T
+
+
+@dataclass(frozen=True)
 class YawImpedance:
     """The follower's turning: an impedance about the vertical, the yaw analogue of eq. 16.
 
@@ -466,6 +509,8 @@ class WalkingParams:
             model and the robot differ by a few millimetres while walking well).
         step_adjustment_max_m: Largest shift of a landing [m].
         yaw_impedance: The follower's turning under the vertical torque (:class:`YawImpedance`).
+        partner_stiffness: The partner's spring in the ZMP model (:class:`PartnerStiffness`),
+            used while :attr:`~cocarry.wpg.generator.WalkingPatternGenerator.partner_coupled`.
     """
 
     robot: RobotParams = field(default_factory=RobotParams)
@@ -488,6 +533,7 @@ class WalkingParams:
     step_adjustment_deadband_m: float = 0.01
     step_adjustment_max_m: float = 0.10
     yaw_impedance: YawImpedance = field(default_factory=YawImpedance)
+    partner_stiffness: PartnerStiffness = field(default_factory=PartnerStiffness)
 
     def __post_init__(self) -> None:
         require_positive("start_force_n", self.start_force_n)
@@ -501,6 +547,17 @@ class WalkingParams:
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
         require_positive("stop_capture_fraction", self.stop_capture_fraction)
+        # the partner's spring must stay well under the pendulum's own (m g / c_z): past
+        # it, the modelled CoM would no longer fall away from the ZMP at all
+        spring_max = 0.5 * self.robot.mass_kg * GRAVITY_MPS2 / self.robot.com_height_m
+        for axis in ("forward", "lateral"):
+            k = getattr(self.partner_stiffness, f"{axis}_n_per_m")
+            if k > spring_max:
+                raise InvalidValueError(
+                    f"partner_stiffness.{axis}_n_per_m",
+                    k,
+                    f"<= half of m g / c_z = {spring_max:.0f} N/m for this robot",
+                )
         from cocarry.wpg.predictors import PREDICTORS  # predictors -> model -> params
 
         if self.predictor not in PREDICTORS:
