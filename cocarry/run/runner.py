@@ -762,7 +762,8 @@ class CarryRun:
             self._start_carry()
         if out is not None and self._carry_started:
             self._update_role(out)
-        # the partner's spring is in the ZMP model while both hold the object
+        # the partner's spring is in the ZMP model while the robot holds the object in a
+        # carry with a simulated partner (who holds the other end from the carry's start)
         self.wpg.partner_coupled = (
             self._carry_started and out is not None and out.holding and self.world.human is not None
         )

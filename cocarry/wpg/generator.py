@@ -104,7 +104,8 @@ class WalkingReference:
         v_world_com: (3,) CoM velocity [m/s].
         a_world_com: (3,) CoM acceleration [m/s^2].
         p_world_zmp: (2,) model ZMP (eq. 3) with the predicted wrench (the
-            planned wrench variables for a leader) [m].
+            planned wrench variables for a leader), and the partner's spring while
+            coupled (:attr:`WalkingPatternGenerator.partner_coupled`) [m].
         zmp_bounds: The box the ZMP is constrained to now.
         support: ``"double"``, or the stance side ``"left"`` / ``"right"``.
         feet: Side -> pose of each foot on the ground (the swing foot's is its
@@ -224,7 +225,7 @@ class WalkingPatternGenerator:
     def partner_coupled(self) -> bool:
         """Whether a partner holds the other end, so that the ZMP model has its spring
         (``params.partner_stiffness``, :class:`~cocarry.wpg.params.PartnerStiffness`).
-        Setting it starts the CoM's gait-cycle mean again from the CoM now."""
+        A change of it starts the CoM's gait-cycle mean again from the CoM now."""
         return self._partner_coupled
 
     @partner_coupled.setter

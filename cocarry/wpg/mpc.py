@@ -303,7 +303,9 @@ class WalkingMpc:
                 [N]; default the predicted one.
             partner: The partner's spring (:class:`~cocarry.wpg.params.PartnerStiffness`):
                 ``(K, c_mean)``, K (2, 2) in world axes [N/m] and the CoM mean (2,) [m]
-                at which the wrench samples hold; the force at CoM ``c`` is then
+                at which the wrench samples hold (true of a gait-averaged force held
+                constant over the horizon, the default predictor; a predictor that
+                extrapolates a trend moves that point); the force at CoM ``c`` is then
                 ``f - K (c - c_mean)`` in every ZMP row (eq. 3). None: eq. 3 as it is.
         """
         started = time.perf_counter()

@@ -307,7 +307,7 @@ class PartnerStiffness:
     move the object against the partner's hand, and the force swings with the sway
     (+-15 N at the stepping rate for a shoulder-carried box, with the simulated partner's
     800 N/m hand). That force pulls the CoM back towards the middle, as a spring beside
-    the pendulum's gravity (``m g / c_z``, about 1070 N/m on Talos), and a plan that
+    the pendulum's gravity (``m g / c_z``, about 1010 N/m on Talos), and a plan that
     ignores it under-shoots every sway: in single support the CoM stays between the
     feet, the CoP on the stance foot's inner edge. The model here is
     ``f(c) = f_mean - K (c - c_mean)``: the measured (gait-averaged) force ``f_mean``
@@ -547,8 +547,8 @@ class WalkingParams:
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
         require_positive("stop_capture_fraction", self.stop_capture_fraction)
-        # the partner's spring must stay well under the pendulum's own (m g / c_z): past
-        # it, the modelled CoM would no longer fall away from the ZMP at all
+        # the generator lets f_z reach half the weight, where psi_f = 2 c_z / (m g): at
+        # K = m g / (2 c_z) the CoM's coefficient I - psi_f K of eq. 3 would vanish
         spring_max = 0.5 * self.robot.mass_kg * GRAVITY_MPS2 / self.robot.com_height_m
         for axis in ("forward", "lateral"):
             k = getattr(self.partner_stiffness, f"{axis}_n_per_m")

@@ -16,7 +16,7 @@ import pytest
 from cocarry.errors import InvalidValueError
 from cocarry.wpg import WalkingParams
 from cocarry.wpg.model import zmp_from_wrench
-from cocarry.wpg.params import PartnerStiffness, RobotParams
+from cocarry.wpg.params import GRAVITY_MPS2, PartnerStiffness, RobotParams
 from cocarry.wpg.standalone import make_generator
 
 K_TRUE_N_PER_M = 400.0
@@ -51,6 +51,8 @@ def _physical_zmp_violation(k_model_n_per_m: float, seconds: float = 8.0) -> tup
             ref.p_world_com, ref.a_world_com, h_now, robot.mass_kg, robot.com_height_m
         )
         worst = max(worst, ref.zmp_bounds.violation_m(z))
+        if k_model_n_per_m == K_TRUE_N_PER_M:  # the model is the plant: its ZMP is the real one
+            np.testing.assert_allclose(ref.p_world_zmp, z, atol=1e-9)
     return worst, steps
 
 
@@ -73,14 +75,17 @@ def test_the_spring_in_the_model_keeps_the_physical_zmp_in_the_support(violation
     assert worst < 0.003
 
 
-def test_without_a_partner_the_spring_changes_nothing() -> None:
+@pytest.mark.parametrize("stiffness, coupled", [(K_TRUE_N_PER_M, False), (0.0, True)])
+def test_without_a_partner_or_a_stiffness_the_plan_is_eq3s(stiffness: float, coupled: bool) -> None:
     params = dataclasses.replace(
-        WalkingParams(), partner_stiffness=PartnerStiffness(lateral_n_per_m=K_TRUE_N_PER_M)
+        WalkingParams(), partner_stiffness=PartnerStiffness(lateral_n_per_m=stiffness)
     )
-    plain, sprung = make_generator("follower", WalkingParams()), make_generator("follower", params)
+    plain, other = make_generator("follower", WalkingParams()), make_generator("follower", params)
+    other.partner_coupled = coupled  # a hand grasp's carry: coupled, no stiffness
     h = np.array([PULL_N, 3.0, 0.0, 0.0, 0.0, 0.0])
-    for _ in range(400):  # uncoupled (the default): the same plan to the last digit
-        a, b = plain.update(h), sprung.update(h)
+    for _ in range(400):  # the same plan to the last digit
+        a, b = plain.update(h), other.update(h)
+    assert a.walking
     assert np.array_equal(a.p_world_com, b.p_world_com)
     assert np.array_equal(a.p_world_zmp, b.p_world_zmp)
 
@@ -96,7 +101,7 @@ def test_the_world_matrix_turns_with_the_feet() -> None:
 
 def test_a_spring_stiffer_than_half_the_pendulum_is_refused() -> None:
     robot = RobotParams()
-    limit = 0.5 * robot.mass_kg * 9.81 / robot.com_height_m
+    limit = 0.5 * robot.mass_kg * GRAVITY_MPS2 / robot.com_height_m
     with pytest.raises(InvalidValueError, match=r"partner_stiffness\.lateral_n_per_m"):
         dataclasses.replace(
             WalkingParams(), partner_stiffness=PartnerStiffness(lateral_n_per_m=1.01 * limit)
