@@ -74,13 +74,7 @@ from cocarry.wbc.controller import (
 from cocarry.wbc.states import FrameServo, Phase, ServoMode, StateProblem
 from cocarry.wbc.tasks import PointReference, PoseReference, TaskGains
 from cocarry.wpg.generator import WalkingPatternGenerator, WalkingReference
-from cocarry.wpg.params import (
-    GRAVITY_MPS2,
-    Impedance,
-    PartnerStiffness,
-    RobotParams,
-    WalkingParams,
-)
+from cocarry.wpg.params import GRAVITY_MPS2, Impedance, RobotParams, WalkingParams
 from cocarry.wpg.roles import LeaderPath, VelocitySegment
 from cocarry.wpg.timing import FootPose
 
@@ -145,23 +139,6 @@ weighing eq. 17 at every sample: eq. 17's ``M cdd`` term at M = 30 kg priced the
 step needs so high that the MPC kept the feet together under a lateral pull (0 m/s
 sideways at 3 N; 0.041 m/s tracked, the MPC alone), and the robot could not follow a
 partner walking at an angle. Same partner speed ratio straight ahead (0.87 stretcher)."""
-PARTNER_LATERAL_STIFFNESS_N_PER_M = 400.0
-"""The partner's sideways stiffness the walking MPC assumes while a partner holds the
-other end of a body-grasped object (:class:`~cocarry.wpg.params.PartnerStiffness`)
-[N/m]: the simulated hand's 800 N/m in series with its body's admittance, as the
-robot's sway meets it at the stepping rate. The force against the CoM, fitted over gait
-cycles of failing variants, gives 100-600 N/m sideways under a shouldered box. Along
-the heading the partner's body goes along with the object (its admittance), and the
-model keeps 0. A box pressed on the chest or a shoulder passes the sway to the partner's
-hand directly; hands hold through the arms' soft servos (kp 500 against the legs' 4000),
-a bucket through a swinging handle, and the hand grasps keep eq. 3 as it is: among the
-first 100 variants of the envelope campaign (seed 0), the spring in the model completed 3
-more of the 25 body-grasp ones and lost none, while the hand grasps of the first 21
-gained 3 and lost 4 with it.
-Capped at PARTNER_STIFFNESS_MAX_SHARE of the pendulum's own ``m g / c_z`` (a light robot
-feels the same hand more)."""
-PARTNER_STIFFNESS_MAX_SHARE = 0.4
-"""Largest partner stiffness the model assumes, as a share of ``m g / c_z`` [-]."""
 FOLLOWER_DEADZONE_N = 0.25
 """Force norm the follower's impedance ignores [N]: against B = 4 N s/m, a bias of the
 hand calibration of a few tenths of a newton would otherwise walk the robot at several
@@ -412,15 +389,13 @@ class CarryRun:
         for side in SIDES:
             T = self.robot.frame_pose(q, f"{side}_sole")
             feet[side] = FootPose(float(T.translation[0]), float(T.translation[1]), 0.0)
-        spring_max = PARTNER_STIFFNESS_MAX_SHARE * rp.mass_kg * GRAVITY_MPS2 / rp.com_height_m
+        # the partner's spring in the ZMP model (WalkingParams.partner_stiffness) stays
+        # off unless a scenario's [gains.wpg] or a campaign's --set turns it on: at 400
+        # N/m sideways under body grasps (and an arm margin of 0.6), the 500 envelope
+        # variants completed 35 that had fallen and lost 37 (README, Campaigns)
         wpg_params = dataclasses.replace(
             WalkingParams(),
             robot=rp,
-            partner_stiffness=PartnerStiffness(
-                lateral_n_per_m=min(PARTNER_LATERAL_STIFFNESS_N_PER_M, spring_max)
-                if sc.grasp.type == "body"
-                else 0.0
-            ),
             impedance=FOLLOWER_IMPEDANCE,
             follower_deadzone_n=FOLLOWER_DEADZONE_N,
             weights=dataclasses.replace(

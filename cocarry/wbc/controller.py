@@ -140,12 +140,12 @@ class WbcParams:
         arm_load_margin: Fraction of the torque limits the static torques of an
             external wrench may use in the arm and torso joints that carry it; the
             model gets the share of a larger wrench that fits (:mod:`cocarry.wbc.arm_load`:
-            the arm yields). None: every wrench as measured [-]. 0.6 leaves 40 % of those
-            limits to the motion (the arms swing with the body's sway while the holds tie
-            them to the object); at 0.9 hand-grasp carriers pushed sideways by 20-30 N fell
-            where they complete at 0.6: of the first 100 drawn variants of the envelope
-            campaign (seed 0), 4 hand-grasp ones complete that did not and 2 fall that did,
-            of the 75; the same at 0.4 as at 0.6 on ten failing variants.
+            the arm yields). None: every wrench as measured [-]. Tried at 0.6 (sixth
+            session), leaving 40 % of those limits to the motion: four of ten failing
+            hand-grasp variants then completed and, of the first 100 drawn variants of the
+            envelope campaign, 4 hand-grasp ones gained against 2 lost, but over the 500
+            (with the partner's spring under body grasps) the hand grasps gained 25 and
+            lost 26; 0.9 stays.
     """
 
     dt_s: float = 0.005
@@ -170,7 +170,7 @@ class WbcParams:
     fallback_damping_1_s: float = 20.0
     fast: bool = True
     torque_limits: tuple[tuple[str, float], ...] = ()
-    arm_load_margin: float | None = 0.6
+    arm_load_margin: float | None = 0.9
 
     def __post_init__(self) -> None:
         require_positive("dt_s", self.dt_s)

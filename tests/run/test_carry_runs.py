@@ -175,6 +175,33 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
     assert "support carries" in str(placed["cause"])
 
 
+def test_the_partner_spring_turned_on_couples_while_carrying_and_the_leader_completes() -> None:
+    """The partner's spring in the ZMP model (off by default) turned on by a scenario's
+    [gains.wpg]: the generator couples it while the robot holds the box, the shoulder-box
+    leader still walks its path and completes, and after the release it is uncoupled."""
+    sc = load_scenario("shoulder-box", short=True)
+    gains = {"wpg": {"partner_stiffness.lateral_n_per_m": 400.0}, "wbc": {}}
+    run = CarryRun(dataclasses.replace(sc, gains=gains), RunOptions())
+    assert run.wpg.params.partner_stiffness.lateral_n_per_m == 400.0
+    coupled_ticks = 0
+    original = run.wpg.update
+
+    def counting_update(*args, **kwargs):
+        nonlocal coupled_ticks
+        coupled_ticks += run.wpg.partner_coupled
+        return original(*args, **kwargs)
+
+    run.wpg.update = counting_update
+    result = run.run()
+    summary = summarize(result)
+    assert summary["completed"] is True and summary["fell"] is False
+    assert summary["object_dropped"] is False
+    length = sum(abs(s.speed_mps) * s.duration_s for s in sc.leader_path)
+    assert abs(summary["distance_walked_m"] - length) <= 0.1 * length
+    assert coupled_ticks * run.dt > 2.0  # [s] coupled over the carry
+    assert run.wpg.partner_coupled is False  # released
+
+
 def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
     """front-wrap-box end to end, its full version (18 s simulated; the short one's three
     steps would not show a walk that runs away after seven): the chest and both forearms
