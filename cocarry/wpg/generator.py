@@ -26,7 +26,13 @@ import numpy as np
 
 from cocarry.errors import CocarryError, InvalidValueError, reraise_interrupt
 from cocarry.robot.description import SIDES, Side, other_side
-from cocarry.wpg.model import FloatArray, integrate, zmp_from_wrench, zmp_offset_m
+from cocarry.wpg.model import (
+    FloatArray,
+    integrate,
+    zmp_coefficients,
+    zmp_from_wrench,
+    zmp_offset_m,
+)
 from cocarry.wpg.mpc import MpcObjective, MpcSolution, PlannedStep, WalkingMpc
 from cocarry.wpg.params import GRAVITY_MPS2, WalkingParams
 from cocarry.wpg.predictors import WrenchPredictor, make_predictor
@@ -545,7 +551,7 @@ class WalkingPatternGenerator:
         )
         if partner is not None:  # the partner's spring at this CoM (PartnerStiffness)
             K, c_mean = partner
-            psi_f = robot.com_height_m / (robot.mass_kg * GRAVITY_MPS2 - float(h_zmp[2]))
+            _, _, psi_f = zmp_coefficients(robot.mass_kg, robot.com_height_m, float(h_zmp[2]))
             p_zmp = p_zmp - psi_f * (K @ (self._state[0] - c_mean))
         z = robot.com_height_m
         heading, heading_rate = self._body_heading(swing_ref)

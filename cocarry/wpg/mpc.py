@@ -602,10 +602,7 @@ class WalkingMpc:
             const[1] += -psi_n * wrench_tick[3] + psi_f * wrench_tick[1]
         if partner is not None:
             K, c_mean = partner
-            row[0, ou] -= psi_f * K[0, 0] * b1[0]
-            row[0, ou + N] -= psi_f * K[0, 1] * b1[0]
-            row[1, ou] -= psi_f * K[1, 0] * b1[0]
-            row[1, ou + N] -= psi_f * K[1, 1] * b1[0]
+            row[:, [ou, ou + N]] -= (psi_f * b1[0]) * K  # each axis' first jerk
             const -= psi_f * (K @ (s_t[0] - np.asarray(c_mean)))
         return row, const
 
