@@ -45,11 +45,15 @@ class RobotModel:
         urdf = assets.robot_file(description.urdf)
         self.model: pin.Model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
         self.model.armature[6:] = description.armature_kg_m2
+        self._frame_ids: dict[str, int] = {}
         for name, spec in description.operational_frames().items():
             self._add_frame(name, spec)
         root = pin.Frame(BASE_FRAME, 1, 0, pin.SE3.Identity(), pin.FrameType.OP_FRAME)
         self.model.addFrame(root, False)
         self.data: pin.Data = self.model.createData()
+        self._pose_data: pin.Data = self.model.createData()
+        """:meth:`frame_pose`'s own data: its frames are those of ``_pose_q``."""
+        self._pose_q: np.ndarray | None = None
         self.mass_kg = float(pin.computeTotalMass(self.model))
         self.q_reference = self._reference_configuration()
 
@@ -61,11 +65,14 @@ class RobotModel:
 
     def frame_id(self, name: str) -> int:
         """Id of a frame (a cocarry operational frame or any URDF frame)."""
-        if not self.model.existFrame(name):
-            raise UnknownNameError(
-                "frame", name, [f.name for f in self.model.frames], where=self.description.name
-            )
-        return int(self.model.getFrameId(name))
+        frame = self._frame_ids.get(name)
+        if frame is None:
+            if not self.model.existFrame(name):
+                raise UnknownNameError(
+                    "frame", name, [f.name for f in self.model.frames], where=self.description.name
+                )
+            frame = self._frame_ids[name] = int(self.model.getFrameId(name))
+        return frame
 
     def joint_id(self, name: str) -> int:
         """Pinocchio joint id of an actuated joint."""
@@ -83,9 +90,13 @@ class RobotModel:
 
     # ------------------------------------------------------------ kinematics
     def frame_pose(self, q: np.ndarray, name: str) -> pin.SE3:
-        """World pose of a frame at configuration ``q`` (uses and updates ``self.data``)."""
-        pin.framesForwardKinematics(self.model, self.data, q)
-        return self.data.oMf[self.frame_id(name)].copy()
+        """World pose of a frame at configuration ``q``. The forward kinematics runs once per
+        configuration: calls for other frames at an equal ``q`` reuse it (a data of its
+        own, keyed on a copy of ``q``)."""
+        if self._pose_q is None or not np.array_equal(q, self._pose_q):
+            pin.framesForwardKinematics(self.model, self._pose_data, q)
+            self._pose_q = np.array(q, dtype=float)
+        return self._pose_data.oMf[self.frame_id(name)].copy()
 
     def com(self, q: np.ndarray) -> np.ndarray:
         """Centre of mass in the world frame [m]."""

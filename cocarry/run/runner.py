@@ -409,6 +409,12 @@ class CarryRun:
         self.frames = scenario.grasp.frames
         self._rng = np.random.default_rng(self.options.seed)
         self._data = self.robot.model.createData()
+        """The measured state's kinematics, computed once a tick at its start (run)."""
+        self._approach_data = self.robot.model.createData()
+        self._p_object_robot_end = np.mean(
+            np.array([pose.position_m for pose in sc.grasp.squeeze.values()], dtype=float), axis=0
+        )
+        """Where the robot holds the object: the mean of its squeeze points, object frame [m]."""
         self._grasp_links = {p.name: p.link for p in self.world.grasp_points()}
         self._calibration: list[RobotSensors] = []
         self._carry_started = False
@@ -478,7 +484,10 @@ class CarryRun:
                 before_tick(self.world.time_s)
             clock.start()
             sensors = self._noisy(self.world.read())
+            # the measured state's kinematics, once a tick: its CoM, and the frames that
+            # the FSM's distances and the log's support hull read
             pin.centerOfMass(self.robot.model, self._data, sensors.q, sensors.v)
+            pin.updateFramePlacements(self.robot.model, self._data)
             self._measured_com = (self._data.com[0].copy(), self._data.vcom[0].copy())
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
@@ -628,8 +637,7 @@ class CarryRun:
         ref: WalkingReference,
         out: FsmOutput | None,
     ) -> SensedState:
-        model, data = self.robot.model, self._data
-        pin.framesForwardKinematics(model, data, sensors.q)
+        data = self._data  # the measured frames of this tick (run)
         distances = {}
         targets = self._grasp_targets(out)
         # Targets are where the controller believes the object is, in its own model of
@@ -965,9 +973,10 @@ class CarryRun:
         q, v = path[1].sample(t_s)
         # the stance's CoM, not the feet's centre, is where the body balances while it
         # reaches: the walking controller's standing CoM follows the path's
-        pin.centerOfMass(self.robot.model, self._data, q, v)
-        p_world_com = self._data.com[0].copy()
-        self.wpg.move_standing_com(p_world_com[:2], self._data.vcom[0][:2].copy())
+        data = self._approach_data
+        pin.centerOfMass(self.robot.model, data, q, v)
+        p_world_com = data.com[0].copy()
+        self.wpg.move_standing_com(p_world_com[:2], data.vcom[0][:2].copy())
         return q, p_world_com
 
     def _place_descent_m(self, out: FsmOutput, t_s: float) -> float:
@@ -1055,18 +1064,13 @@ class CarryRun:
         pose, velocity, acceleration = _sample_legs(legs, t_s)
         return PoseReference(pose, velocity, acceleration)
 
-    def _robot_end_in_object(self) -> np.ndarray:
-        """Where the robot holds the object: the mean of its squeeze points, object frame [m]."""
-        points = [pose.position_m for pose in self.scenario.grasp.squeeze.values()]
-        return np.mean(np.array(points, dtype=float), axis=0)
-
     def _lifted(self, T_world_object: pin.SE3, lift_m: float) -> pin.SE3:
         """The object with the robot's end raised by ``lift_m`` [m], pivoting about the
         partner's grip (the partner holds its end: raising the whole object would fight it)."""
         if lift_m == 0.0:
             return T_world_object
         p_human = T_world_object.act(self.object.handle("human"))
-        p_robot = T_world_object.act(self._robot_end_in_object())
+        p_robot = T_world_object.act(self._p_object_robot_end)
         arm = p_robot - p_human
         length = float(np.linalg.norm(arm[:2]))
         if length < 0.05:
@@ -1082,7 +1086,7 @@ class CarryRun:
     def _robot_end_height(self) -> float:
         """Height of the robot's end of the object above its start [m] (the lift the FSM checks)."""
         T_now = self.world.object_pose()
-        p = self._robot_end_in_object()
+        p = self._p_object_robot_end
         return float(T_now.act(p)[2] - self.T_world_object_plan.act(p)[2])
 
     def _object_at_hold(self) -> pin.SE3:
@@ -1229,8 +1233,7 @@ class CarryRun:
         [m]: positive inside, negative outside, NaN without a CoP (no foot loaded)."""
         if not np.all(np.isfinite(cop)):
             return float("nan")
-        model, data = self.robot.model, self._data
-        pin.framesForwardKinematics(model, data, sensors.q)
+        data = self._data  # the measured frames of this tick (run)
         corners = []
         for side in SIDES:
             if sensors.feet[side].force_world_n[2] < 5.0:
