@@ -9,6 +9,7 @@ geodesic with the same timing law, ``s = t / T``.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -84,12 +85,22 @@ class PoseTrajectory(_Timed):
     def sample(self, t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
         """Pose, velocity ``[v; omega]`` and acceleration ``[a; alpha]`` (world axes) at ``t_s``."""
         s, ds, dds = self._timing(t_s)
+        dp, axis_angle, omega_world = self._displacement
+        R = self.T_start.rotation @ pin.exp3(s * axis_angle)
+        pose = pin.SE3(R, self.T_start.translation + s * dp)
+        return (
+            pose,
+            np.concatenate((ds * dp, ds * omega_world)),
+            np.concatenate((dds * dp, dds * omega_world)),
+        )
+
+    @functools.cached_property
+    def _displacement(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """The whole motion: translation [m], rotation vector in the start frame and in
+        world axes [rad] (computed once; the poses are fixed)."""
         dp = self.T_end.translation - self.T_start.translation
         axis_angle = pin.log3(self.T_start.rotation.T @ self.T_end.rotation)
-        R = self.T_start.rotation @ pin.exp3(s * axis_angle)
-        omega_world = self.T_start.rotation @ axis_angle
-        pose = pin.SE3(R, self.T_start.translation + s * dp)
-        return pose, np.r_[ds * dp, ds * omega_world], np.r_[dds * dp, dds * omega_world]
+        return dp, axis_angle, self.T_start.rotation @ axis_angle
 
 
 @dataclass(frozen=True)
@@ -127,5 +138,9 @@ class ConfigurationTrajectory(_Timed):
     def sample(self, t_s: float) -> tuple[np.ndarray, np.ndarray]:
         """Configuration [m, -, rad] and generalised velocity [m/s, rad/s] at ``t_s``."""
         s, ds, _ = self._timing(t_s)
-        dq = pin.difference(self.model, self.q_start, self.q_end)
-        return pin.interpolate(self.model, self.q_start, self.q_end, s), ds * dq
+        return pin.interpolate(self.model, self.q_start, self.q_end, s), ds * self._dq
+
+    @functools.cached_property
+    def _dq(self) -> np.ndarray:
+        """The whole motion as a generalised displacement [m, rad] (computed once)."""
+        return pin.difference(self.model, self.q_start, self.q_end)

@@ -39,9 +39,9 @@ from cocarry.carry.feasibility import FeasibilityReport, check_feasibility
 from cocarry.carry.fsm import CarryFsm, CarryState, FsmOutput, SensedState, WpgMode
 from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
+from cocarry.carry.targets import CarryTargets
 from cocarry.control.balance_monitor import BalanceMonitor
 from cocarry.control.stabilizer import DcmStabilizer
-from cocarry.control.trajectory import ConfigurationTrajectory, PoseTrajectory, min_jerk
 from cocarry.estimation.centroidal_wrench import CentroidalWrenchObserver
 from cocarry.estimation.hold_wrench import hand_wrenches_for_dynamics
 from cocarry.estimation.wrist_ft import (
@@ -59,10 +59,10 @@ from cocarry.run.stages import StageClock
 from cocarry.sim.disturbance import ObjectPush
 from cocarry.sim.human import ForceRamp, HumanParams
 from cocarry.sim.human import PathSegment as HumanSegment
-from cocarry.sim.objects import ObjectSpec, get_object
+from cocarry.sim.objects import get_object
 from cocarry.sim.render import VideoRecorder
-from cocarry.sim.world import HumanSetup, Support, World, WorldConfig
-from cocarry.spatial import cross
+from cocarry.sim.supports import bring_supports_back, initial_supports, object_bottom_m
+from cocarry.sim.world import HumanSetup, World, WorldConfig
 from cocarry.wbc import states
 from cocarry.wbc.controller import (
     MeasuredState,
@@ -143,8 +143,6 @@ FOLLOWER_DEADZONE_N = 0.25
 """Force norm the follower's impedance ignores [N]: against B = 4 N s/m, a bias of the
 hand calibration of a few tenths of a newton would otherwise walk the robot at several
 cm/s away from a partner standing still."""
-STANCE_HEIGHT_TIME_S = 1.0
-"""Duration of a change of the CoM height between a body grasp's planned stances [s]."""
 
 
 @dataclass(frozen=True)
@@ -237,78 +235,13 @@ def _leader_path(segments: tuple) -> LeaderPath:
     )
 
 
-SUPPORT_HALF_WIDTH_M = 0.12
-SUPPORT_CLEARANCE_M = 0.05
-"""Gap kept between a trestle put back under the object and the robot's soles [m]."""
-PLACE_GAP_M = 0.01
-"""Gap left under the carried object when the trestle is brought back to put it down on [m]."""
-PLACE_LOWER_S = 1.0
-PLACE_SPEED_MPS = 0.02
-PLACE_DESCENT_MAX_M = 0.06
-"""Placing: after ``PLACE_LOWER_S`` [s] the object keeps going down at ``PLACE_SPEED_MPS``
-[m/s], at most ``PLACE_DESCENT_MAX_M`` [m] below its start height, until the support takes it."""
-
-
-def _object_bottom_m(obj: ObjectSpec, within_m: float | None = None) -> float:
-    """Lowest point of a level object below its frame origin [m]; with ``within_m``, only
-    of the parts above the square of that half-width around the origin (what a pedestal
-    under the object's centre touches)."""
-    lows = [
-        part.xyz_m[2] - part.half_extent_m("z")
-        for part in obj.parts
-        if within_m is None or all(abs(part.xyz_m[i]) <= within_m for i in (0, 1))
-    ]
-    return float(min(lows)) if lows else 0.0
-
-
-END_SUPPORT_SIZE_M = (0.06, 0.12, 0.10)
-"""Depth (along the object's x), width and height of each bracket of the ``"ends"`` layout
-[m]: small, to leave room for the robot's arm, which reaches under the object between and
-below them."""
-
-
-def _support_reach_m(layout: str) -> float | None:
-    """Half-width of what the supports of ``layout`` touch under the object (for
-    :func:`_object_bottom_m`): a centre pedestal its middle, end brackets anything [m]."""
-    return SUPPORT_HALF_WIDTH_M if layout == "centre" else None
-
-
-def _half_length_m(obj: ObjectSpec) -> float:
-    """Half the object's extent along its x axis, centred on its frame [m] (the farther end)."""
-    return max(abs(part.xyz_m[0]) + part.half_extent_m("x") for part in obj.parts)
-
-
-def _supports(obj: ObjectSpec, T_world_object: pin.SE3, layout: str) -> tuple[Support, ...]:
-    """What the object rests on at the start.
-
-    ``"centre"``: one square pedestal from the floor to under the object's centre.
-    ``"ends"``: two small brackets under the ends of its x axis, as on a shelf fixed to a
-    wall, axis-aligned (use yaws that are multiples of 90 deg)."""
-    x, y, z = (float(v) for v in T_world_object.translation)
-    width = 2 * SUPPORT_HALF_WIDTH_M
-    top = z + _object_bottom_m(obj, _support_reach_m(layout))
-    if layout == "centre":
-        return (Support((width, width, top), (x, y, top / 2)),)
-    depth, across, height = END_SUPPORT_SIZE_M
-    half_length = _half_length_m(obj) - depth / 2
-    axis = T_world_object.rotation[:, 0]
-    size = (depth, across, height) if abs(axis[0]) >= abs(axis[1]) else (across, depth, height)
-    return tuple(
-        Support(
-            size,
-            (x + sign * half_length * axis[0], y + sign * half_length * axis[1], top - height / 2),
-        )
-        for sign in (1.0, -1.0)
-    )
-
-
 def build_world(scenario: Scenario, robot: str) -> World:
     """The scenario's MuJoCo world for ``robot``: the object where it starts, its supports,
     the human partner holding it (its intention not started) and the pushes."""
     sc = scenario
     obj = get_object(sc.object.kind, sc.object.mass_kg)
     T_obj = sc.object.T_world_object()
-    supports = _supports(obj, T_obj, sc.object.supports)
+    supports = initial_supports(obj, T_obj, sc.object.supports)
     human = HumanSetup(
         params=HumanParams(
             admittance_mass_kg=sc.human.admittance_mass_kg,
@@ -410,27 +343,13 @@ class CarryRun:
         self._rng = np.random.default_rng(self.options.seed)
         self._data = self.robot.model.createData()
         """The measured state's kinematics, computed once a tick at its start (run)."""
-        self._approach_data = self.robot.model.createData()
-        self._p_object_robot_end = np.mean(
-            np.array([pose.position_m for pose in sc.grasp.squeeze.values()], dtype=float), axis=0
-        )
-        """Where the robot holds the object: the mean of its squeeze points, object frame [m]."""
+        self.targets = CarryTargets(scenario, self.robot, self.grasp_plan, self.object)
         self._grasp_links = {p.name: p.link for p in self.world.grasp_points()}
         self._calibration: list[RobotSensors] = []
         self._carry_started = False
         self._role: Role | None = None
-        self._com_at_carry = np.zeros(3)
-        self._heading_at_carry = 0.0
-        self._trajectories: dict[str, list[PoseTrajectory]] = {}
-        self._approach_path: tuple[str, ConfigurationTrajectory] | None = None
-        self._com_height_path: tuple[float, float, float] | None = None
-        self._place_start_s: float | None = None
         self._supports_back = True
-        self._object_target_xy = self.T_world_object_plan.translation[:2].copy()
-        self._last_com_height: float | None = None
         self._latched: dict[str, float] = {}
-        self._held_object: pin.SE3 | None = None
-        self._placed_object: pin.SE3 | None = None
         timing = self.wpg.params.timing
         self._pull_ticks = round(2 * (timing.single_support_s + timing.transition_s) / self.dt)
         self._pull_window: list[np.ndarray] = []
@@ -443,7 +362,7 @@ class CarryRun:
         self._wbc_wrench_filters: dict[str, SidewaysLowPass] = {}
         self._base_z0 = float(self.world.read().q[2])
         """The base's height at the start, for the fall test [m]."""
-        self._object_bottom_m = _object_bottom_m(self.object)
+        self._object_bottom_m = object_bottom_m(self.object)
         self._hull_key = b""  # the loaded soles' corners [mm] of the hull below
         self._hull_equations = np.zeros((0, 3))
 
@@ -639,7 +558,7 @@ class CarryRun:
     ) -> SensedState:
         data = self._data  # the measured frames of this tick (run)
         distances = {}
-        targets = self._grasp_targets(out)
+        targets = self.targets.grasp_targets(out.grasp_targets if out is not None else None)
         # Targets are where the controller believes the object is, in its own model of
         # the robot (its integrated state drifts from the real one by a centimetre or two
         # and a degree of yaw over a carry). The distance that says a target is reached is
@@ -710,28 +629,6 @@ class CarryRun:
                 forces[frame] = self._latched[frame]
         return forces
 
-    def _grasp_targets(self, out: FsmOutput | None) -> dict[str, pin.SE3]:
-        which = out.grasp_targets if out is not None else None
-        if which is None:
-            which = "pregrasp"
-        return self._targets_on_object(which)
-
-    def _targets_on_object(self, which: str) -> dict[str, pin.SE3]:
-        """World poses of the grasp frames for ``which`` (pregrasp, squeeze) on the object
-        where the controller believes it is: as planned until it is held, then where the
-        robot put it down (the release opens the hands around the placed object)."""
-        T_object = self._placed_object or self.T_world_object_plan
-        return self.grasp_plan.frame_targets(which, T_object)
-
-    def _posture(self, out: FsmOutput) -> np.ndarray:
-        """The posture task's reference (33): the grasp plan's stance while grasping and
-        holding, the reference posture otherwise [rad]."""
-        if out.grasp_targets is not None:
-            return self.grasp_plan.posture(out.grasp_targets)
-        if out.holding:
-            return self.grasp_plan.posture("lifted")
-        return self.robot.q_reference
-
     # ------------------------------------------------------------ walking
     def _walking_step(
         self, h: np.ndarray, f_follower: np.ndarray, n_z_nm: float, out: FsmOutput | None
@@ -789,8 +686,7 @@ class CarryRun:
         self._pull_window.clear()
         self._pull_sum = np.zeros(3)
         self._pull_mean = np.zeros(3)
-        self._com_at_carry = self.wpg.state[0].copy()
-        self._heading_at_carry = self.wpg.feet_heading_rad
+        self.targets.start_carry(self.wpg.state[0], self.wpg.feet_heading_rad)
         self.wpg.set_equilibrium(self.wpg.state[0].copy())
         self.world.start_carry(self.world.time_s)
         log.info("t=%.2f s: carry starts", self.world.time_s)
@@ -854,40 +750,14 @@ class CarryRun:
                 np.r_[s.v_world_foot, 0.0, 0.0, s.yaw_rate_radps],
                 np.r_[s.a_world_foot, 0.0, 0.0, 0.0],
             )
-        t = sensors.time_s
-        frames: dict[str, PoseReference] = {}
-        posture = self._posture(out)
-        approach = self._approach(out, t)
-        q_approach = None if approach is None else approach[0]
-        height = self._stance_com_height(out, None if approach is None else approach[1], t)
-        if height is not None:
+        shaped = self.targets.shape(
+            out, ref.p_world_com, ref.heading_rad, sensors.time_s, self.wbc.q_cmd
+        )
+        if shaped.standing_com is not None:  # a body grasp's approach: balance over its CoM
+            self.wpg.move_standing_com(*shaped.standing_com)
+        if shaped.com_height_m is not None:
             c_target = c_target.copy()
-            c_target[2] = height
-        if q_approach is not None:
-            frames = {f: PoseReference(self.robot.frame_pose(q_approach, f)) for f in self.frames}
-            posture = q_approach
-        elif out.grasp_targets is not None:
-            for f, T in self._targets_on_object(out.grasp_targets).items():
-                frames[f] = self._smooth(f, T, t, self._commanded_pose(f), rise_first=True)
-        obj_target = None
-        if out.holding:
-            walk = self._walk_motion(ref)
-            held = self._object_at_hold()
-            lifted = self._lifted(held, out.object_lift_m - self._place_descent_m(out, t))
-            # where the object is now in the controller's model, without the walk's motion
-            now = walk.inverse() * self._commanded_pose(self.frames[0]) * self._object_in_grasp()
-            obj_target = _moved(self._smooth("object", lifted, t, now), walk)
-            # where it will be put down: the pose it was held at, moved by the walk
-            self._object_target_xy = walk.act(held.translation)[:2]
-            if len(self.frames) == 1:
-                frame = self.frames[0]
-                in_grasp = self._object_in_grasp().inverse()
-                # its own path key: this path is in the walk-unshifted frame, and a
-                # release that started from it (under the frame's own key) began as far
-                # behind the hand as the walk had gone (0.9 m: the hand was yanked back at
-                # 1.7 m/s and the robot fell)
-                held_path = self._smooth(f"{frame}:held", lifted * in_grasp, t, now * in_grasp)
-                frames = {frame: _moved(held_path, walk)}
+            c_target[2] = shaped.com_height_m
         heading = ref.heading_rad
         wrenches = {}
         if wrench is not None:
@@ -910,25 +780,14 @@ class CarryRun:
         targets = WbcTargets(
             com=PointReference(c_target, ref.v_world_com, ref.a_world_com),
             swing_foot=swing,
-            frames=frames,
-            object=obj_target,
-            object_in_grasp=self._object_in_grasp() if out.holding else None,
-            posture=posture,
+            frames=shaped.frames,
+            object=shaped.object,
+            object_in_grasp=shaped.object_in_grasp,
+            posture=shaped.posture,
             wrenches=wrenches,
             heading_rad=heading,
         )
         return problem, targets
-
-    def _walk_motion(self, ref: WalkingReference) -> pin.SE3:
-        """How the walk has moved the robot since the carry started: the rigid motion about
-        the vertical taking the CoM and heading it had then to the reference's now [m, rad].
-        What the robot holds moves with it (a turn turns the object about the CoM)."""
-        if not self._carry_started:
-            return pin.SE3.Identity()
-        turn = pin.rpy.rpyToMatrix(0.0, 0.0, ref.heading_rad - self._heading_at_carry)
-        c0 = np.r_[self._com_at_carry[:2], 0.0]
-        c1 = np.r_[ref.p_world_com[:2], 0.0]
-        return pin.SE3(turn, c1 - turn @ c0)
 
     def _wbc_wrench_filter(self, frame: str) -> SidewaysLowPass:
         """The filter of the wrench the whole-body dynamics get at ``frame``."""
@@ -937,168 +796,11 @@ class CarryRun:
             self._wbc_wrench_filters[frame] = SidewaysLowPass(WBC_WRENCH_CUTOFF_HZ, self.dt)
         return self._wbc_wrench_filters[frame]
 
-    def _approach(self, out: FsmOutput, t_s: float) -> tuple[np.ndarray, np.ndarray] | None:
-        """The reference configuration of the approach to the planned grasp and its
-        centre of mass [m, -, rad; m], or None.
-
-        Reaching the pregrasp stance (and from it the squeeze stance) moves the arms
-        far, around the object: straight lines of the grasp frames would run the arms
-        into it or through unreachable regions. The approach follows a minimum-jerk
-        path in configuration space from the commanded configuration to the plan's
-        stance; the grasp frames' set-points are their poses along that path, so the
-        frame tasks and the posture task agree all the way (the paper's set-point
-        objectives (30) of eq. 43, with the planned stance as the path). Only for body
-        grasps, toward the object where it was planned, when the plan comes from the IK.
-        Hands come over the object along straight moves instead (they rise first, then
-        cross), which keeps them clear of an object below them; so does the release.
-        """
-        which = out.grasp_targets
-        body = self.scenario.grasp.type == "body"
-        if (
-            which is None
-            or not body
-            or self._placed_object is not None
-            or not self.grasp_plan.from_ik
-        ):
-            self._approach_path = None
-            return None
-        path = self._approach_path
-        if path is None or path[0] != which:
-            q_goal = self.grasp_plan.stances[which]
-            path = (
-                which,
-                ConfigurationTrajectory.between(self.robot.model, self.wbc.q_cmd, q_goal, t_s),
-            )
-            self._approach_path = path
-        q, v = path[1].sample(t_s)
-        # the stance's CoM, not the feet's centre, is where the body balances while it
-        # reaches: the walking controller's standing CoM follows the path's
-        data = self._approach_data
-        pin.centerOfMass(self.robot.model, data, q, v)
-        p_world_com = data.com[0].copy()
-        self.wpg.move_standing_com(p_world_com[:2], data.vcom[0][:2].copy())
-        return q, p_world_com
-
-    def _place_descent_m(self, out: FsmOutput, t_s: float) -> float:
-        """How far below its start height the object is taken while placing [m].
-
-        Placing lowers the object to where it was picked up, then keeps going down
-        slowly (``PLACE_SPEED_MPS``, at most ``PLACE_DESCENT_MAX_M``) until the support
-        takes it (the FSM's ``placed`` transition on the support's load): the robot's
-        model of where the object is drifts by a centimetre or two over a carry, and a
-        person puts a box down the same way, until they feel the table."""
-        if out.state != CarryState.HOLD_PLACE:
-            self._place_start_s = None
-            return 0.0
-        if self._place_start_s is None:
-            self._place_start_s = t_s
-        lowered = PLACE_SPEED_MPS * max(0.0, t_s - self._place_start_s - PLACE_LOWER_S)
-        return min(lowered, PLACE_DESCENT_MAX_M)
-
-    def _stance_com_height(
-        self, out: FsmOutput, p_approach_com: np.ndarray | None, t_s: float
-    ) -> float | None:
-        """The CoM height of a body grasp's planned stances [m], or None (the walking
-        controller's). A box on the shoulder is lifted by standing up: the body rises
-        to the lifted stance and walks at that height (1 to 2 cm above the walking
-        controller's pendulum height, a 1 % change of its time constant), and comes
-        back down to the squeeze stance to put it down. Changes of
-        height follow minimum-jerk paths of ``STANCE_HEIGHT_TIME_S``."""
-        if self.scenario.grasp.type != "body" or not self.grasp_plan.from_ik:
-            goal = None
-        elif p_approach_com is not None:
-            goal = float(p_approach_com[2])
-        elif out.grasp_targets is not None:  # the release: back to the pregrasp stance
-            goal = float(self.grasp_plan.stance_com_m[out.grasp_targets][2])
-        elif out.holding:
-            # lifted while it is up; the squeeze stance's height to put it down
-            stance = "lifted" if out.object_lift_m > 0.0 else "squeeze"
-            goal = float(self.grasp_plan.stance_com_m[stance][2])
-        else:
-            goal = None
-        if goal is None:
-            self._com_height_path = None
-            return None
-        if p_approach_com is not None:
-            self._com_height_path = None  # the approach path is smooth already
-            self._last_com_height = goal
-            return goal
-        path = self._com_height_path
-        if path is None or path[2] != goal:
-            start = self._last_com_height if self._last_com_height is not None else goal
-            path = (t_s, start, goal)
-            self._com_height_path = path
-        s, _, _ = min_jerk((t_s - path[0]) / STANCE_HEIGHT_TIME_S)
-        self._last_com_height = path[1] + s * (path[2] - path[1])
-        # placing's slow descent (a ramp already) on top of the smoothed stance height: as
-        # part of the goal, it would restart the smoothing every tick and never apply
-        return self._last_com_height - self._place_descent_m(out, t_s)
-
-    def _commanded_pose(self, frame: str) -> pin.SE3:
-        """World pose of a frame in the controller's own (integrated) configuration."""
-        return self.robot.frame_pose(self.wbc.q_cmd, frame)
-
-    def _smooth(
-        self, key: str, T_goal: pin.SE3, t_s: float, T_from: pin.SE3, rise_first: bool = False
-    ) -> PoseReference:
-        """Reach a set-point along minimum-jerk paths.
-
-        A new goal starts a new path from where the previous one is now, or from
-        ``T_from`` once the previous one is over. With ``rise_first`` a frame below its
-        goal first rises to the goal's height, then moves across (hands come over an
-        object, not through it)."""
-        legs = self._trajectories.get(key)
-        if legs is None or not legs[-1].T_end.isApprox(T_goal, 1e-6):
-            # from where the previous path is now if it is still under way; from the
-            # frame's present commanded pose otherwise (a path that ended long ago, before
-            # a walk, is stale)
-            ongoing = legs is not None and not legs[-1].done(t_s)
-            start = _sample_legs(legs, t_s)[0] if ongoing and legs is not None else T_from
-            if rise_first and start.translation[2] < T_goal.translation[2] - 0.02:
-                via = pin.SE3(T_goal.rotation, np.r_[start.translation[:2], T_goal.translation[2]])
-                first = PoseTrajectory.between(start, via, t_s)
-                legs = [first, PoseTrajectory.between(via, T_goal, t_s + first.duration_s)]
-            else:
-                legs = [PoseTrajectory.between(start, T_goal, t_s)]
-            self._trajectories[key] = legs
-        pose, velocity, acceleration = _sample_legs(legs, t_s)
-        return PoseReference(pose, velocity, acceleration)
-
-    def _lifted(self, T_world_object: pin.SE3, lift_m: float) -> pin.SE3:
-        """The object with the robot's end raised by ``lift_m`` [m], pivoting about the
-        partner's grip (the partner holds its end: raising the whole object would fight it)."""
-        if lift_m == 0.0:
-            return T_world_object
-        p_human = T_world_object.act(self.object.handle("human"))
-        p_robot = T_world_object.act(self._p_object_robot_end)
-        arm = p_robot - p_human
-        length = float(np.linalg.norm(arm[:2]))
-        if length < 0.05:
-            lifted = T_world_object.copy()
-            lifted.translation = lifted.translation + np.array([0.0, 0.0, lift_m])
-            return lifted
-        axis = cross(np.array([0.0, 0.0, 1.0]), np.append(arm[:2] / length, 0.0))
-        angle = float(np.arcsin(np.clip(lift_m / length, -1.0, 1.0)))
-        R = pin.exp3(-angle * axis)
-        rotation = pin.SE3(R, p_human - R @ p_human)
-        return rotation * T_world_object
-
     def _robot_end_height(self) -> float:
         """Height of the robot's end of the object above its start [m] (the lift the FSM checks)."""
         T_now = self.world.object_pose()
-        p = self._p_object_robot_end
+        p = self.targets.p_object_robot_end
         return float(T_now.act(p)[2] - self.T_world_object_plan.act(p)[2])
-
-    def _object_at_hold(self) -> pin.SE3:
-        """The object frame as the controller models it from the moment the hold starts:
-        the planned grasp offset applied to where the first grasp frame then is."""
-        if self._held_object is None:
-            self._held_object = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
-        return self._held_object
-
-    def _object_in_grasp(self) -> pin.SE3:
-        """The planned object frame in the first grasp frame (the controller's grasp model)."""
-        return self.grasp_plan.T_object_frames["squeeze"][self.frames[0]].inverse()
 
     # ----------------------------------------------------------- the world
     def _world_events(self, out: FsmOutput) -> None:
@@ -1114,47 +816,30 @@ class CarryRun:
             if entry.target == CarryState.HOLD_PLACE:
                 self._supports_back = False
             if entry.target == CarryState.RELEASE:
-                self._placed_object = self._commanded_pose(self.frames[0]) * self._object_in_grasp()
+                self.targets.released(self.wbc.q_cmd)
             if entry.target == CarryState.RELEASE or (
                 entry.target == CarryState.SAFE and entry.source == CarryState.SQUEEZE
             ):
                 for frame in self.frames:
                     self.world.release(frame)
                 self._latched.clear()
-                self._held_object = None
+                self.targets.hold_ended()
 
     def _bring_supports_back(self, out: FsmOutput) -> None:
-        """When placing starts, the trestle is put under the object where it is, set to
-        its height minus ``PLACE_GAP_M``: whatever height the robot carries it at,
-        putting it down is then a short, gentle move onto a support under it."""
+        """When placing starts, the trestle is put back under the object, clear of the
+        robot's soles (:func:`cocarry.sim.supports.bring_supports_back`)."""
         if out.state != CarryState.HOLD_PLACE or self._supports_back:
             return
-        # under what a pedestal touches (a stretcher's canvas, not its poles); never above
-        # the object's lowest point (a bucket swinging on its bar tilts)
-        within = _support_reach_m(self.scenario.object.supports)
-        bottom = self.world.object_pose().translation[2] + _object_bottom_m(self.object, within)
-        bottom = min(bottom, self.world.object_lowest_m(within))
-        self.world.bring_supports(self._support_place_xy(), bottom - PLACE_GAP_M)
-        self._supports_back = True
-
-    def _support_place_xy(self) -> np.ndarray:
-        """Where the trestle is put back [m]: where the robot means to put the object
-        down (where it held it when the hold started, moved by the walk; a hand-held
-        bucket swings about it), but clear of the robot's legs: moved away from the feet
-        along the line from their midpoint when it would be closer to a sole than
-        ``SUPPORT_CLEARANCE_M`` plus the pedestal's and the sole's half-sizes."""
-        p = self._object_target_xy.copy()
         q = self.world.read().q
         soles = [self.robot.frame_pose(q, f"{side}_sole").translation[:2] for side in SIDES]
-        foot = self.robot.description.feet["left"]
-        keep_out = SUPPORT_HALF_WIDTH_M + 0.5 * foot.length_m + SUPPORT_CLEARANCE_M
-        away = p - np.mean(soles, axis=0)
-        away = away / max(float(np.linalg.norm(away)), 1e-9)
-        for _ in range(50):
-            if all(np.max(np.abs(p - sole)) >= keep_out for sole in soles):
-                break
-            p = p + 0.01 * away
-        return p
+        bring_supports_back(
+            self.world,
+            self.scenario.object.supports,
+            self.targets.object_target_xy,
+            soles,
+            self.robot.description.feet["left"].length_m,
+        )
+        self._supports_back = True
 
     # ----------------------------------------------------------------- log
     def _log(
@@ -1273,22 +958,6 @@ def _phase(support: str) -> Phase:
     if support == "right":
         return "right"
     return "double"
-
-
-def _sample_legs(legs: list[PoseTrajectory], t_s: float) -> tuple[pin.SE3, np.ndarray, np.ndarray]:
-    """Sample a chain of trajectories: the first one not finished at ``t_s`` (or the last)."""
-    for leg in legs:
-        if not leg.done(t_s):
-            return leg.sample(t_s)
-    return legs[-1].sample(t_s)
-
-
-def _moved(ref: PoseReference, motion: pin.SE3) -> PoseReference:
-    """A pose reference carried by the rigid ``motion`` (world frame): the pose moved, its
-    velocity and acceleration turned with it."""
-    R = motion.rotation
-    turn = np.kron(np.eye(2), R)
-    return PoseReference(motion * ref.T_world_target, turn @ ref.velocity, turn @ ref.acceleration)
 
 
 def _reading(wrench: ExternalWrench | None, side: str) -> np.ndarray:
