@@ -29,15 +29,23 @@ def _base_rotation(q: np.ndarray) -> np.ndarray:
 
 def tilt_divergence_deg(q_measured: np.ndarray, q_model: np.ndarray) -> float:
     """Angle between the base's vertical axes of two configurations [deg] (heading ignored)."""
-    z_a = _base_rotation(q_measured)[:, 2]
-    z_b = _base_rotation(q_model)[:, 2]
-    return math.degrees(math.acos(float(np.clip(z_a @ z_b, -1.0, 1.0))))
+    return _tilt_deg(_base_rotation(q_measured), _base_rotation(q_model))
 
 
 def heading_divergence_deg(q_measured: np.ndarray, q_model: np.ndarray) -> float:
     """Difference of the bases' headings (yaw of their x axes on the floor) [deg], in [0, 180]."""
-    x_a = _base_rotation(q_measured)[:, 0]
-    x_b = _base_rotation(q_model)[:, 0]
+    return _heading_deg(_base_rotation(q_measured), _base_rotation(q_model))
+
+
+def _tilt_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Angle between the z axes of two rotations [deg]."""
+    z_a, z_b = R_a[:, 2], R_b[:, 2]
+    return math.degrees(math.acos(float(np.clip(z_a @ z_b, -1.0, 1.0))))
+
+
+def _heading_deg(R_a: np.ndarray, R_b: np.ndarray) -> float:
+    """Difference of the yaws of two rotations' x axes on the floor [deg], in [0, 180]."""
+    x_a, x_b = R_a[:, 0], R_b[:, 0]
     yaw_a, yaw_b = math.atan2(x_a[1], x_a[0]), math.atan2(x_b[1], x_b[0])
     return abs(math.degrees(math.remainder(yaw_a - yaw_b, 2.0 * math.pi)))
 
@@ -60,7 +68,8 @@ class BalanceMonitor:
 
     def fall_risk(self, q_measured: np.ndarray, q_model: np.ndarray) -> bool:
         """Whether the measured base has tilted, or turned, too far from the model's."""
+        R_measured, R_model = _base_rotation(q_measured), _base_rotation(q_model)
         return (
-            tilt_divergence_deg(q_measured, q_model) > self.tilt_limit_deg
-            or heading_divergence_deg(q_measured, q_model) > self.heading_limit_deg
+            _tilt_deg(R_measured, R_model) > self.tilt_limit_deg
+            or _heading_deg(R_measured, R_model) > self.heading_limit_deg
         )
