@@ -28,6 +28,7 @@ Static torques at a joint ``j``, with the shares ``alpha_e`` (eq. 38 at
 
 from __future__ import annotations
 
+import functools
 from collections.abc import Mapping
 
 import numpy as np
@@ -40,14 +41,11 @@ def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
 
     Joints already beyond the bound give 1 if ``u`` lowers ``|g|``, else 0.
     """
-    if g.size == 0:
-        return 1.0
-    full = g + u
-    over = np.abs(full) > bound
-    if not np.any(over):
+    over = np.abs(g + u) > bound
+    if not over.any():
         return 1.0
     share = 1.0
-    for gj, uj, bj in zip(g[over], u[over], bound[over], strict=True):
+    for gj, uj, bj in zip(g[over].tolist(), u[over].tolist(), bound[over].tolist(), strict=True):
         if abs(gj) > bj:  # beyond the bound before the wrench: only forbid making it worse
             if abs(gj + uj) > abs(gj):
                 return 0.0
@@ -55,6 +53,24 @@ def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
         limit = bj if uj > 0 else -bj
         share = min(share, (limit - gj) / uj)
     return float(min(1.0, max(0.0, share)))
+
+
+@functools.lru_cache(maxsize=64)
+def _chains(masks: bytes, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """The joints each wrench loads alone and those several load, from the wrenches'
+    support masks (``masks``: their bytes, ``shape``: k x n).
+
+    Returns ``(own, shared, loads)``: ``own`` (k x n) the joints only wrench ``i``
+    loads; ``shared`` the indices of the joints several wrenches load; ``loads`` the
+    indices of the wrenches that reach one of them.
+    """
+    chains = np.frombuffer(masks, dtype=bool).reshape(shape)
+    several = chains.sum(axis=0) > 1
+    own = chains & ~several
+    loads = (chains & several).any(axis=1)
+    for a in (own, several, loads):
+        a.flags.writeable = False
+    return own, np.flatnonzero(several), np.flatnonzero(loads)
 
 
 def carried_shares(
@@ -76,19 +92,21 @@ def carried_shares(
     """
     if not wrenches:
         return {}
-    names = list(wrenches)
+    names = tuple(wrenches)
     bias = kin.nle[6:]
     bound = margin * tau_max
-    masks = np.array([kin.support_mask(name)[6:] for name in names])
+    masks = kin.support_masks(names)[:, 6:]
+    own, shared, loads = _chains(masks.tobytes(), masks.shape)
     # minus the joint torques each wrench causes: tau_j = nle_j + alpha * u_ej
-    u = np.array([-(kin.frame(n).J.T @ np.asarray(wrenches[n], dtype=float))[6:] for n in names])
-    shared = masks.sum(axis=0) > 1
+    u = np.empty(masks.shape)
+    for i, (name, frame) in enumerate(zip(names, kin.frames(names), strict=True)):
+        u[i] = -(frame.J.T @ np.asarray(wrenches[name], dtype=float))[6:]
+    # each wrench's own joints: only a wrench that takes one beyond the bound is cut
     shares = np.ones(len(names))
-    for i in range(len(names)):
-        own = masks[i] & ~shared
-        shares[i] = _largest_share(bias[own], u[i, own], bound[own])
-    if np.any(shared):
-        loads = (masks & shared).any(axis=1)  # the wrenches that reach a shared joint
+    beyond = own & (np.abs(bias + u) > bound)
+    for i in np.flatnonzero(beyond.any(axis=1)).tolist():
+        shares[i] = _largest_share(bias[own[i]], u[i, own[i]], bound[own[i]])
+    if shared.size:
         common = _largest_share(
             bias[shared], (shares[loads, None] * u[loads][:, shared]).sum(axis=0), bound[shared]
         )

@@ -26,6 +26,7 @@ the origin's world position [m/s^2] and the angular acceleration [rad/s^2]).
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numba
@@ -222,6 +223,7 @@ class KinematicState:
         self.nle = np.zeros(nv)
         self._frame_ids: dict[str, int] = {}
         self._supports: dict[str, np.ndarray] = {}
+        self._stacked_supports: dict[tuple[str, ...], np.ndarray] = {}
         self._frames: dict[str, FrameKinematics] = {}
         self._batch: tuple[str, ...] = ()
         self._batch_masks = np.zeros((0, nv), dtype=bool)
@@ -248,6 +250,14 @@ class KinematicState:
             self._supports[name] = mask
         return mask
 
+    def support_masks(self, names: tuple[str, ...]) -> np.ndarray:
+        """:meth:`support_mask` of several frames, stacked (k x nv; made once per tuple)."""
+        masks = self._stacked_supports.get(names)
+        if masks is None:
+            masks = np.array([self.support_mask(n) for n in names]).reshape(len(names), -1)
+            self._stacked_supports[names] = masks
+        return masks
+
     def update(self, q: np.ndarray, v: np.ndarray) -> None:
         """Run Pinocchio at ``(q, v)``: inertia, nonlinear effects, Jacobians, drifts.
 
@@ -259,7 +269,7 @@ class KinematicState:
         if names:
             if names != self._batch:
                 self._batch = names
-                self._batch_masks = np.array([self.support_mask(n) for n in names])
+                self._batch_masks = self.support_masks(names)
                 self._batch_ids = tuple([self.frame_id(n) for n in names])
             frames = self._compute(self._batch_ids, self._batch_masks)
             self._frames = dict(zip(names, frames, strict=True))
@@ -304,6 +314,15 @@ class KinematicState:
         (kin,) = self._compute((self.frame_id(name),), self.support_mask(name)[None, :])
         self._frames[name] = kin
         return kin
+
+    def frames(self, names: Sequence[str]) -> list[FrameKinematics]:
+        """Kinematics of several frames (:meth:`frame`); those not cached yet in one batch."""
+        missing = tuple(dict.fromkeys(n for n in names if n not in self._frames))
+        if missing:
+            ids = tuple([self.frame_id(n) for n in missing])
+            computed = self._compute(ids, self.support_masks(missing))
+            self._frames.update(zip(missing, computed, strict=True))
+        return [self._frames[n] for n in names]
 
     def com(self) -> ComKinematics:
         """CoM position, velocity, Jacobian and drift at the current tick."""
