@@ -9,6 +9,7 @@ robot, and which internal part rides on it is the controller's choice
 
 from __future__ import annotations
 
+import math
 from collections.abc import Callable
 
 import numpy as np
@@ -53,8 +54,8 @@ def hand_wrenches_for_dynamics(
     }
     if not holding:
         return wrenches
-    points = np.array([wrench.p_world_sensor_m[s] for s in holding])
-    mid = points.mean(axis=0)
+    points = [wrench.p_world_sensor_m[s] for s in holding]
+    mid = sum(points[1:], points[0]) / len(points)  # their mean
     net = np.zeros(6)
     for s in holding:
         net += shift_wrench(wrench.hands_world[s], wrench.p_world_sensor_m[s], mid)
@@ -69,7 +70,7 @@ def hand_wrenches_for_dynamics(
     r = points[0] - mid
     r2 = float(r @ r)
     moment = net[3:]
-    if 2.0 * np.sqrt(r2) < COUPLE_MIN_SPAN_M:
+    if 2.0 * math.sqrt(r2) < COUPLE_MIN_SPAN_M:
         along, couple = moment, np.zeros(3)
     else:
         along = (moment @ r) / r2 * r

@@ -34,7 +34,7 @@ from cocarry.errors import InvalidValueError
 from cocarry.interface import RobotSensors, WristReading
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel
-from cocarry.spatial import cross, skew
+from cocarry.spatial import skew
 
 GRAVITY_WORLD_M_S2 = np.array([0.0, 0.0, -9.81])
 CALIBRATION_RCOND = 0.05
@@ -53,25 +53,32 @@ class LowPassFilter:
             )
         b, a = butter(2, cutoff_hz / nyquist_hz)
         self._b, self._a = np.asarray(b), np.asarray(a)
-        self._state = np.zeros((2, size))
+        # the coefficients as Python floats (the same products, no numpy scalar per use)
+        self._b0, self._b1, self._b2 = (float(c) for c in b)
+        self._a1, self._a2 = float(a[1]), float(a[2])
+        # the internal state w one and two samples back, per channel (floats: a handful
+        # of channels, where numpy's per-operation cost would dominate)
+        self._w1, self._w2 = [0.0] * size, [0.0] * size
         self._primed = False
 
     def reset(self, value: np.ndarray) -> None:
         """Start at steady state on ``value`` (no start-up transient)."""
         # steady state of direct form II: w = x / sum(a)
-        w = np.asarray(value, dtype=float) / self._a.sum()
-        self._state[:] = w
+        w = np.broadcast_to(np.asarray(value, dtype=float) / self._a.sum(), (len(self._w1),))
+        self._w1, self._w2 = w.tolist(), w.tolist()
         self._primed = True
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
         """Filter one sample."""
         if not self._primed:
             self.reset(x)
-        w = x - self._a[1] * self._state[0] - self._a[2] * self._state[1]
-        y = self._b[0] * w + self._b[1] * self._state[0] + self._b[2] * self._state[1]
-        self._state[1] = self._state[0]
-        self._state[0] = w
-        return y
+        a1, a2, b0, b1, b2 = self._a1, self._a2, self._b0, self._b1, self._b2
+        past = list(zip(self._w1, self._w2, strict=True))
+        x_now = np.asarray(x, dtype=float).tolist()
+        w = [xi - a1 * w1 - a2 * w2 for xi, (w1, w2) in zip(x_now, past, strict=True)]
+        y = [b0 * wi + b1 * w1 + b2 * w2 for wi, (w1, w2) in zip(w, past, strict=True)]
+        self._w2, self._w1 = self._w1, w
+        return np.array(y)
 
 
 class SidewaysLowPass:
@@ -90,14 +97,13 @@ class SidewaysLowPass:
     def __call__(self, w_world: np.ndarray, heading_rad: float) -> np.ndarray:
         """Filter one sample; ``heading_rad`` is the robot's heading (x forward) [rad]."""
         c, s = math.cos(heading_rad), math.sin(heading_rad)
-        forward = c * w_world[0] + s * w_world[1]
-        sideways = -s * w_world[0] + c * w_world[1]
-        slow_sideways, slow_yaw = self._filter(np.array([sideways, w_world[5]]))
-        out = np.array(w_world, dtype=float)
-        out[0] = c * forward - s * slow_sideways
-        out[1] = s * forward + c * slow_sideways
-        out[5] = slow_yaw
-        return out
+        fx, fy, fz, nx, ny, nz = np.asarray(w_world, dtype=float).tolist()
+        forward = c * fx + s * fy
+        sideways = -s * fx + c * fy
+        slow_sideways, slow_yaw = self._filter(np.array([sideways, nz])).tolist()
+        return np.array(
+            [c * forward - s * slow_sideways, s * forward + c * slow_sideways, fz, nx, ny, slow_yaw]
+        )
 
 
 @dataclass(frozen=True)
@@ -240,17 +246,27 @@ def external_wrench_on_hand(
     Returns ``[f_ext (N), n_ext (N m)]`` (see the module docstring).
     """
     f_hand = -load.mass_kg * (R_world_sensor.T @ GRAVITY_WORLD_M_S2)
-    f = -(reading.force_n - load.force_offset_n - f_hand)
-    n = -(reading.torque_nm - load.torque_offset_nm - cross(load.com_sensor_m, f_hand))
-    return np.concatenate([f, n])
+    # the same arithmetic on floats (numpy's per-call cost dominates on 3-vectors)
+    hx, hy, hz = f_hand.tolist()
+    rx, ry, rz = load.com_sensor_m.tolist()
+    r_x_f = (ry * hz - rz * hy, rz * hx - rx * hz, rx * hy - ry * hx)  # com x f_hand
+    forces = zip(reading.force_n.tolist(), load.force_offset_n.tolist(), (hx, hy, hz), strict=True)
+    torques = zip(reading.torque_nm.tolist(), load.torque_offset_nm.tolist(), r_x_f, strict=True)
+    f = [-(measured - offset - hand) for measured, offset, hand in forces]
+    n = [-(measured - offset - hand) for measured, offset, hand in torques]
+    return np.array(f + n)
 
 
 def shift_wrench(
     wrench_world_at_p: np.ndarray, p_world_from_m: np.ndarray, p_world_to_m: np.ndarray
 ) -> np.ndarray:
     """Move a world-aligned wrench between points: ``n_to = n + (p_from - p_to) x f``."""
-    f = wrench_world_at_p[:3]
-    return np.concatenate([f, wrench_world_at_p[3:] + cross(p_world_from_m - p_world_to_m, f)])
+    fx, fy, fz, nx, ny, nz = wrench_world_at_p.tolist()
+    dx, dy, dz = (p_world_from_m - p_world_to_m).tolist()
+    # n + (p_from - p_to) x f, on floats
+    return np.array(
+        [fx, fy, fz, nx + (dy * fz - dz * fy), ny + (dz * fx - dx * fz), nz + (dx * fy - dy * fx)]
+    )
 
 
 @dataclass(frozen=True)
@@ -345,12 +361,14 @@ class WristWrenchEstimator:
             )
         readings = self.filtered(sensors)
         model, data = self.robot.model, self._data
-        pin.framesForwardKinematics(model, data, sensors.q)
-        p_com = np.array(pin.centerOfMass(model, data, sensors.q, False))
+        pin.forwardKinematics(model, data, sensors.q)
+        # the CoM and the two sensor frames from those placements (centerOfMass(q) and
+        # framesForwardKinematics would each run the pass again, or place every frame)
+        p_com = np.array(pin.centerOfMass(model, data, pin.KinematicLevel.POSITION, False))
         hands, points = {}, {}
         h = np.zeros(6)
         for side in SIDES:
-            T = data.oMf[self._sensor_frames[side]]
+            T = pin.updateFramePlacement(model, data, self._sensor_frames[side])
             local = external_wrench_on_hand(readings[side], T.rotation, self.loads[side])
             world = np.concatenate([T.rotation @ local[:3], T.rotation @ local[3:]])
             hands[side] = world
