@@ -36,18 +36,15 @@ import numpy as np
 from cocarry.wbc.kinematics import KinematicState
 
 
-def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
-    """Largest ``a`` in [0, 1] with ``|g + a u| <= bound`` where ``|g| <= bound``.
-
-    Joints already beyond the bound give 1 if ``u`` lowers ``|g|``, else 0.
-    """
-    over = np.abs(g + u) > bound
-    if not over.any():
-        return 1.0
+def _share(g: list[float], u: list[float], bound: list[float]) -> float:
+    """:func:`_largest_share` on floats (a dozen joints: numpy's per-call cost dominates)."""
     share = 1.0
-    for gj, uj, bj in zip(g[over].tolist(), u[over].tolist(), bound[over].tolist(), strict=True):
+    for gj, uj, bj in zip(g, u, bound, strict=True):
+        full = gj + uj
+        if not abs(full) > bj:
+            continue
         if abs(gj) > bj:  # beyond the bound before the wrench: only forbid making it worse
-            if abs(gj + uj) > abs(gj):
+            if abs(full) > abs(gj):
                 return 0.0
             continue
         limit = bj if uj > 0 else -bj
@@ -55,22 +52,28 @@ def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
     return float(min(1.0, max(0.0, share)))
 
 
+def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
+    """Largest ``a`` in [0, 1] with ``|g + a u| <= bound`` where ``|g| <= bound``.
+
+    Joints already beyond the bound give 1 if ``u`` lowers ``|g|``, else 0.
+    """
+    return _share(g.tolist(), u.tolist(), bound.tolist())
+
+
 @functools.lru_cache(maxsize=64)
-def _chains(masks: bytes, shape: tuple[int, int]) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+def _chains(masks: bytes, shape: tuple[int, int]) -> tuple[list[list[int]], list[int], list[int]]:
     """The joints each wrench loads alone and those several load, from the wrenches'
     support masks (``masks``: their bytes, ``shape``: k x n).
 
-    Returns ``(own, shared, loads)``: ``own`` (k x n) the joints only wrench ``i``
-    loads; ``shared`` the indices of the joints several wrenches load; ``loads`` the
-    indices of the wrenches that reach one of them.
+    Returns ``(own, shared, loads)``: ``own[i]`` the joints only wrench ``i`` loads,
+    ``shared`` the joints several wrenches load, ``loads`` the wrenches that reach one
+    of those (indices).
     """
     chains = np.frombuffer(masks, dtype=bool).reshape(shape)
     several = chains.sum(axis=0) > 1
-    own = chains & ~several
-    loads = (chains & several).any(axis=1)
-    for a in (own, several, loads):
-        a.flags.writeable = False
-    return own, np.flatnonzero(several), np.flatnonzero(loads)
+    own = [np.flatnonzero(chain & ~several).tolist() for chain in chains]
+    loads = np.flatnonzero((chains & several).any(axis=1)).tolist()
+    return own, np.flatnonzero(several).tolist(), loads
 
 
 def carried_shares(
@@ -93,22 +96,24 @@ def carried_shares(
     if not wrenches:
         return {}
     names = tuple(wrenches)
-    bias = kin.nle[6:]
-    bound = margin * tau_max
     masks = kin.support_masks(names)[:, 6:]
     own, shared, loads = _chains(masks.tobytes(), masks.shape)
+    # on floats from here: a few joints per chain
+    bias = kin.nle[6:].tolist()
+    bound = (margin * tau_max).tolist()
     # minus the joint torques each wrench causes: tau_j = nle_j + alpha * u_ej
-    u = np.empty(masks.shape)
-    for i, (name, frame) in enumerate(zip(names, kin.frames(names), strict=True)):
-        u[i] = -(frame.J.T @ np.asarray(wrenches[name], dtype=float))[6:]
-    # each wrench's own joints: only a wrench that takes one beyond the bound is cut
-    shares = np.ones(len(names))
-    beyond = own & (np.abs(bias + u) > bound)
-    for i in np.flatnonzero(beyond.any(axis=1)).tolist():
-        shares[i] = _largest_share(bias[own[i]], u[i, own[i]], bound[own[i]])
-    if shared.size:
-        common = _largest_share(
-            bias[shared], (shares[loads, None] * u[loads][:, shared]).sum(axis=0), bound[shared]
-        )
-        shares[loads] *= common
-    return dict(zip(names, shares.tolist(), strict=True))
+    u = [
+        (-(frame.J.T @ np.asarray(wrenches[name], dtype=float))[6:]).tolist()
+        for name, frame in zip(names, kin.frames(names), strict=True)
+    ]
+    shares = [
+        _share([bias[j] for j in js], [u_i[j] for j in js], [bound[j] for j in js])
+        for u_i, js in zip(u, own, strict=True)
+    ]
+    if shared:
+        # the loads on the shared joints summed as numpy sums rows: from 0.0, in order
+        load = [sum((shares[i] * u[i][j] for i in loads), 0.0) for j in shared]
+        common = _share([bias[j] for j in shared], load, [bound[j] for j in shared])
+        for i in loads:
+            shares[i] *= common
+    return dict(zip(names, shares, strict=True))
