@@ -324,6 +324,8 @@ class WholeBodyController:
         self.com_task = ComTask(params.com)
         self._com_source: PointReference | None = None  # the last set-point's source
         self._com_set_point = PointReference(np.zeros(3))
+        # the base task's last reference, keyed on the yaw's bits (-0.0 is not 0.0)
+        self._heading: tuple[str, PoseReference] | None = None
         self.posture_task = PostureTask(params.posture, model.nv, robot.q_reference)
         self.force_task = ForceRegularisationTask(params.force_weight)
         self.torso_task = FrameTask(
@@ -431,9 +433,12 @@ class WholeBodyController:
         if yaw is None:
             x, y, z, w = self.q_cmd[3:7]
             yaw = float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
-        c, s = np.cos(yaw), np.sin(yaw)
-        R_heading = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
-        self.base_task.set_reference(PoseReference(pin.SE3(R_heading, np.zeros(3))))
+        key = float(yaw).hex()
+        if self._heading is None or self._heading[0] != key:
+            c, s = np.cos(yaw), np.sin(yaw)
+            R_heading = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+            self._heading = key, PoseReference(pin.SE3(R_heading, np.zeros(3)))
+        self.base_task.set_reference(self._heading[1])
         tasks: list[Task] = [self.com_task, self.posture_task, self.force_task]
         tasks += self._upright_tasks
         for servo in problem.frames:
