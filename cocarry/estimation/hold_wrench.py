@@ -75,6 +75,9 @@ def hand_wrenches_for_dynamics(
     else:
         along = (moment @ r) / r2 * r
         couple = cross(moment - along, r) / (2.0 * r2)
+    share = (net[:3] / n).tolist()
+    torque = (along / n).tolist()
     for sign, s in zip((1.0, -1.0), holding, strict=True):
-        wrenches[f"{s}_wrist_ft"] = np.concatenate([net[:3] / n + sign * couple, along / n])
+        force = [f + sign * c for f, c in zip(share, couple.tolist(), strict=True)]
+        wrenches[f"{s}_wrist_ft"] = np.array(force + torque)
     return wrenches
