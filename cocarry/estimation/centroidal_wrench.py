@@ -31,6 +31,8 @@ negative.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 import pinocchio as pin
 
@@ -38,7 +40,6 @@ from cocarry.errors import require_positive
 from cocarry.estimation.wrist_ft import GRAVITY_WORLD_M_S2
 from cocarry.interface import RobotSensors
 from cocarry.robot.model import RobotModel
-from cocarry.spatial import cross
 
 
 class CentroidalWrenchObserver:
@@ -70,15 +71,22 @@ class CentroidalWrenchObserver:
 
     def _known_wrench(self, sensors: RobotSensors, p_com: np.ndarray) -> np.ndarray:
         """Gravity and the ground reactions at the CoM, ``[f; n]`` [N, N m]."""
-        f = self._mass_kg * GRAVITY_WORLD_M_S2
-        n = np.zeros(3)
+        # on floats (the same operations as on 3-vectors, without numpy's per-call cost)
+        fx, fy, fz = (self._mass_kg * GRAVITY_WORLD_M_S2).tolist()
+        nx = ny = nz = 0.0
+        cx, cy, cz = p_com.tolist()
         for foot in sensors.feet.values():
-            force = np.asarray(foot.force_world_n, dtype=float)
-            f = f + force
-            cop = np.asarray(foot.cop_world_m, dtype=float)
-            if np.all(np.isfinite(cop)):
-                n = n + cross(cop - p_com, force)
-        return np.concatenate((f, n))
+            ux, uy, uz = np.asarray(foot.force_world_n, dtype=float).tolist()
+            fx, fy, fz = fx + ux, fy + uy, fz + uz
+            px, py, pz = np.asarray(foot.cop_world_m, dtype=float).tolist()
+            if math.isfinite(px) and math.isfinite(py) and math.isfinite(pz):
+                dx, dy, dz = px - cx, py - cy, pz - cz  # (cop - c) x f
+                nx, ny, nz = (
+                    nx + (dy * uz - dz * uy),
+                    ny + (dz * ux - dx * uz),
+                    nz + (dx * uy - dy * ux),
+                )
+        return np.array([fx, fy, fz, nx, ny, nz])
 
     def update(self, sensors: RobotSensors) -> np.ndarray:
         """One tick: the estimated external wrench ``[f; n]`` at the CoM [N, N m] (6,)."""
