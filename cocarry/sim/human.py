@@ -44,6 +44,8 @@ forward applies +x.
 
 from __future__ import annotations
 
+import math
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -161,6 +163,12 @@ class HumanParams:
             raise InvalidValueError("HumanParams.weight_share", self.weight_share, "in [0, 1]")
 
 
+def _xyz(values: Sequence[float]) -> tuple[float, float, float]:
+    """Three per-axis values as plain floats."""
+    x, y, z = (float(v) for v in values)
+    return x, y, z
+
+
 @dataclass
 class HumanLog:
     """What the human did, one row per physics step (lists of arrays, appended)."""
@@ -228,8 +236,8 @@ class HumanPartner:
         """How far someone has pulled the hand from its place on the body, world frame [m]
         (a mouse drag in the live viewer); the hand spring pulls the object after it."""
         self.log = HumanLog()
-        self._stiffness = np.asarray(params.hand_stiffness_n_per_m, dtype=float)
-        self._damping = np.asarray(params.hand_damping_n_s_per_m, dtype=float)
+        self._stiffness = _xyz(params.hand_stiffness_n_per_m)
+        self._damping = _xyz(params.hand_damping_n_s_per_m)
         self._support_n = params.weight_share * object_mass_kg * GRAVITY_M_S2
         self._log_every = log_every
         self._steps = 0
@@ -278,42 +286,75 @@ class HumanPartner:
         self, t_s: float, dt_s: float, p_world_grip_m: np.ndarray, v_world_grip_mps: np.ndarray
     ) -> np.ndarray:
         """Advance the human by ``dt_s`` and return its force on the object, world frame [N]."""
+        self.advance(
+            t_s,
+            dt_s,
+            np.asarray(p_world_grip_m, dtype=float).tolist(),
+            np.asarray(v_world_grip_mps, dtype=float).tolist(),
+        )
+        return self.force_on_object_n
+
+    def advance(
+        self,
+        t_s: float,
+        dt_s: float,
+        p_world_grip_m: Sequence[float],
+        v_world_grip_mps: Sequence[float],
+    ) -> tuple[float, float, float]:
+        """:meth:`step` on plain floats, the world's call at every physics step: the grip's
+        position [m] and velocity [m/s], world frame, in; the force on the object (x, y, z),
+        world frame [N], out (also in :attr:`force_on_object_n`).
+
+        The state stays in the public arrays (``p_world_body_m``...), written anew at the
+        end; the arithmetic is done on Python floats, element by element in the order of
+        the vector expressions of the module docstring (a few tiny numpy arrays per
+        physics step cost more than the physics of the human itself).
+        """
         p = self.params
+        gx, gy, gz = p_world_grip_m
+        vgx, vgy, vgz = v_world_grip_mps
         facing_before = self.heading_rad
         if self.steered_mps is None and t_s >= self.start_s:
             self._face(self._heading_start_rad + turned_rad(self.path, t_s - self.start_s))
         turn_rate = (self.heading_rad - facing_before) / dt_s  # [rad/s]
+        ox, oy, oz = self.hand_offset_m.tolist()
         if self.force_profile:
             # force mode: the hand rides on the grip and pushes with the profile
-            self.p_world_body_m = p_world_grip_m[:2] - self.hand_offset_m[:2]
-            self.v_world_body_mps = v_world_grip_mps[:2].copy()
-        v_hand = np.zeros(3)
-        v_hand[:2] = self.v_world_body_mps
-        # a turning body carries its hand round its centre
-        v_hand[0] -= turn_rate * self.hand_offset_m[1]
-        v_hand[1] += turn_rate * self.hand_offset_m[0]
-        force = self._stiffness * (self.p_world_hand_m - p_world_grip_m)
-        force += self._damping * (v_hand - v_world_grip_mps)
-        force[2] += self._support_n
-        force += self.push_n
+            bx, by = gx - ox, gy - oy
+            vbx, vby = vgx, vgy
+        else:
+            bx, by = self.p_world_body_m.tolist()
+            vbx, vby = self.v_world_body_mps.tolist()
+        # the hand: on the body (moved by a drag), with its velocity, a turning body
+        # carrying it round its centre
+        dx, dy, dz = self.hand_drag_m.tolist()
+        hx, hy, hz = ox + dx + bx, oy + dy + by, oz + dz + self.hand_height_m
+        vhx, vhy, vhz = vbx - turn_rate * oy, vby + turn_rate * ox, 0.0
+        # f = K_h (p_hand - p_grip) + D_h (v_hand - v_grip) + [0, 0, share m g] + push
+        (kx, ky, kz), (cx, cy, cz) = self._stiffness, self._damping
+        px, py, pz = self.push_n.tolist()
+        fx = kx * (hx - gx) + cx * (vhx - vgx) + px
+        fy = ky * (hy - gy) + cy * (vhy - vgy) + py
+        fz = kz * (hz - gz) + cz * (vhz - vgz) + self._support_n + pz
         if self.force_profile:
-            force[:2] = profile_force(self.force_profile, t_s - self.start_s)
-        norm = float(np.sqrt(force @ force))
+            fx, fy = profile_force(self.force_profile, t_s - self.start_s).tolist()
+        force = np.array([fx, fy, fz])
+        norm = math.sqrt(force @ force)
         if norm > p.max_force_n:
             force *= p.max_force_n / norm
+            fx, fy, fz = force.tolist()
         self.force_on_object_n = force
-        v_intent = self.intent(t_s)
-        if self.force_profile:
-            v_intent = self.v_world_body_mps
+        # in force mode the body goes along with the grip, as it intends
+        v_intent = np.array([vbx, vby]) if self.force_profile else self.intent(t_s)
+        vix, viy = v_intent.tolist()
         # the reaction of the grip force moves the body, but for the deliberate push
-        reaction = force[:2] - self.push_n[:2]
-        accel = (
-            p.admittance_damping_n_s_per_m * (v_intent - self.v_world_body_mps) - reaction
-        ) / p.admittance_mass_kg
-        self.v_world_body_mps = self.v_world_body_mps + accel * dt_s
-        self.p_world_body_m = self.p_world_body_m + self.v_world_body_mps * dt_s
+        b, m = p.admittance_damping_n_s_per_m, p.admittance_mass_kg
+        vbx += (b * (vix - vbx) - (fx - px)) / m * dt_s
+        vby += (b * (viy - vby) - (fy - py)) / m * dt_s
+        self.v_world_body_mps = np.array([vbx, vby])
+        self.p_world_body_m = np.array([bx + vbx * dt_s, by + vby * dt_s])
         if t_s >= self.start_s:
-            self.hand_height_m += (self._support_n - force[2]) / p.vertical_damping_n_s_per_m * dt_s
+            self.hand_height_m += (self._support_n - fz) / p.vertical_damping_n_s_per_m * dt_s
         if self._steps % self._log_every == 0:
             log = self.log
             log.time_s.append(t_s)
@@ -323,4 +364,4 @@ class HumanPartner:
             log.p_world_hand_m.append(self.p_world_hand_m)
             log.force_on_object_n.append(force.copy())
         self._steps += 1
-        return force
+        return fx, fy, fz

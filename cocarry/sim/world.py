@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import logging
 import math
-from collections.abc import Callable
+from collections.abc import Set
 from dataclasses import dataclass, field
 
 import mujoco
@@ -276,6 +276,13 @@ class World:
                 force_profile=human.force_profile,
             )
             self._human_site = self._site_id(f"handle_{human.handle}")
+            self._avatar_mocap = (
+                int(self.model.body("human").mocapid[0]),
+                int(self.model.body(HUMAN_HAND_BODY).mocapid[0]),
+            )
+            self._grip_velocity = np.zeros(6)
+            """The partner's grip's velocity (angular, linear), world frame, rewritten at
+            every physics step [rad/s, m/s]."""
             self._update_avatar()
 
     # ------------------------------------------------------------ building
@@ -415,6 +422,21 @@ class World:
             g for g in range(m.ngeom) if (m.geom(g).name or "").startswith("support")
         ]
         self._support_mocap = [int(m.body_mocapid[m.geom_bodyid[g]]) for g in self._support_geoms]
+        # sets of geoms, to pick contacts out of MuJoCo's list (the model's geoms and bodies
+        # do not change after compilation)
+        self._floor_geom = m.geom("floor").id
+        self._floor_geoms = frozenset({self._floor_geom})
+        self._foot_side = {g: i for i, g in enumerate(self._foot_geom[side] for side in SIDES)}
+        """The feet's soles: geom -> index of the side in SIDES."""
+        self._robot_non_foot_geoms = frozenset(
+            g
+            for g in range(m.ngeom)
+            if m.geom_bodyid[g] in self._robot_bodies and g not in self._foot_side
+        )
+        self._object_geoms = frozenset(np.flatnonzero(m.geom_bodyid == self._object_body).tolist())
+        self._support_geom_set = frozenset(self._support_geoms)
+        self._link_geoms: dict[str, frozenset[int]] = {}
+        """Per robot link, the geoms with which it holds (:meth:`contact_force_with_object`)."""
         self._geom_holds: dict[int, int] = {}
         self._geom_saved: dict[int, tuple[int, int]] = {}
 
@@ -492,16 +514,21 @@ class World:
     def object_pose(self) -> pin.SE3:
         """World pose of the object frame."""
         b = self._object_body
-        return pin.SE3(self.data.xmat[b].reshape(3, 3).copy(), self.data.xpos[b].copy())
+        return pin.SE3(self.data.xmat[b].reshape(3, 3), self.data.xpos[b])  # SE3 copies
 
     def contact_force_with_object(self, link: str) -> float:
         """Sum of normal contact forces between the object and a robot link [N]: a hand
         with the bodies it carries (its fingers), a body surface (chest, forearm) alone."""
         if self._object_body < 0:
             return 0.0
-        root = self.model.body(link).id
-        bodies = self._subtree(root) if self._is_hand(root) else {root}
-        return self._object_contact_force(lambda g: self.model.geom_bodyid[g] in bodies)
+        touching = self._link_geoms.get(link)
+        if touching is None:
+            root = self.model.body(link).id
+            bodies = self._subtree(root) if self._is_hand(root) else {root}
+            geom_body = self.model.geom_bodyid
+            touching = frozenset(g for g in range(self.model.ngeom) if geom_body[g] in bodies)
+            self._link_geoms[link] = touching
+        return self._object_contact_force(touching)
 
     def object_lowest_m(self, within_m: float | None = None) -> float:
         """Height of the object's lowest point, in its present (possibly tilted) pose [m];
@@ -529,26 +556,36 @@ class World:
         """Sum of normal contact forces between the object and the supports (trestles) [N]."""
         if self._object_body < 0 or not self._support_geoms:
             return 0.0
-        supports = set(self._support_geoms)
-        return self._object_contact_force(lambda g: g in supports)
+        return self._object_contact_force(self._support_geom_set)
 
     def _is_hand(self, body: int) -> bool:
         return body in self._hand_body_ids
 
-    def _object_contact_force(self, touches: Callable[[int], bool]) -> float:
-        """Sum of normal contact forces between the object and the geoms ``touches`` accepts [N]."""
+    def _object_contact_force(self, touching: Set[int]) -> float:
+        """Sum of normal contact forces between the object and the geoms ``touching`` [N],
+        in MuJoCo's contact order."""
         total = 0.0
-        wrench = np.zeros(6)
-        geom_body = self.model.geom_bodyid
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if (geom_body[g1] == self._object_body and touches(g2)) or (
-                geom_body[g2] == self._object_body and touches(g1)
-            ):
-                mujoco.mj_contactForce(self.model, self.data, i, wrench)
-                total += abs(wrench[0])
+        found = self._contacts(self._object_geoms, touching)
+        for normal in self._contact_forces(found)[:, 0].tolist():
+            total += abs(normal)
         return total
+
+    def _contacts(self, geoms_a: Set[int], geoms_b: Set[int]) -> list[tuple[int, int, int]]:
+        """The contacts between a geom of ``geoms_a`` and one of ``geoms_b`` (either way
+        round), in MuJoCo's order: (index, geom1, geom2) each."""
+        return [
+            (i, g1, g2)
+            for i, (g1, g2) in enumerate(self.data.contact.geom.tolist())
+            if (g1 in geoms_a and g2 in geoms_b) or (g2 in geoms_a and g1 in geoms_b)
+        ]
+
+    def _contact_forces(self, contacts: list[tuple[int, int, int]]) -> np.ndarray:
+        """(n, 6) MuJoCo's contact force of each of these contacts (:meth:`_contacts`), in
+        its contact frame (normal first), force on geom2 from geom1 [N, N m]."""
+        out = np.zeros((len(contacts), 6))
+        for row, (i, _, _) in zip(out, contacts, strict=True):
+            mujoco.mj_contactForce(self.model, self.data, i, row)
+        return out
 
     def _subtree(self, root: int) -> set[int]:
         """Body ids of ``root`` and its descendants."""
@@ -564,16 +601,11 @@ class World:
 
     def robot_floor_contacts(self) -> list[str]:
         """Names of robot bodies other than the feet touching the floor (a fall)."""
-        floor = self.model.geom("floor").id
-        feet = set(self._foot_geom.values())
-        touching = []
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            if floor in (c.geom1, c.geom2):
-                other = c.geom2 if c.geom1 == floor else c.geom1
-                if other not in feet and self.model.geom_bodyid[other] in self._robot_bodies:
-                    touching.append(self.model.body(self.model.geom_bodyid[other]).name)
-        return touching
+        m, floor = self.model, self._floor_geom
+        return [
+            m.body(m.geom_bodyid[g2 if g1 == floor else g1]).name
+            for _, g1, g2 in self._contacts(self._floor_geoms, self._robot_non_foot_geoms)
+        ]
 
     def physics_state(self) -> PhysicsState:
         """A copy of what :meth:`show` needs to draw the world as it is now."""
@@ -600,15 +632,16 @@ class World:
 
     def actuator_torques_nm(self) -> np.ndarray:
         """Each actuated joint's torque now, Pinocchio joint order [N m]."""
-        return self.data.actuator_force[self.state_map.actuators].copy()
+        return self.data.actuator_force[self.state_map.actuators]  # a copy (an index array)
 
     def instability(self) -> str | None:
         """What went wrong if the physics diverged (a non-finite state, or one of MuJoCo's
         instability warnings: positions, speeds or accelerations out of bounds, after
         which it resets the state), else None."""
         d = self.data
+        numbers = d.warning.number
         for warning in _INSTABILITY_WARNINGS:
-            count = int(d.warning[warning].number)
+            count = int(numbers[warning])
             if count > 0:
                 return f"MuJoCo reset the state {count} time(s) ({warning.name})"
         if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
@@ -632,33 +665,30 @@ class World:
         )
 
     def _foot_readings(self) -> dict[Side, FootReading]:
-        floor = self.model.geom("floor").id
-        force = {side: np.zeros(3) for side in SIDES}
-        moment_xy = {side: np.zeros(2) for side in SIDES}
-        wrench = np.zeros(6)
-        geom_side = {g: side for side, g in self._foot_geom.items()}
-        for i in range(self.data.ncon):
-            c = self.data.contact[i]
-            if floor not in (c.geom1, c.geom2):
-                continue
-            other = c.geom2 if c.geom1 == floor else c.geom1
-            side = geom_side.get(other)
-            if side is None:
-                continue
-            mujoco.mj_contactForce(self.model, self.data, i, wrench)
-            frame = c.frame.reshape(3, 3)
-            f_world = frame.T @ wrench[:3]
-            if (
-                c.geom1 != floor
-            ):  # force on geom2 from geom1: flip to get the floor's push on the foot
-                f_world = -f_world
-            force[side] += f_world
-            moment_xy[side] += f_world[2] * c.pos[:2]
+        """Each foot's ground reaction: the sum of its sole's contact forces with the floor,
+        world frame [N], and their centre of pressure [m] (NaN unless it carries 1 N)."""
+        con, floor = self.data.contact, self._floor_geom
+        found = self._contacts(self._floor_geoms, self._foot_side.keys())
+        rows = np.array([i for i, _, _ in found], dtype=int)
+        frames = con.frame[rows].reshape(-1, 3, 3)
+        # frame^T f, the contact frame's rows being its axes in the world frame
+        f_world = np.matmul(frames.transpose(0, 2, 1), self._contact_forces(found)[:, :3, None])
+        sums = [[0.0] * 5 for _ in SIDES]  # force x, y, z; f_z times the contact's x, y
+        for (_, g1, g2), (fx, fy, fz), (px, py, _) in zip(
+            found, f_world[..., 0].tolist(), con.pos[rows].tolist(), strict=True
+        ):
+            if g1 != floor:  # force on geom2 from geom1: flip to get the floor's push on the foot
+                fx, fy, fz = -fx, -fy, -fz
+            s = sums[self._foot_side[g2 if g1 == floor else g1]]
+            s[0] += fx
+            s[1] += fy
+            s[2] += fz
+            s[3] += fz * px
+            s[4] += fz * py
         readings = {}
-        for side in SIDES:
-            fz = force[side][2]
-            cop = np.append(moment_xy[side] / fz, 0.0) if fz > 1.0 else np.full(3, np.nan)
-            readings[side] = FootReading(force_world_n=force[side], cop_world_m=cop)
+        for side, (fx, fy, fz, mx, my) in zip(SIDES, sums, strict=True):
+            cop = np.array([mx / fz, my / fz, 0.0]) if fz > 1.0 else np.full(3, np.nan)
+            readings[side] = FootReading(force_world_n=np.array([fx, fy, fz]), cop_world_m=cop)
         return readings
 
     def send(self, command: JointCommand) -> None:
@@ -777,25 +807,37 @@ class World:
 
     # --------------------------------------------------------------- human
     def _apply_human_force(self, human: HumanPartner, dt: float) -> None:
-        sid = self._human_site
-        p_grip = self.data.site_xpos[sid]
-        force = human.step(float(self.data.time), dt, p_grip, self._site_velocity(sid))
-        b = self._object_body
-        r = p_grip - self.data.xipos[b]
-        self.data.xfrc_applied[b, :3] = force + self.push_n  # pushes act at the CoM
-        # torque about the object's CoM, r x f (np.cross costs 40 us here; this is hot)
-        self.data.xfrc_applied[b, 3] = r[1] * force[2] - r[2] * force[1]
-        self.data.xfrc_applied[b, 4] = r[2] * force[0] - r[0] * force[2]
-        self.data.xfrc_applied[b, 5] = r[0] * force[1] - r[1] * force[0]
-        self.data.xfrc_applied[b] += self.drag_wrench
+        """The object's applied wrench about its CoM, world frame [N, N m]: the partner's
+        force at its grip (with its torque r x f), the pushes at the CoM, and the drag.
+
+        Plain float arithmetic, component by component (this runs at every physics step;
+        np.cross alone costs 40 us here)."""
+        d, sid, b = self.data, self._human_site, self._object_body
+        grip = d.site_xpos[sid].tolist()
+        mujoco.mj_objectVelocity(
+            self.model, d, mujoco.mjtObj.mjOBJ_SITE, sid, self._grip_velocity, 0
+        )
+        fx, fy, fz = human.advance(float(d.time), dt, grip, self._grip_velocity[3:].tolist())
+        com = d.xipos[b].tolist()
+        rx, ry, rz = grip[0] - com[0], grip[1] - com[1], grip[2] - com[2]
+        px, py, pz = self.push_n.tolist()  # pushes act at the CoM
+        w = self.drag_wrench.tolist()
+        d.xfrc_applied[b] = (
+            fx + px + w[0],
+            fy + py + w[1],
+            fz + pz + w[2],
+            ry * fz - rz * fy + w[3],
+            rz * fx - rx * fz + w[4],
+            rx * fy - ry * fx + w[5],
+        )
 
     def _update_avatar(self) -> None:
         if self.human is None:
             return
-        m = self.model
-        body = m.body("human").mocapid[0]
-        hand = m.body(HUMAN_HAND_BODY).mocapid[0]
-        self.data.mocap_pos[body] = np.append(self.human.p_world_body_m, 0.0)
+        d = self.data
+        body, hand = self._avatar_mocap
+        bx, by = self.human.p_world_body_m.tolist()
+        d.mocap_pos[body] = (bx, by, 0.0)
         yaw = self.human.heading_rad
-        self.data.mocap_quat[body] = [np.cos(yaw / 2), 0, 0, np.sin(yaw / 2)]
-        self.data.mocap_pos[hand] = self.human.p_world_hand_m
+        d.mocap_quat[body] = (np.cos(yaw / 2), 0.0, 0.0, np.sin(yaw / 2))
+        d.mocap_pos[hand] = self.human.p_world_hand_m
