@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import mujoco
 import numpy as np
@@ -55,6 +55,18 @@ class StateMap:
     qpos_joints: np.ndarray
     qvel_joints: np.ndarray
     actuators: np.ndarray
+    _q_from_qpos: np.ndarray = field(init=False, repr=False, compare=False)
+    """The ``qpos`` index of each entry of ``q`` (the quaternion reordered)."""
+    _v_from_qvel: np.ndarray = field(init=False, repr=False, compare=False)
+    """The ``qvel`` index of each entry of ``v`` after the base's linear velocity."""
+
+    def __post_init__(self) -> None:
+        b, d = self.qpos_base, self.qvel_base
+        quat_xyzw = [b + 4, b + 5, b + 6, b + 3]
+        q_index = np.concatenate([np.arange(b, b + 3), quat_xyzw, self.qpos_joints])
+        v_index = np.concatenate([np.arange(d + 3, d + 6), self.qvel_joints])
+        object.__setattr__(self, "_q_from_qpos", q_index.astype(int))
+        object.__setattr__(self, "_v_from_qvel", v_index.astype(int))
 
     @classmethod
     def build(cls, robot: RobotModel, mj_model: mujoco.MjModel, free_joint: str) -> StateMap:
@@ -80,12 +92,7 @@ class StateMap:
     # ----------------------------------------------------------- state maps
     def q_from_mujoco(self, qpos: np.ndarray) -> np.ndarray:
         """Pinocchio configuration from MuJoCo ``qpos``."""
-        b = self.qpos_base
-        q = np.empty(7 + len(self.qpos_joints))
-        q[:3] = qpos[b : b + 3]
-        q[3:7] = quat_wxyz_to_xyzw(qpos[b + 3 : b + 7])
-        q[7:] = qpos[self.qpos_joints]
-        return q
+        return qpos[self._q_from_qpos]
 
     def v_from_mujoco(self, qpos: np.ndarray, qvel: np.ndarray) -> np.ndarray:
         """Pinocchio velocity from MuJoCo ``qpos``, ``qvel``."""
@@ -93,8 +100,7 @@ class StateMap:
         R_world_base = rotation_from_wxyz(qpos[b + 3 : b + 7])
         v = np.empty(6 + len(self.qvel_joints))
         v[:3] = R_world_base.T @ qvel[d : d + 3]
-        v[3:6] = qvel[d + 3 : d + 6]
-        v[6:] = qvel[self.qvel_joints]
+        v[3:] = qvel[self._v_from_qvel]
         return v
 
     def write_q(self, q: np.ndarray, qpos: np.ndarray) -> None:

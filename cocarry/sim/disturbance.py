@@ -66,9 +66,10 @@ class ObjectPush:
 def push_force_n(pushes: tuple[ObjectPush, ...], t_s: float, by: str) -> np.ndarray:
     """(3,) Sum of the pushes ``by`` the environment or the partner at ``t_s`` [s from
     the carry start], world frame [N]."""
-    total = np.zeros(3)
+    x = y = z = 0.0
     for push in pushes:
         s = push.scale(t_s) if push.by == by else 0.0
         if s > 0.0:
-            total += s * np.asarray(push.force_world_n)
-    return total
+            fx, fy, fz = push.force_world_n
+            x, y, z = x + s * fx, y + s * fy, z + s * fz
+    return np.array([x, y, z])

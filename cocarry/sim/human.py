@@ -99,20 +99,28 @@ class ForceRamp:
         if not self.duration_s > 0:
             raise InvalidValueError("ForceRamp.duration_s", self.duration_s, "> 0 [s]")
 
+    def force_xy_n(self) -> tuple[float, float]:
+        """The horizontal force at the segment's end, world frame (x, y) [N]."""
+        return (
+            float(self.force_n * np.cos(self.heading_rad)),
+            float(self.force_n * np.sin(self.heading_rad)),
+        )
+
 
 def profile_force(profile: tuple[ForceRamp, ...], t_s: float) -> np.ndarray:
     """Horizontal force of a profile at ``t_s`` [N] (0 before, last value held after)."""
     if t_s < 0 or not profile:
         return np.zeros(2)
-    start, previous = 0.0, np.zeros(2)
+    start, previous = 0.0, None
     for seg in profile:
-        target = seg.force_n * np.array([np.cos(seg.heading_rad), np.sin(seg.heading_rad)])
         if t_s < start + seg.duration_s:
             alpha = (t_s - start) / seg.duration_s
-            return (1 - alpha) * previous + alpha * target
+            px, py = previous.force_xy_n() if previous is not None else (0.0, 0.0)
+            tx, ty = seg.force_xy_n()
+            return np.array([(1 - alpha) * px + alpha * tx, (1 - alpha) * py + alpha * ty])
         start += seg.duration_s
-        previous = target
-    return previous
+        previous = seg
+    return np.array(profile[-1].force_xy_n())
 
 
 def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
@@ -316,7 +324,7 @@ class HumanPartner:
         facing_before = self.heading_rad
         if self.steered_mps is None and t_s >= self.start_s:
             self._face(self._heading_start_rad + turned_rad(self.path, t_s - self.start_s))
-        turn_rate = (self.heading_rad - facing_before) / dt_s  # [rad/s]
+        turn_rate = float(self.heading_rad - facing_before) / dt_s  # [rad/s]
         ox, oy, oz = self.hand_offset_m.tolist()
         if self.force_profile:
             # force mode: the hand rides on the grip and pushes with the profile

@@ -644,7 +644,7 @@ class World:
             count = int(numbers[warning])
             if count > 0:
                 return f"MuJoCo reset the state {count} time(s) ({warning.name})"
-        if not (np.all(np.isfinite(d.qpos)) and np.all(np.isfinite(d.qvel))):
+        if not (np.isfinite(d.qpos).all() and np.isfinite(d.qvel).all()):
             return "non-finite positions or velocities"
         return None
 
