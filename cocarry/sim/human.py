@@ -129,7 +129,7 @@ def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
     for seg in path:
         if start <= t_s < start + seg.duration_s:
             h = seg.heading_rad + seg.turn_rad * (t_s - start) / seg.duration_s
-            return seg.speed_mps * np.array([np.cos(h), np.sin(h)])
+            return np.array([seg.speed_mps * np.cos(h), seg.speed_mps * np.sin(h)])
         start += seg.duration_s
     return np.zeros(2)
 
@@ -252,11 +252,10 @@ class HumanPartner:
 
     @property
     def p_world_hand_m(self) -> np.ndarray:
-        """Hand position, world frame [m]."""
-        p = self.hand_offset_m + self.hand_drag_m
-        p[:2] += self.p_world_body_m
-        p[2] += self.hand_height_m
-        return p
+        """Hand position, world frame [m]: its place on the body, moved by a drag."""
+        (ox, oy, oz), (dx, dy, dz) = self.hand_offset_m.tolist(), self.hand_drag_m.tolist()
+        bx, by = self.p_world_body_m.tolist()
+        return np.array([ox + dx + bx, oy + dy + by, oz + dz + self.hand_height_m])
 
     def _face(self, heading_rad: float) -> None:
         """Turn the body to face ``heading_rad`` [rad]; the hand turns with it about the

@@ -652,13 +652,14 @@ class World:
     def read(self) -> RobotSensors:
         """One sensor sample: state, wrist F/T, foot ground reactions."""
         d = self.data
-        q = self.state_map.q_from_mujoco(d.qpos)
-        v = self.state_map.v_from_mujoco(d.qpos, d.qvel)
+        qpos, sensors = d.qpos, d.sensordata
+        q = self.state_map.q_from_mujoco(qpos)
+        v = self.state_map.v_from_mujoco(qpos, d.qvel)
         wrists = {}
         for side in SIDES:
             fa, ta = self._sensor_adr[side]
             wrists[side] = WristReading(
-                force_n=d.sensordata[fa : fa + 3].copy(), torque_nm=d.sensordata[ta : ta + 3].copy()
+                force_n=sensors[fa : fa + 3].copy(), torque_nm=sensors[ta : ta + 3].copy()
             )
         return RobotSensors(
             time_s=float(d.time), q=q, v=v, wrists=wrists, feet=self._foot_readings()
