@@ -65,6 +65,12 @@ walk, not a lead a robot that cannot keep up (sideways at 0.1 m/s against its 0.
 would wind up and then run to (a 0.3 m lead sent the CoM sideways at 0.4 m/s)."""
 
 
+def _norm(x: float, y: float) -> float:
+    """``|(x, y)|`` on floats: the operations of ``np.linalg.norm`` on a (2,) array (and
+    on the rows of an (N, 2) one), ``sqrt(x x + y y)``, so the same number."""
+    return math.sqrt(x * x + y * y)
+
+
 @dataclass(frozen=True)
 class QpReport:
     """How the MPC iteration went.
@@ -440,7 +446,7 @@ class WalkingPatternGenerator:
         t_now = self.t_s
         self.predictor.update(t_now, h)
         pull = h[:2] if f_world_pull is None else np.asarray(f_world_pull, dtype=float)[:2]
-        if not np.all(np.isfinite(pull)):
+        if not np.isfinite(pull).all():
             pull = np.zeros(2)
         n_z = float(h[5]) if n_follower_z_nm is None else float(n_follower_z_nm)
         self._advance_follower_yaw(n_z if math.isfinite(n_z) else 0.0, timing.control_period_s)
@@ -463,10 +469,10 @@ class WalkingPatternGenerator:
         # a predictor may extrapolate f_z past what eq. 3 can use: keep it under half the weight
         np.minimum(wrench[:, 2], 0.5 * robot.mass_kg * GRAVITY_MPS2, out=wrench[:, 2])
         rows = timing.horizon_samples if solve else 1
-        if f_world_follower is not None and np.all(np.isfinite(f_world_follower)):
-            fed = np.zeros((rows, 2))
-            fed[:] = np.asarray(f_world_follower, dtype=float)[:2]
-            wrench_objective = self._saturate_follower_force(fed)
+        if f_world_follower is not None and np.isfinite(f_world_follower).all():
+            # one force fed over the whole preview: saturate it once
+            fed = np.asarray(f_world_follower, dtype=float)[None, :2]
+            wrench_objective = np.repeat(self._saturate_follower_force(fed), rows, axis=0)
         else:
             wrench_objective = self._saturate_follower_force(wrench[:rows])
         partner = self._partner_spring()
@@ -651,27 +657,32 @@ class WalkingPatternGenerator:
         plan = self._last
         if plan is None:
             return None
-        ends = self._last_t + np.cumsum(plan.dt_s)
-        k = int(np.searchsorted(ends, t_now + 1e-12, side="right"))
-        return k if k < len(ends) else None
+        # the first interval whose end (the plan's time plus the cumulated lengths) is
+        # after t_now; a loop on floats, usually over one interval
+        elapsed = 0.0
+        for k, dt_s in enumerate(plan.dt_s.tolist()):
+            elapsed += dt_s
+            if self._last_t + elapsed > t_now + 1e-12:
+                return k
+        return None
 
     # ----- internals ---------------------------------------------------------
     def _usable_wrench(self, h_world_com: FloatArray, reasons: list[str]) -> FloatArray:
         """The wrench the model can use; flags and corrects an unusable one."""
         robot = self.params.robot
-        h = np.zeros(6)
         raw = np.asarray(h_world_com, dtype=float).ravel()
-        if raw.shape != (6,) or not np.all(np.isfinite(raw)):
+        if raw.shape != (6,) or not np.isfinite(raw).all():
             reasons.append(f"unusable wrench {raw.tolist()}: previous one held")
             log.warning("walking MPC: unusable wrench %s, holding the previous one", raw.tolist())
             return self._last_wrench.copy()
-        h[:] = raw
+        h = raw.copy()
         weight = robot.mass_kg * GRAVITY_MPS2
         if h[2] > 0.5 * weight:
             reasons.append(f"f_z = {h[2]:.1f} N lifts the robot (m g = {weight:.1f} N): clipped")
             log.warning("walking MPC: f_z = %.1f N clipped to half the weight", h[2])
             h[2] = 0.5 * weight
-        lean = float(np.linalg.norm(zmp_offset_m(h, robot.mass_kg, robot.com_height_m)))
+        lean_x, lean_y = zmp_offset_m(h, robot.mass_kg, robot.com_height_m).tolist()
+        lean = _norm(lean_x, lean_y)
         if lean > robot.max_lean_m:
             scale = robot.max_lean_m / lean
             h[[0, 1, 3, 4]] *= scale
@@ -698,31 +709,37 @@ class WalkingPatternGenerator:
         imp = p.impedance
         fwd, back, side = p.robot.max_speeds_mps(p.timing.step_period_s)
         fraction = p.follower_speed_fraction
+        deadzone = p.follower_deadzone_n
         yaw = self.machine.feet[self.machine.support_side].yaw_rad
         c, s = math.cos(yaw), math.sin(yaw)
-        f = wrench[:, :2].copy()
-        if p.follower_deadzone_n > 0.0:
-            norm = np.linalg.norm(f, axis=1)
-            keep = np.maximum(0.0, 1.0 - p.follower_deadzone_n / np.maximum(norm, 1e-12))
-            f *= keep[:, None]
-        local = np.column_stack((c * f[:, 0] + s * f[:, 1], -s * f[:, 0] + c * f[:, 1]))
-        v_lo = -fraction * np.array([back, side])
-        v_hi = fraction * np.array([fwd, side])
+        # the bounds in the support foot's frame (x: forward, y: sideways), the same for
+        # every row; on floats, row by row (the same operations as on arrays)
+        v_lo = (-fraction * back, -fraction * side)
+        v_hi = (fraction * fwd, fraction * side)
         if imp.mass_kg > 0.0:
-            v = self._v_follower
-            v_local = np.array([c * v[0] + s * v[1], -s * v[0] + c * v[1]])
+            v_x, v_y = self._v_follower.tolist()
+            v_local = (c * v_x + s * v_y, -s * v_x + c * v_y)
             a_max = p.follower_accel_max_mps2
             tau = p.follower_speed_time_s
-            a_hi = np.clip((v_hi - v_local) / tau, -a_max, a_max)
-            a_lo = np.clip((v_lo - v_local) / tau, -a_max, a_max)
-            f_lo = imp.damping_ns_per_m * v_local + imp.mass_kg * a_lo
-            f_hi = imp.damping_ns_per_m * v_local + imp.mass_kg * a_hi
+            f_lo, f_hi = [], []
+            for v, lo, hi in zip(v_local, v_lo, v_hi, strict=True):
+                a_hi = min(max((hi - v) / tau, -a_max), a_max)
+                a_lo = min(max((lo - v) / tau, -a_max), a_max)
+                f_lo.append(imp.damping_ns_per_m * v + imp.mass_kg * a_lo)
+                f_hi.append(imp.damping_ns_per_m * v + imp.mass_kg * a_hi)
         else:
-            f_lo, f_hi = imp.damping_ns_per_m * v_lo, imp.damping_ns_per_m * v_hi
-        local = np.clip(local, f_lo, f_hi)
-        return np.column_stack(
-            (c * local[:, 0] - s * local[:, 1], s * local[:, 0] + c * local[:, 1])
-        )
+            f_lo = [imp.damping_ns_per_m * v for v in v_lo]
+            f_hi = [imp.damping_ns_per_m * v for v in v_hi]
+        forces = wrench[:, :2].tolist()
+        out = np.empty((len(forces), 2))
+        for i, (f_x, f_y) in enumerate(forces):
+            if deadzone > 0.0:
+                keep = max(0.0, 1.0 - deadzone / max(_norm(f_x, f_y), 1e-12))
+                f_x, f_y = f_x * keep, f_y * keep
+            local_x = min(max(c * f_x + s * f_y, f_lo[0]), f_hi[0])
+            local_y = min(max(-s * f_x + c * f_y, f_lo[1]), f_hi[1])
+            out[i] = (c * local_x - s * local_y, s * local_x + c * local_y)
+        return out
 
     def _outside_stance(self) -> FloatArray | None:
         """The direction (2,) of a step the model needs to stand, or None.
@@ -819,7 +836,7 @@ class WalkingPatternGenerator:
             self._quiet_since = None
         elif self._quiet_since is None:
             self._quiet_since = t_now
-        moving = float(np.linalg.norm(self._v_follower)) > p.follower_moving_mps
+        moving = _norm(*self._v_follower.tolist()) > p.follower_moving_mps
         follower_wants = (
             pulled
             or moving

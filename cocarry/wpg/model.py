@@ -60,27 +60,49 @@ def zmp_coefficients(
     return mass_kg * com_height_m * psi_n, psi_n, com_height_m * psi_n
 
 
+def _scalar_coefficients(
+    mass_kg: float, com_height_m: float, f_z_n: float, g: float
+) -> tuple[float, float, float]:
+    """:func:`zmp_coefficients` for one f_z [N], in float arithmetic (the same operations
+    in the same order, so the same numbers, without the arrays' overhead)."""
+    require_positive("com_height_m", com_height_m)
+    reaction = mass_kg * g - f_z_n
+    if reaction <= 0.0:
+        raise InvalidValueError(
+            "f_z", f_z_n, f"< m g = {mass_kg * g:.1f} N (no ground reaction, no ZMP can balance it)"
+        )
+    psi_n = 1.0 / reaction
+    return mass_kg * com_height_m * psi_n, psi_n, com_height_m * psi_n
+
+
 def zmp_from_wrench(
-    p_world_com: FloatArray,
-    a_world_com: FloatArray,
+    p_world_com: FloatArray | tuple[float, float],
+    a_world_com: FloatArray | tuple[float, float],
     h_world_com: FloatArray,
     mass_kg: float,
     com_height_m: float,
     g: float = GRAVITY_MPS2,
 ) -> FloatArray:
     """ZMP of eq. 3 [m] (2,) from the CoM position (2+,) [m], acceleration (2+,)
-    [m/s^2] and the wrench ``h = [f; n]`` (6,) [N, N m] at the CoM, world-aligned."""
-    h = np.asarray(h_world_com, dtype=float)
-    alpha, psi_n, psi_f = zmp_coefficients(mass_kg, com_height_m, h[2], g)
-    c = np.asarray(p_world_com, dtype=float)[:2]
-    a = np.asarray(a_world_com, dtype=float)[:2]
-    torque = np.array([h[4], -h[3]])
-    return c - alpha * a + psi_n * torque + psi_f * h[:2]
+    [m/s^2] and the wrench ``h = [f; n]`` (6,) [N, N m] at the CoM, world-aligned.
+
+    Computed per axis on floats, ``c - alpha a + psi_n [n_y, -n_x] + psi_f f`` left
+    to right (called several times per control tick)."""
+    f_x, f_y, f_z, n_x, n_y = np.asarray(h_world_com, dtype=float)[:5].tolist()
+    alpha, psi_n, psi_f = _scalar_coefficients(mass_kg, com_height_m, f_z, g)
+    c_x, c_y = np.asarray(p_world_com, dtype=float)[:2].tolist()
+    a_x, a_y = np.asarray(a_world_com, dtype=float)[:2].tolist()
+    return np.array(
+        [
+            c_x - alpha * a_x + psi_n * n_y + psi_f * f_x,
+            c_y - alpha * a_y + psi_n * -n_x + psi_f * f_y,
+        ]
+    )
 
 
 def zmp_offset_m(h_world_com: FloatArray, mass_kg: float, com_height_m: float) -> FloatArray:
     """Steady ZMP shift caused by the wrench, ``z - c`` at rest [m] (2,) (eq. 3)."""
-    return zmp_from_wrench(np.zeros(2), np.zeros(2), h_world_com, mass_kg, com_height_m)
+    return zmp_from_wrench((0.0, 0.0), (0.0, 0.0), h_world_com, mass_kg, com_height_m)
 
 
 def integrator(dt_s: float) -> tuple[FloatArray, FloatArray]:

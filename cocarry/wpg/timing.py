@@ -138,8 +138,9 @@ class SupportBox:
     def violation_m(self, p_world_zmp: FloatArray) -> float:
         """How far a point (2,) [m] is outside the box (0 inside) [m]."""
         c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        d = np.asarray(p_world_zmp)[:2] - self.p_world_centre
-        local = (c * d[0] + s * d[1], -s * d[0] + c * d[1])
+        p_x, p_y = np.asarray(p_world_zmp, dtype=float)[:2].tolist()
+        d_x, d_y = p_x - self.p_world_centre[0], p_y - self.p_world_centre[1]
+        local = (c * d_x + s * d_y, -s * d_x + c * d_y)
         return float(max(abs(local[0]) - self.half_x_m, abs(local[1]) - self.half_y_m, 0.0))
 
 
@@ -150,11 +151,12 @@ def double_support_box(feet: dict[Side, FootPose], robot: RobotParams) -> Suppor
         math.sin(left.yaw_rad) + math.sin(right.yaw_rad),
         math.cos(left.yaw_rad) + math.cos(right.yaw_rad),
     )
-    centre = 0.5 * (left.p_world_foot + right.p_world_foot)
+    # on floats (called a few times per control tick)
+    centre = np.array([0.5 * (left.x_m + right.x_m), 0.5 * (left.y_m + right.y_m)])
     c, s = math.cos(yaw), math.sin(yaw)
-    d = left.p_world_foot - right.p_world_foot
-    half_x = robot.zmp_half_length_m + 0.5 * abs(c * d[0] + s * d[1])
-    half_y = robot.zmp_half_width_m + 0.5 * abs(-s * d[0] + c * d[1])
+    d_x, d_y = left.x_m - right.x_m, left.y_m - right.y_m
+    half_x = robot.zmp_half_length_m + 0.5 * abs(c * d_x + s * d_y)
+    half_y = robot.zmp_half_width_m + 0.5 * abs(-s * d_x + c * d_y)
     return SupportBox(centre, yaw, half_x, half_y)
 
 
