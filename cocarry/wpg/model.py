@@ -18,6 +18,7 @@ enlarges ``m g - f_z`` and so shrinks the ZMP shift a horizontal force causes.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -116,9 +117,19 @@ def integrator(dt_s: float) -> tuple[FloatArray, FloatArray]:
     return A, b
 
 
+@functools.lru_cache(maxsize=8)
+def _read_only_integrator(dt_s: float) -> tuple[FloatArray, FloatArray]:
+    """:func:`integrator` for :func:`integrate`, kept per interval length (the control
+    period, every tick); read-only, so that no caller can change the cached copy."""
+    A, b = integrator(dt_s)
+    A.setflags(write=False)
+    b.setflags(write=False)
+    return A, b
+
+
 def integrate(state: FloatArray, jerk: FloatArray, dt_s: float) -> FloatArray:
     """Advance states ``(3,)`` or ``(3, axes)`` by dt [s] under constant jerk(s) [m/s^3]."""
-    A, b = integrator(dt_s)
+    A, b = _read_only_integrator(float(dt_s))
     return A @ state + np.multiply.outer(b, jerk)
 
 

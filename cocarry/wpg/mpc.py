@@ -145,6 +145,8 @@ class _Geometry:
         slot_const, slot_mat: Per support slot (last row: the double-support
             box), world centre = const (2,) + mat (2, 2 nf) @ d [m].
         P_const, P_mat: The same per preview sample.
+        D_steps: (2N, 2 nf) ``-P_mat``, x rows then y rows: the footstep columns of the
+            ZMP-minus-centre map D of :meth:`WalkingMpc.solve`.
         hx, hy, yaw: (N,) half extents [m] and yaw [rad] of each sample's box.
         rotated: Whether any box (or the next tick's) is rotated.
         d_lower, d_upper: (2 nf,) footstep bounds in the preceding foot's frame
@@ -156,6 +158,7 @@ class _Geometry:
     slot_mat: FloatArray
     P_const: FloatArray
     P_mat: FloatArray
+    D_steps: FloatArray
     hx: FloatArray
     hy: FloatArray
     yaw: FloatArray
@@ -180,6 +183,7 @@ class WalkingMpc:
         self._weight = r.mass_kg * GRAVITY_MPS2
         self._lateral = (r.feet_distance_min_m, r.feet_distance_max_m)
         self._rows = np.arange(self.N)
+        self._torque_sign = np.array([1.0, -1.0])  # [n_y, n_x] -> [n_y, -n_x], exactly
         self._jerk_diag = 2.0 * params.weights.jerk * np.eye(self.N)
         self._wrench_upper = np.repeat([wb.torque_nm, wb.force_n, wb.torque_nm, wb.force_n], self.N)
         self._tick_integrator = integrator(params.timing.control_period_s)
@@ -262,6 +266,7 @@ class WalkingMpc:
             slot_mat=slot_mat,
             P_const=slot_const[k],
             P_mat=slot_mat[k],
+            D_steps=np.concatenate((-slot_mat[k][:, 0, :], -slot_mat[k][:, 1, :])),
             hx=slot_hx[k],
             hy=slot_hy[k],
             yaw=yaw,
@@ -329,9 +334,7 @@ class WalkingMpc:
         Zu = cond.pos_u - alpha[:, None] * cond.acc_u
         z0 = pos0 - alpha[:, None] * acc0
         if not with_wrench:
-            torque = np.empty((N, 2))
-            torque[:, 0] = wrench_samples[:, 4]
-            torque[:, 1] = -wrench_samples[:, 3]
+            torque = wrench_samples[:, 4:2:-1] * self._torque_sign  # [n_y, -n_x]
             z0 += psi_n[:, None] * (torque + robot.com_height_m * wrench_samples[:, :2])
 
         # footsteps: world position of each slot = const + mat @ d (eq. 7)
@@ -364,8 +367,7 @@ class WalkingMpc:
                             :, None
                         ] * cond.pos_u
             z0 -= psi_f[:, None] * ((pos0 - np.asarray(c_mean)[None, :]) @ K.T)
-        D[:N, :nd] = -P_mat[:, 0, :]
-        D[N:, :nd] = -P_mat[:, 1, :]
+        D[:, :nd] = geo.D_steps
         if with_wrench:
             rows = self._rows
             D[rows, ow + rows] = psi_n  # n_y -> z_x
@@ -448,12 +450,11 @@ class WalkingMpc:
         H[ou + N :, ou + N :] += Huu
         f[ou : ou + N] += fu[:, 0]
         f[ou + N :] += fu[:, 1]
+        step = nv + 1  # H.flat[i * step] is H[i, i]
         if nd:
-            idx = np.arange(nd)
-            H[idx, idx] += 1e-8
+            H.flat[: nd * step : step] += 1e-8
         if with_wrench:
-            idx = np.arange(ow, ow + nw)
-            H[idx, idx] += 2.0 * w.wrench
+            H.flat[ow * step : (ow + nw) * step : step] += 2.0 * w.wrench
             if p.leader_wrench_reference == "predicted":
                 ref = wrench_samples[:, [4, 0, 3, 1]].T.ravel()  # [n_y, f_x, n_x, f_y]
                 f[ow : ow + nw] -= 2.0 * w.wrench * ref
@@ -463,7 +464,7 @@ class WalkingMpc:
         upper = np.concatenate((d_upper, w_upper, a_lim - a_const))
         lower = np.concatenate((d_lower, -w_upper, -a_lim - a_const))
         x, _, exitflag, _ = daqp.solve(H, f, A, upper, lower)
-        ok = exitflag == 1 and bool(np.all(np.isfinite(x)))
+        ok = exitflag == 1 and bool(np.isfinite(x).all())
         status = "optimal" if ok else _daqp_status(exitflag)
         diagnosis: tuple[str, ...] = ()
         if not ok:
@@ -472,7 +473,7 @@ class WalkingMpc:
             if diagnosis:
                 status += "; violated if softened: " + ", ".join(diagnosis[:3])
         d = x[:nd]
-        jerk = np.column_stack((x[ou : ou + N], x[ou + N :]))
+        jerk = np.ascontiguousarray(x[ou:].reshape(2, N).T)  # (N, 2): [u_x, u_y]
         steps = []
         for i, slot in enumerate(steps_in):
             if i == 0:

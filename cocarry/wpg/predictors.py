@@ -42,7 +42,7 @@ class ConstantPredictor:
         self._last = np.asarray(h_world_com, dtype=float).copy()
 
     def predict(self, t_s: FloatArray) -> FloatArray:
-        return np.broadcast_to(self._last, (len(t_s), 6)).copy()
+        return np.repeat(self._last[None, :], len(t_s), axis=0)
 
     def reset(self) -> None:
         self._last = np.zeros(6)

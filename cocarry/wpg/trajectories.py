@@ -58,16 +58,24 @@ def quintic_step(
     if dt_s >= duration_s - 1e-12:
         return np.array(p1, dtype=float), np.zeros_like(p0), np.zeros_like(p0)
     T = duration_s
-    d = p1 - p0 - v0 * T - 0.5 * a0 * T * T
-    e = -v0 - a0 * T
-    g = -a0
-    c3 = (10 * d - 4 * e * T + 0.5 * g * T * T) / T**3
-    c4 = (-15 * d + 7 * e * T - g * T * T) / T**4
-    c5 = (6 * d - 3 * e * T + 0.5 * g * T * T) / T**5
     t = dt_s
-    p = p0 + v0 * t + 0.5 * a0 * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
-    v = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
-    a = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
+
+    def axis(p0: float, v0: float, a0: float, p1: float) -> tuple[float, float, float]:
+        d = p1 - p0 - v0 * T - 0.5 * a0 * T * T
+        e = -v0 - a0 * T
+        g = -a0
+        c3 = (10 * d - 4 * e * T + 0.5 * g * T * T) / T**3
+        c4 = (-15 * d + 7 * e * T - g * T * T) / T**4
+        c5 = (6 * d - 3 * e * T + 0.5 * g * T * T) / T**5
+        p = p0 + v0 * t + 0.5 * a0 * t * t + c3 * t**3 + c4 * t**4 + c5 * t**5
+        v = v0 + a0 * t + 3 * c3 * t**2 + 4 * c4 * t**3 + 5 * c5 * t**4
+        a = a0 + 6 * c3 * t + 12 * c4 * t**2 + 20 * c5 * t**3
+        return p, v, a
+
+    # per axis on floats (a few axes: arrays would cost more than the arithmetic)
+    inputs = (np.asarray(x, dtype=float).tolist() for x in (p0, v0, a0, p1))
+    per_axis = [axis(*values) for values in zip(*inputs, strict=True)]
+    p, v, a = (np.array(column) for column in zip(*per_axis, strict=True))
     return p, v, a
 
 
