@@ -155,8 +155,7 @@ def main(argv: list[str]) -> int:
                 stop=lambda: stop() or session.stopped(), before_tick=session.before_tick
             )
         finally:
-            if session.viewer is not None:
-                session.viewer.close()
+            session.close_viewer()
         summary = write_report(result, out)
     _print_summary(summary)
     _print_realtime(session.clock.summary(), throttle)
