@@ -156,3 +156,25 @@ def test_the_follower_walks_sideways_and_diagonally_without_turning() -> None:
     # eq. 17 weighed at every sample keeps the feet together under the same pull
     per_sample = dataclasses.replace(FOLLOWER, weights=MpcWeights())
     assert abs(_lateral_speed(per_sample, np.array([0.0, 3.0]))) < 0.01
+
+
+@pytest.mark.parametrize(("damping", "mass", "speed"), [(30.0, 20.0, 0.2), (60.0, 5.0, 0.1)])
+def test_solved_at_40_hz_the_follower_reacts_as_when_solved_every_tick(
+    damping: float, mass: float, speed: float
+) -> None:
+    """The closed loop's setting (cocarry.run.runner.MPC_SOLVE_PERIOD_S): the plan sampled
+    between solves gives the partner the same pace, and its ZMP leaves the support by at
+    most a few tenths of a millimetre (the wrench changes between solves)."""
+    timing = dataclasses.replace(FOLLOWER.timing, solve_period_s=0.025)
+    sampled = _walk_with_partner(
+        dataclasses.replace(FOLLOWER, timing=timing), damping, mass, speed, 8.0
+    )
+    every = _walk_with_partner(FOLLOWER, damping, mass, speed, 8.0)
+    t = every["t"]
+    steady = (t > 4.0) & (t < 8.0)
+    pace = sampled["v_human"][steady].mean()
+    assert pace == pytest.approx(every["v_human"][steady].mean(), rel=0.005)
+    # the reaction: the partner's speed over the start, tick by tick, within 3 mm/s
+    start = t < 4.0
+    assert np.abs(sampled["v_human"][start] - every["v_human"][start]).max() < 0.003
+    assert sampled["violation"].max() < 2e-4
