@@ -139,15 +139,18 @@ weighing eq. 17 at every sample: eq. 17's ``M cdd`` term at M = 30 kg priced the
 step needs so high that the MPC kept the feet together under a lateral pull (0 m/s
 sideways at 3 N; 0.041 m/s tracked, the MPC alone), and the robot could not follow a
 partner walking at an angle. Same partner speed ratio straight ahead (0.87 stretcher)."""
-MPC_SOLVE_PERIOD_S = 0.025
-"""The closed loop solves the walking MPC at 40 Hz (``TimingParams.solve_period_s``; the
-paper asks for more than 10 Hz) and samples its plan in between: the walking stage's
-time halves, the follower reacts as when solved every tick (the short runs' follower
-lags within 0.03 s, the full runs' partner speed ratios within 0.01), and every shipped
-scenario completes with the same figures (README, The closed loop). Between solves the
-model's ZMP follows the plan made with the wrench of the last solve; it may leave the
-planned support by a few tenths of a millimetre as the wrench changes (the generator
-alone solves every tick, where it stays inside to 1e-9)."""
+MPC_SOLVE_PERIOD_S = 0.005
+"""The closed loop solves the walking MPC every control tick (``TimingParams.solve_period_s``).
+
+At 40 Hz (0.025 s, the plan sampled in between) the walking stage's time halves, the
+follower reacts as when solved every tick (the short runs' follower lags within 0.03 s,
+the full runs' partner speed ratios within 0.01) and every shipped scenario completes
+with its figures, also with a 2.5 ms physics step; but of the first 107 envelope
+variants, with both, 78 completed against 85 (3 gained, 10 lost; 7 timed out walking on:
+a stopped follower's own sway pulls on the partner's hand past the restart threshold,
+and it starts again, stop after stop). With the 2.5 ms step alone and the MPC every
+tick, the first 200 completed 166 against 167 (7 gained, 8 lost, none timed out): see
+``WorldConfig.timestep_s``."""
 FOLLOWER_DEADZONE_N = 0.25
 """Force norm the follower's impedance ignores [N]: against B = 4 N s/m, a bias of the
 hand calibration of a few tenths of a newton would otherwise walk the robot at several

@@ -53,12 +53,14 @@ class WorldConfig:
     Attributes:
         robot: Robot registry name.
         actuators: ``"position"`` (servo set-points, the default) or ``"torque"``.
-        timestep_s: Physics time step [s]. 2.5 ms (two steps a control tick): at 1 ms
-            the physics was a third of the loop's time; every shipped scenario completes
-            with the same figures at both (full runs: steps and distances within one step
-            and 5 cm, partner speed ratios within 0.01, the largest interaction force
-            within 1 N; README, The closed loop), and MuJoCo's implicit-fast integrator
-            keeps Talos's servos and contacts stable at it.
+        timestep_s: Physics time step [s]. At 2.5 ms (two steps a control tick
+            instead of five) the physics costs half, every shipped scenario completes
+            with its figures (full runs: steps and distances within one step and 5 cm,
+            partner speed ratios within 0.01, the largest interaction force within
+            1 N), and MuJoCo's implicit-fast integrator keeps Talos's servos and
+            contacts stable; the first 200 envelope variants completed 166 against 167
+            at 1 ms (7 gained, 8 lost; 2026-12-22). It stays at 1 ms until the full
+            500 are run at 2.5 ms (README, Campaigns).
         control_period_s: Control period [s]; a multiple of ``timestep_s``.
         floor_friction: Sliding friction coefficient between floor and feet [-].
         object_anchor_damping_n_s_per_m: If set, the object is not free: it
@@ -79,7 +81,7 @@ class WorldConfig:
 
     robot: str = "talos"
     actuators: rs.ActuatorMode = "position"
-    timestep_s: float = 0.0025
+    timestep_s: float = 0.001
     control_period_s: float = 0.005
     floor_friction: float = 1.0
     object_anchor_damping_n_s_per_m: float | None = None

@@ -162,9 +162,10 @@ def test_the_follower_walks_sideways_and_diagonally_without_turning() -> None:
 def test_solved_at_40_hz_the_follower_reacts_as_when_solved_every_tick(
     damping: float, mass: float, speed: float
 ) -> None:
-    """The closed loop's setting (cocarry.run.runner.MPC_SOLVE_PERIOD_S): the plan sampled
-    between solves gives the partner the same pace, and its ZMP leaves the support by at
-    most a few tenths of a millimetre (the wrench changes between solves)."""
+    """The sampled mode (cocarry.run.runner.MPC_SOLVE_PERIOD_S tells what it did in the
+    closed loop): the plan sampled between solves gives the partner the same pace, and
+    its ZMP leaves the support by at most a few tenths of a millimetre (the wrench
+    changes between solves)."""
     timing = dataclasses.replace(FOLLOWER.timing, solve_period_s=0.025)
     sampled = _walk_with_partner(
         dataclasses.replace(FOLLOWER, timing=timing), damping, mass, speed, 8.0
