@@ -155,7 +155,8 @@ def main(argv: list[str]) -> int:
                 stop=lambda: stop() or session.stopped(), before_tick=session.before_tick
             )
         finally:
-            session.close_viewer()
+            if session.viewer is not None:
+                session.viewer.close()
         summary = write_report(result, out)
     _print_summary(summary)
     _print_realtime(session.clock.summary(), throttle)

@@ -10,8 +10,7 @@ per-tick hook (``CarryRun.run(before_tick=...)``). Before each control tick it
    (:meth:`cocarry.carry.fsm.CarryFsm.request`);
 3. turns the drag -- the viewer's mouse perturbation or a script's -- into the world's
    drag (:mod:`cocarry.live.drag`);
-4. every ``VIEWER_PERIOD_TICKS`` ticks, draws the viewer (overlay, ``sync``): only then
-   may the viewer's render thread take a frame (:class:`FrameGate`);
+4. every ``VIEWER_PERIOD_TICKS`` ticks, draws the viewer (overlay, ``sync``);
 5. waits for real time (:mod:`cocarry.live.realtime`).
 
 The run writes its record and outputs as ``cocarry run`` does; the live mode adds none.
@@ -59,46 +58,6 @@ def live_scenario(scenario: Scenario) -> Scenario:
     )
 
 
-class FrameGate:
-    """Lets the passive viewer's render thread draw only when the loop says so.
-
-    The viewer's render loop takes the viewer's lock to read the synced state, then draws
-    outside it, and starts again at once: without a display's vertical sync (software
-    OpenGL under Xvfb) it draws as fast as it can, and on a 2-core machine it takes half
-    of the machine from the control loop. The loop holds the lock between frames instead
-    (:meth:`close` it before the loop ends) and :meth:`opens` it once a frame: the render
-    thread then reads one state and draws one frame while the loop goes on.
-
-    Args:
-        viewer: The passive viewer's handle (``mujoco.viewer.launch_passive``).
-    """
-
-    def __init__(self, viewer: Any) -> None:
-        self._viewer = viewer
-        self._held: Any | None = None
-        self._take()
-
-    def _take(self) -> None:
-        held = self._viewer.lock()
-        held.__enter__()
-        self._held = held
-
-    def _let_go(self) -> None:
-        if self._held is not None:
-            held, self._held = self._held, None
-            held.__exit__(None, None, None)
-
-    def opens(self) -> None:
-        """One frame: let the render thread in, ``sync`` the state, take the lock again."""
-        self._let_go()
-        self._viewer.sync()
-        self._take()
-
-    def close(self) -> None:
-        """Let the render thread go for good (before the viewer closes)."""
-        self._let_go()
-
-
 class LiveSession:
     """A person's inputs (keys, mouse, or a script) applied to a run before each tick.
 
@@ -114,7 +73,6 @@ class LiveSession:
     def __init__(self, run: CarryRun, script: Script | None, throttle: bool) -> None:
         self.run = run
         self.viewer: Any | None = None
-        self._gate: FrameGate | None = None
         self.intention = Intention()
         self.clock = RealTimeClock(throttle)
         self.ticks = 0
@@ -188,15 +146,6 @@ class LiveSession:
             viewer.cam.distance = 4.5
             viewer.cam.azimuth = 125.0
             viewer.cam.elevation = -20.0
-        self._gate = FrameGate(viewer)
-
-    def close_viewer(self) -> None:
-        """Close the viewer, if one is open (its render thread let go first)."""
-        if self._gate is not None:
-            self._gate.close()
-            self._gate = None
-        if self.viewer is not None:
-            self.viewer.close()
 
     def _draw(self, t_s: float) -> None:
         """One frame: the scripted drag into the viewer's perturbation, the overlay, ``sync``
@@ -204,11 +153,10 @@ class LiveSession:
         viewer, world = self.viewer, self.run.world
         assert viewer is not None
         if self._drag is not None and self._drag.drag is not None:
-            # the loop holds the viewer's lock between frames (FrameGate)
-            set_perturbation(world, self._drag.drag, viewer.perturb)
+            with viewer.lock():
+                set_perturbation(world, self._drag.drag, viewer.perturb)
         self._texts = status_text(self.status(t_s))
-        assert self._gate is not None
-        self._gate.opens()
+        viewer.sync()
         # the viewer's sync cleared data.xfrc_applied and wrote its perturbation's force
         # there (on a dynamic body); the world overwrites the object's row every physics
         # step, so the force is read back now and added as the world's drag
