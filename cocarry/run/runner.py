@@ -307,7 +307,6 @@ class CarryRun:
         self.config = self.world.config
         assert self.world.object_spec is not None
         self.object = self.world.object_spec
-        self.T_world_object_plan = sc.object.T_world_object()
         self.dt = self.config.control_period_s
         self.estimator = WristWrenchEstimator(self.robot, self.dt)
         # a body grasp carries on the chest, forearms or a shoulder, where no sensor is:
@@ -813,7 +812,7 @@ class CarryRun:
         """Height of the robot's end of the object above its start [m] (the lift the FSM checks)."""
         T_now = self.world.object_pose()
         p = self.targets.p_object_robot_end
-        return float(T_now.act(p)[2] - self.T_world_object_plan.act(p)[2])
+        return float(T_now.act(p)[2] - self.targets.T_world_object_plan.act(p)[2])
 
     # ----------------------------------------------------------- the world
     def _world_events(self, out: FsmOutput) -> None:
