@@ -253,9 +253,14 @@ class HumanPartner:
     @property
     def p_world_hand_m(self) -> np.ndarray:
         """Hand position, world frame [m]: its place on the body, moved by a drag."""
-        (ox, oy, oz), (dx, dy, dz) = self.hand_offset_m.tolist(), self.hand_drag_m.tolist()
         bx, by = self.p_world_body_m.tolist()
-        return np.array([ox + dx + bx, oy + dy + by, oz + dz + self.hand_height_m])
+        return np.array(self._hand_at(bx, by))
+
+    def _hand_at(self, bx: float, by: float) -> tuple[float, float, float]:
+        """The hand's position for the body's centre at ``(bx, by)``, world frame [m]: its
+        place on the body, moved by a drag, at its height."""
+        (ox, oy, oz), (dx, dy, dz) = self.hand_offset_m.tolist(), self.hand_drag_m.tolist()
+        return ox + dx + bx, oy + dy + by, oz + dz + self.hand_height_m
 
     def _face(self, heading_rad: float) -> None:
         """Turn the body to face ``heading_rad`` [rad]; the hand turns with it about the
@@ -324,7 +329,7 @@ class HumanPartner:
         if self.steered_mps is None and t_s >= self.start_s:
             self._face(self._heading_start_rad + turned_rad(self.path, t_s - self.start_s))
         turn_rate = float(self.heading_rad - facing_before) / dt_s  # [rad/s]
-        ox, oy, oz = self.hand_offset_m.tolist()
+        ox, oy, _ = self.hand_offset_m.tolist()
         if self.force_profile:
             # force mode: the hand rides on the grip and pushes with the profile
             bx, by = gx - ox, gy - oy
@@ -334,8 +339,7 @@ class HumanPartner:
             vbx, vby = self.v_world_body_mps.tolist()
         # the hand: on the body (moved by a drag), with its velocity, a turning body
         # carrying it round its centre
-        dx, dy, dz = self.hand_drag_m.tolist()
-        hx, hy, hz = ox + dx + bx, oy + dy + by, oz + dz + self.hand_height_m
+        hx, hy, hz = self._hand_at(bx, by)
         vhx, vhy, vhz = vbx - turn_rate * oy, vby + turn_rate * ox, 0.0
         # f = K_h (p_hand - p_grip) + D_h (v_hand - v_grip) + [0, 0, share m g] + push
         (kx, ky, kz), (cx, cy, cz) = self._stiffness, self._damping
