@@ -6,7 +6,7 @@ take 1-2 us. Plain numpy arrays in and out.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
+from collections.abc import Iterable, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -17,6 +17,11 @@ def cross(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     ax, ay, az = a.tolist()
     bx, by, bz = b.tolist()
     return np.array([ay * bz - az * by, az * bx - ax * bz, ax * by - ay * bx])
+
+
+def xyz(values: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
+    """The first three values (x, y, z) as plain floats."""
+    return float(values[0]), float(values[1]), float(values[2])
 
 
 def skew(p: np.ndarray) -> np.ndarray:

@@ -63,6 +63,7 @@ from cocarry.sim.objects import get_object
 from cocarry.sim.render import VideoRecorder
 from cocarry.sim.supports import bring_supports_back, initial_supports, object_bottom_m
 from cocarry.sim.world import HumanSetup, World, WorldConfig
+from cocarry.spatial import xyz
 from cocarry.wbc import states
 from cocarry.wbc.controller import (
     MeasuredState,
@@ -588,7 +589,7 @@ class CarryRun:
             time_s=sensors.time_s,
             contact_force_n=contact,
             target_distance_m=distances,
-            wrist_force_n={side: _xyz(wrench.hands_world[side]) for side in SIDES}
+            wrist_force_n={side: xyz(wrench.hands_world[side]) for side in SIDES}
             if wrench is not None
             else {},
             interaction_force_n=(float(h[0]), float(h[1])) if self._carry_started else (0.0, 0.0),
@@ -957,10 +958,6 @@ class CarryRun:
 _SUPPORT_INDEX = {"double": 0, "left": 1, "right": 2}
 """Log code of the walking support (column ``support``)."""
 _ZERO2, _ZERO3, _ZERO6 = np.zeros(2), np.zeros(3), np.zeros(6)
-
-
-def _xyz(vector: np.ndarray) -> tuple[float, float, float]:
-    return (float(vector[0]), float(vector[1]), float(vector[2]))
 
 
 def _phase(support: str) -> Phase:

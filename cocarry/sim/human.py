@@ -51,7 +51,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from cocarry.errors import InvalidValueError
-from cocarry.spatial import turned_rad
+from cocarry.spatial import turned_rad, xyz
 
 GRAVITY_M_S2 = 9.81
 
@@ -171,12 +171,6 @@ class HumanParams:
             raise InvalidValueError("HumanParams.weight_share", self.weight_share, "in [0, 1]")
 
 
-def _xyz(values: Sequence[float]) -> tuple[float, float, float]:
-    """Three per-axis values as plain floats."""
-    x, y, z = (float(v) for v in values)
-    return x, y, z
-
-
 @dataclass
 class HumanLog:
     """What the human did, one row per physics step (lists of arrays, appended)."""
@@ -244,8 +238,8 @@ class HumanPartner:
         """How far someone has pulled the hand from its place on the body, world frame [m]
         (a mouse drag in the live viewer); the hand spring pulls the object after it."""
         self.log = HumanLog()
-        self._stiffness = _xyz(params.hand_stiffness_n_per_m)
-        self._damping = _xyz(params.hand_damping_n_s_per_m)
+        self._stiffness = xyz(params.hand_stiffness_n_per_m)
+        self._damping = xyz(params.hand_damping_n_s_per_m)
         self._support_n = params.weight_share * object_mass_kg * GRAVITY_M_S2
         self._log_every = log_every
         self._steps = 0
