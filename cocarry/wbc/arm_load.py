@@ -37,7 +37,10 @@ from cocarry.wbc.kinematics import KinematicState
 
 
 def _share(g: list[float], u: list[float], bound: list[float]) -> float:
-    """:func:`_largest_share` on floats (a dozen joints: numpy's per-call cost dominates)."""
+    """Largest ``a`` in [0, 1] with ``|g + a u| <= bound`` where ``|g| <= bound``.
+
+    Joints already beyond the bound give 1 if ``u`` lowers ``|g|``, else 0. On floats:
+    a dozen joints, where numpy's per-call cost dominates."""
     share = 1.0
     for gj, uj, bj in zip(g, u, bound, strict=True):
         full = gj + uj
@@ -50,14 +53,6 @@ def _share(g: list[float], u: list[float], bound: list[float]) -> float:
         limit = bj if uj > 0 else -bj
         share = min(share, (limit - gj) / uj)
     return float(min(1.0, max(0.0, share)))
-
-
-def _largest_share(g: np.ndarray, u: np.ndarray, bound: np.ndarray) -> float:
-    """Largest ``a`` in [0, 1] with ``|g + a u| <= bound`` where ``|g| <= bound``.
-
-    Joints already beyond the bound give 1 if ``u`` lowers ``|g|``, else 0.
-    """
-    return _share(g.tolist(), u.tolist(), bound.tolist())
 
 
 @functools.lru_cache(maxsize=64)

@@ -8,7 +8,7 @@ import pytest
 from cocarry.errors import InvalidValueError
 from cocarry.robot import RobotModel
 from cocarry.robot.model import BASE_FRAME
-from cocarry.wbc.arm_load import _largest_share, carried_shares
+from cocarry.wbc.arm_load import _share, carried_shares
 from cocarry.wbc.controller import WbcParams, WbcTargets, WholeBodyController
 from cocarry.wbc.kinematics import KinematicState
 from cocarry.wbc.states import double_support
@@ -23,15 +23,15 @@ def _static_torques(kin: KinematicState, wrenches: dict[str, np.ndarray]) -> np.
 
 
 def test_largest_share_is_the_boundary_crossing() -> None:
-    bound = np.array([10.0, 10.0])
+    bound = [10.0, 10.0]
     # joint 0: 4 + a 12 <= 10 -> a = 0.5; joint 1 within for any a in [0, 1]
-    assert _largest_share(np.array([4.0, 0.0]), np.array([12.0, 5.0]), bound) == pytest.approx(0.5)
+    assert _share([4.0, 0.0], [12.0, 5.0], bound) == pytest.approx(0.5)
     # downward: -4 + a (-12) >= -10 -> a = 0.5
-    assert _largest_share(np.array([-4.0]), np.array([-12.0]), bound[:1]) == pytest.approx(0.5)
-    assert _largest_share(np.array([4.0]), np.array([5.0]), bound[:1]) == 1.0
+    assert _share([-4.0], [-12.0], bound[:1]) == pytest.approx(0.5)
+    assert _share([4.0], [5.0], bound[:1]) == 1.0
     # already beyond: a wrench that unloads it is whole, one that loads it more is cut to 0
-    assert _largest_share(np.array([12.0]), np.array([-5.0]), bound[:1]) == 1.0
-    assert _largest_share(np.array([12.0]), np.array([1.0]), bound[:1]) == 0.0
+    assert _share([12.0], [-5.0], bound[:1]) == 1.0
+    assert _share([12.0], [1.0], bound[:1]) == 0.0
 
 
 def test_a_light_load_is_carried_whole(talos: RobotModel) -> None:
