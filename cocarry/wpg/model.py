@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import functools
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -37,10 +38,22 @@ def ground_reaction_n(
     return np.asarray(mass_kg * g - np.asarray(f_z, dtype=float))
 
 
+@overload
+def zmp_coefficients(
+    mass_kg: float, com_height_m: float, f_z_n: float, g: float = GRAVITY_MPS2
+) -> tuple[float, float, float]: ...
+
+
+@overload
+def zmp_coefficients(
+    mass_kg: float, com_height_m: float, f_z_n: FloatArray, g: float = GRAVITY_MPS2
+) -> tuple[FloatArray, FloatArray, FloatArray]: ...
+
+
 def zmp_coefficients(
     mass_kg: float, com_height_m: float, f_z_n: FloatArray | float, g: float = GRAVITY_MPS2
-) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """The wrench-dependent coefficients of eq. 3.
+) -> tuple[FloatArray, FloatArray, FloatArray] | tuple[float, float, float]:
+    """The wrench-dependent coefficients of eq. 3 (floats for one f_z given as a float).
 
     Returns ``(alpha, psi_n, psi_f)`` with ``z = c - alpha cdd + psi_n [n_y, -n_x]
     + psi_f [f_x, f_y]``: alpha = c_z / (g - f_z/m) [s^2], psi_n = 1 / (m g - f_z)
@@ -51,29 +64,26 @@ def zmp_coefficients(
             touch the ground: no ZMP exists), or c_z <= 0.
     """
     require_positive("com_height_m", com_height_m)
+    if isinstance(f_z_n, (float, int)):  # one f_z, on floats: called several times a tick
+        reaction_n = mass_kg * g - f_z_n
+        if reaction_n <= 0.0:
+            raise _no_ground_reaction(f_z_n, mass_kg, g)
+        psi = 1.0 / reaction_n
+        return mass_kg * com_height_m * psi, psi, com_height_m * psi
     reaction = ground_reaction_n(mass_kg, f_z_n, g)
     if np.any(reaction <= 0.0):
-        bad = float(np.asarray(f_z_n).flat[int(np.argmin(reaction))])
-        raise InvalidValueError(
-            "f_z", bad, f"< m g = {mass_kg * g:.1f} N (no ground reaction, no ZMP can balance it)"
+        raise _no_ground_reaction(
+            float(np.asarray(f_z_n).flat[int(np.argmin(reaction))]), mass_kg, g
         )
     psi_n = 1.0 / reaction
     return mass_kg * com_height_m * psi_n, psi_n, com_height_m * psi_n
 
 
-def _scalar_coefficients(
-    mass_kg: float, com_height_m: float, f_z_n: float, g: float
-) -> tuple[float, float, float]:
-    """:func:`zmp_coefficients` for one f_z [N], in float arithmetic (the same operations
-    in the same order, so the same numbers, without the arrays' overhead)."""
-    require_positive("com_height_m", com_height_m)
-    reaction = mass_kg * g - f_z_n
-    if reaction <= 0.0:
-        raise InvalidValueError(
-            "f_z", f_z_n, f"< m g = {mass_kg * g:.1f} N (no ground reaction, no ZMP can balance it)"
-        )
-    psi_n = 1.0 / reaction
-    return mass_kg * com_height_m * psi_n, psi_n, com_height_m * psi_n
+def _no_ground_reaction(f_z_n: float, mass_kg: float, g: float) -> InvalidValueError:
+    """The error of an f_z [N] that lifts the robot off the ground (no ZMP exists)."""
+    return InvalidValueError(
+        "f_z", f_z_n, f"< m g = {mass_kg * g:.1f} N (no ground reaction, no ZMP can balance it)"
+    )
 
 
 def zmp_from_wrench(
@@ -90,7 +100,7 @@ def zmp_from_wrench(
     Computed per axis on floats, ``c - alpha a + psi_n [n_y, -n_x] + psi_f f`` left
     to right (called several times per control tick)."""
     f_x, f_y, f_z, n_x, n_y = np.asarray(h_world_com, dtype=float)[:5].tolist()
-    alpha, psi_n, psi_f = _scalar_coefficients(mass_kg, com_height_m, f_z, g)
+    alpha, psi_n, psi_f = zmp_coefficients(mass_kg, com_height_m, f_z, g)
     c_x, c_y = np.asarray(p_world_com, dtype=float)[:2].tolist()
     a_x, a_y = np.asarray(a_world_com, dtype=float)[:2].tolist()
     return np.array(
