@@ -24,6 +24,14 @@ def xyz(values: Sequence[float] | np.ndarray) -> tuple[float, float, float]:
     return float(values[0]), float(values[1]), float(values[2])
 
 
+def quat_yaw_rad(
+    x: np.ndarray | float, y: np.ndarray | float, z: np.ndarray | float, w: np.ndarray | float
+) -> np.ndarray:
+    """Yaw [rad] (rotation about the world's z, in (-pi, pi]) of unit quaternions given by
+    their components (arrays or floats), whatever the library's component order."""
+    return np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+
+
 def skew(p: np.ndarray) -> np.ndarray:
     """Cross-product matrix: ``skew(p) @ u == cross(p, u)``."""
     x, y, z = p.tolist()

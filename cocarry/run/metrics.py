@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cocarry.carry.fsm import CarryState
+from cocarry.spatial import quat_yaw_rad
 
 WALKING_STATES = [
     list(CarryState).index(s)
@@ -71,8 +72,16 @@ def outcome(
     return "timed_out"
 
 
+class _Figures:
+    """Named figures of a run, written into ``summary.json`` by name."""
+
+    def as_dict(self) -> dict[str, float]:
+        """The metrics by name."""
+        return dict(self.__dict__)
+
+
 @dataclass(frozen=True)
-class CollaborationMetrics:
+class CollaborationMetrics(_Figures):
     """How the pair carried.
 
     Attributes:
@@ -96,10 +105,6 @@ class CollaborationMetrics:
     partner_speed_ratio: float
     follower_lag_s: float
     zmp_margin_min_m: float
-
-    def as_dict(self) -> dict[str, float]:
-        """The metrics by name."""
-        return dict(self.__dict__)
 
 
 def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
@@ -182,4 +187,90 @@ def collaboration_metrics(
         partner_speed_ratio=ratio,
         follower_lag_s=lag,
         zmp_margin_min_m=margin_min,
+    )
+
+
+STRIDE_S = 1.6
+"""A gait cycle of two steps [s]: the window that removes the CoM's sway from its path."""
+
+
+def path_speed_mps(t_s: np.ndarray, p_world_com_m: np.ndarray, walking: np.ndarray) -> float:
+    """Mean speed along the CoM's path from the first walking tick to the last [m/s]: the
+    length of the path of its moving average over a stride (:data:`STRIDE_S`, which takes
+    out the sway) over the time. On a turning path it is the speed the walk kept, where
+    the net displacement over the time would read less (0 for a U-turn back to the start).
+    0 without a walk."""
+    idx = np.flatnonzero(walking)
+    if idx.size < 2 or t_s[idx[-1]] <= t_s[idx[0]]:
+        return 0.0
+    first, last = int(idx[0]), int(idx[-1])
+    dt = float(np.median(np.diff(t_s)))
+    smooth = _moving_average(p_world_com_m[:, :2], round(STRIDE_S / dt))[first : last + 1]
+    length = float(np.sum(np.linalg.norm(np.diff(smooth, axis=0), axis=1)))
+    return length / float(t_s[last] - t_s[first])
+
+
+@dataclass(frozen=True)
+class TurnMetrics(_Figures):
+    """How far the pair turned while carrying, from the first carrying tick to the last.
+
+    Headings are unwrapped, so a U-turn is 180 deg, not 0. For a pair that walks straight
+    every figure is near 0.
+
+    Attributes:
+        robot_turned_deg: The robot's measured base yaw change [deg].
+        partner_turned_deg: The partner's facing change [deg] (NaN: no partner).
+        object_turned_deg: The held object's yaw change [deg].
+        heading_gap_deg: ``|robot_turned - partner_turned|`` at the end [deg]: the pair
+            faces as it did relative to each other when it is within a few degrees.
+        object_gap_max_deg: Largest ``|object's yaw change - robot's yaw change|`` while
+            carrying [deg]: the object turns with the robot when it is small.
+    """
+
+    robot_turned_deg: float
+    partner_turned_deg: float
+    object_turned_deg: float
+    heading_gap_deg: float
+    object_gap_max_deg: float
+
+
+def _yaw_deg(quat_xyzw: np.ndarray) -> np.ndarray:
+    """Unwrapped yaw [deg] of (n, 4) quaternions (x, y, z, w)."""
+    x, y, z, w = quat_xyzw.T
+    return np.degrees(np.unwrap(quat_yaw_rad(x, y, z, w)))
+
+
+def turn_metrics(
+    state: np.ndarray,
+    base_quat_xyzw: np.ndarray,
+    object_quat_xyzw: np.ndarray,
+    partner_heading_rad: np.ndarray | None,
+) -> TurnMetrics:
+    """The turn figures from the logged signals (one row per control tick).
+
+    Args:
+        state: (n,) FSM state index (:class:`cocarry.carry.fsm.CarryState` order).
+        base_quat_xyzw: (n, 4) the measured floating base's orientation.
+        object_quat_xyzw: (n, 4) the object's orientation.
+        partner_heading_rad: (n,) the partner's facing [rad], or None (no partner).
+    """
+    nan = float("nan")
+    carrying = np.flatnonzero(np.isin(state, CARRY_STATES))
+    if carrying.size < 2:
+        return TurnMetrics(nan, nan, nan, nan, nan)
+    first, last = int(carrying[0]), int(carrying[-1])
+    robot = _yaw_deg(base_quat_xyzw[first : last + 1])
+    obj = _yaw_deg(object_quat_xyzw[first : last + 1])
+    robot_turned = float(robot[-1] - robot[0])
+    gap = (obj - obj[0]) - (robot - robot[0])
+    partner_turned = nan
+    if partner_heading_rad is not None:
+        partner = np.degrees(np.unwrap(partner_heading_rad[first : last + 1]))
+        partner_turned = float(partner[-1] - partner[0])
+    return TurnMetrics(
+        robot_turned_deg=robot_turned,
+        partner_turned_deg=partner_turned,
+        object_turned_deg=float(obj[-1] - obj[0]),
+        heading_gap_deg=abs(robot_turned - partner_turned),
+        object_gap_max_deg=float(np.max(np.abs(gap))),
     )

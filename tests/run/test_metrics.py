@@ -3,7 +3,14 @@
 import numpy as np
 import pytest
 
-from cocarry.run.metrics import CARRY_STATES, collaboration_metrics, lag_s, outcome
+from cocarry.run.metrics import (
+    CARRY_STATES,
+    collaboration_metrics,
+    lag_s,
+    outcome,
+    path_speed_mps,
+    turn_metrics,
+)
 
 
 def _signals(n: int = 2000, dt: float = 0.005):
@@ -87,3 +94,45 @@ def test_a_run_shorter_than_the_averaging_windows_is_plotted_and_measured(tmp_pa
         )
     plot_collaboration(signals, tmp_path / "fig13.png", "short")
     assert (tmp_path / "fig13.png").stat().st_size > 10_000
+
+
+def _quat_xyzw(yaw_rad: np.ndarray) -> np.ndarray:
+    return np.column_stack(
+        [np.zeros_like(yaw_rad), np.zeros_like(yaw_rad), np.sin(yaw_rad / 2), np.cos(yaw_rad / 2)]
+    )
+
+
+def test_turn_metrics_unwrap_a_u_turn() -> None:
+    n = 2001
+    state = np.full(n, CARRY_STATES[0])
+    state[:100] = 0  # before the carry: not counted
+    turn = np.linspace(0.0, np.pi, n)
+    turn[:100] = 0.0
+    base = _quat_xyzw(np.pi * 0.9 + turn)  # crosses +-180 deg on the way
+    lag = np.zeros(n)  # while carrying, the object lags by up to 6 deg, then not
+    lag[100:] = np.radians(6.0) * np.sin(np.linspace(0.0, np.pi, n - 100))
+    obj = _quat_xyzw(np.pi * 0.9 + turn - lag)
+    partner = np.pi * 1.9 + turn * 0.95  # the partner turns 171 deg
+    m = turn_metrics(state, base, obj, partner)
+    assert m.robot_turned_deg == pytest.approx(180.0 * (1 - 100 / 2000), abs=0.2)
+    assert m.object_turned_deg == pytest.approx(m.robot_turned_deg, abs=1e-6)
+    assert m.partner_turned_deg == pytest.approx(0.95 * m.robot_turned_deg, abs=0.2)
+    assert m.heading_gap_deg == pytest.approx(0.05 * m.robot_turned_deg, abs=0.2)
+    assert m.object_gap_max_deg == pytest.approx(6.0, abs=0.05)
+    # no carry: NaN
+    assert np.isnan(turn_metrics(np.zeros(n), base, obj, partner).robot_turned_deg)
+
+
+def test_path_speed_follows_the_arc_not_the_displacement() -> None:
+    # a half circle of radius 0.5 m at 0.1 m/s with a 3 cm sideways sway at the stride
+    dt = 0.005
+    t = np.arange(0.0, np.pi * 0.5 / 0.1, dt)
+    angle = 0.1 * t / 0.5
+    sway = 0.03 * np.sin(2 * np.pi * t / 1.6)
+    r = 0.5 + sway
+    p = np.column_stack([r * np.sin(angle), 0.5 - r * np.cos(angle)])
+    walking = np.ones(len(t), bool)
+    assert path_speed_mps(t, p, walking) == pytest.approx(0.1, rel=0.05)
+    displacement = np.linalg.norm(p[-1] - p[0]) / (t[-1] - t[0])
+    assert displacement < 0.07
+    assert path_speed_mps(t, p, np.zeros(len(t), bool)) == 0.0
