@@ -12,7 +12,8 @@ Files written into the output folder (the first three streamed while the run run
     (0 double, 1 left, 2 right), ``walking``, ``touchdown``, ``leader`` (0/1);
   - ``com_ref_*``, ``com_vel_ref_*``, ``com_*``, ``zmp_ref_*``, ``zmp_*`` [m, m/s] (the
     measured ZMP is the CoP of the foot contact forces), ``zmp_in_support`` (0/1),
-    ``zmp_margin`` [m];
+    ``zmp_margin`` [m], ``heading_ref`` (the walking plan's body heading, which the
+    pelvis and the held object turn with) [rad];
   - ``h_*`` (the wrench at the CoM, eq. 3), ``pull_*`` (its gait-averaged pull),
     ``wrist_left_*`` / ``wrist_right_*`` (filtered F/T, sensor frame),
     ``hand_left_world_*`` / ``hand_right_world_*`` [N, N m];
@@ -53,8 +54,11 @@ from cocarry.run.metrics import (
     CARRY_STATES,
     WALKING_STATES,
     CollaborationMetrics,
+    TurnMetrics,
     collaboration_metrics,
     outcome,
+    path_speed_mps,
+    turn_metrics,
 )
 from cocarry.run.record import RunResult, write_fsm_log
 from cocarry.run.runner import CALIBRATION_S
@@ -135,8 +139,10 @@ def summarize(result: RunResult) -> dict[str, object]:
         if carrying.any()
         else 0.0,
         "mean_walking_speed_mps": speed,
+        "mean_path_speed_mps": path_speed_mps(t, com, walking),
         "leader_fraction": float(np.mean(leader[carrying])) if carrying.any() else 0.0,
         **collaboration.as_dict(),
+        **_turns(s).as_dict(),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallbacks,
     }
@@ -168,6 +174,15 @@ def _collaboration(s: Signals) -> CollaborationMetrics:
         s.array("com"),
         s.array("zmp_margin"),
         CALIBRATION_S,
+    )
+
+
+def _turns(s: Signals) -> TurnMetrics:
+    return turn_metrics(
+        s.array("state"),
+        s.array("q")[:, 3:7],
+        s.array("object_quat"),
+        s.array("human_heading").ravel(),
     )
 
 

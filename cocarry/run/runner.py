@@ -427,7 +427,7 @@ class CarryRun:
             averaged = self._pull_average(h[[0, 1, 5]])
             h[:2] = averaged[:2]
             clock.lap("sensing")
-            ref = self._walking_step(h, f_follower, float(averaged[2]), out)
+            ref = self._walking_step(h, f_follower, float(h[5]), out)
             if ref.qp.solved:
                 wpg_ms.append(ref.qp.solve_ms)
             clock.lap("walking")
@@ -649,8 +649,10 @@ class CarryRun:
         """One MPC iteration with the wrench ``h`` at the CoM (its model of the ZMP, eq. 3,
         and the follower's impedance, eq. 17), the gait-averaged ``pull`` (its
         decisions to start and stop, zero where the FSM does not let it walk) and the
-        gait-averaged vertical torque ``n_z_nm`` [N m] (the follower's turning). Before
-        the carry the horizontal force is not fed at all (the robot stands)."""
+        vertical torque ``n_z_nm`` [N m] as measured, for the follower's turning (its yaw
+        impedance bounds its own acceleration, as the forward impedance does with
+        ``f_follower``; a gait-cycle mean would lag it by half a cycle). Before the carry
+        the horizontal force is not fed at all (the robot stands)."""
         if out is not None and out.wpg.carry_time_s is not None and not self._carry_started:
             self._start_carry()
         if out is not None and self._carry_started:
@@ -887,6 +889,7 @@ class CarryRun:
             touchdown=float(ref.touchdown is not None),
             com_ref=ref.p_world_com,
             com_vel_ref=ref.v_world_com,
+            heading_ref=ref.heading_rad,
             com=self._measured_com[0],
             zmp_ref=ref.p_world_zmp,
             zmp=cop,

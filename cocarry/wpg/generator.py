@@ -131,9 +131,11 @@ class WalkingReference:
         mode: ``"standing"``, ``"walking"`` or ``"stopping"``.
         role: The active role's name.
         qp: Solver report.
-        heading_rad: The body's heading [rad]: the mean yaw of the stance foot and the
-            swing foot where it is now (of both feet in double support), continuous
-            through lift-off and touchdown; the pelvis and the held object turn with it.
+        heading_rad: The body's heading [rad], which the pelvis and the held object turn
+            with: the mean yaw of the stance foot and the swing foot where it is now (of
+            both feet in double support), continuous through lift-off and touchdown; on a
+            path that turns, or for a follower that turns (``YawImpedance``), the
+            smooth heading of :meth:`WalkingPatternGenerator._turning_heading`.
         heading_rate_radps: Its rate [rad/s].
     """
 
@@ -226,6 +228,7 @@ class WalkingPatternGenerator:
         self._p_follower = mid.copy()
         self._yaw_follower = self.machine.heading_rad  # the yaw impedance's heading [rad]
         self._yaw_rate_follower = 0.0  # and its rate [rad/s]
+        self._heading_out = self.machine.heading_rad  # the turning body's heading [rad]
         self._partner_coupled = False
         cycle = round(2 * p.timing.step_period_s / p.timing.control_period_s)
         self._com_window: deque[FloatArray] = deque(maxlen=max(1, cycle))
@@ -452,6 +455,7 @@ class WalkingPatternGenerator:
         self._advance_follower_yaw(n_z if math.isfinite(n_z) else 0.0, timing.control_period_s)
         self._decide_walking(pull, t_now)
         self._gate_first_step(t_now)
+        self._centre_stop()
 
         tps = timing.ticks_per_sample
         dt = timing.control_period_s
@@ -561,6 +565,8 @@ class WalkingPatternGenerator:
             p_zmp = p_zmp - psi_f * (K @ (self._state[0] - c_mean))
         z = robot.com_height_m
         heading, heading_rate = self._body_heading(swing_ref)
+        if self.params.yaw_impedance.enabled or self._path_turns:
+            heading, heading_rate = self._turning_heading(heading)
         return WalkingReference(
             t_s=self.t_s,
             p_world_com=np.array([self._state[0, 0], self._state[0, 1], z]),
@@ -606,6 +612,33 @@ class WalkingPatternGenerator:
             rate = 0.5 * swing.yaw_rate_radps
         half = 0.5 * math.remainder(yaws[1] - yaws[0], 2.0 * math.pi)
         return yaws[0] + half, rate
+
+    @property
+    def _path_turns(self) -> bool:
+        """Whether the leader's reference path turns anywhere."""
+        return self._path is not None and any(s.turn_rad != 0.0 for s in self._path.segments)
+
+    def _turning_heading(self, feet_heading_rad: float) -> tuple[float, float]:
+        """The body's heading and rate [rad, rad/s] of a robot that turns as it walks,
+        smooth where the feet turn a step at a time: a walking follower's is its yaw
+        impedance's heading (:class:`~cocarry.wpg.params.YawImpedance`), a walking
+        leader's the facing its path has reached now; standing, the feet's
+        (``feet_heading_rad``). It moves by at most the yaw impedance's rate limit a
+        tick, so a walk that stops or a role that changes does not make it jump."""
+        imp, dt = self.params.yaw_impedance, self.params.timing.control_period_s
+        walking = self.machine.mode != "standing"
+        target, rate = feet_heading_rad, 0.0
+        if walking and self._role.leader_weight == 0.0 and imp.enabled:
+            target, rate = self._yaw_follower, self._yaw_rate_follower
+        elif walking and self._role.leader_weight > 0.0 and self._path is not None:
+            tau = float(self._path_time(np.asarray(self.t_s)))
+            target = self._path_facing + self._path.turned_rad(tau)
+            rate = self._path.turned_rad(tau + dt) - self._path.turned_rad(tau)
+            rate /= dt
+        step = imp.max_rate_radps * dt
+        error = math.remainder(target - self._heading_out, math.tau)
+        self._heading_out += min(max(error, -step), step)
+        return self._heading_out, rate if abs(error) <= step else 0.0
 
     def _solve_due(self, anchored: bool) -> bool:
         """Whether this tick solves the MPC (else it samples the last plan): every
@@ -816,6 +849,7 @@ class WalkingPatternGenerator:
         size = abs(n_z_nm)
         torque = math.copysign(max(0.0, size - imp.deadzone_nm), n_z_nm)
         accel = (torque - imp.damping_nms_per_rad * self._yaw_rate_follower) / imp.inertia_kg_m2
+        accel = min(max(accel, -imp.max_accel_radps2), imp.max_accel_radps2)
         rate = self._yaw_rate_follower + dt_s * accel
         self._yaw_rate_follower = min(max(rate, -imp.max_rate_radps), imp.max_rate_radps)
         # leading the body by at most a step's turn: a torque the feet cannot keep up
@@ -875,6 +909,18 @@ class WalkingPatternGenerator:
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
             ahead = tau + p.timing.step_period_s
             machine.heading_rad = self._path_facing + self._path.turned_rad(ahead)
+
+    def _centre_stop(self) -> None:
+        """Give the step timing the model's DCM, where a stop step centres the final feet
+        (``WalkingParams.stop_centre_deadband_m``; the DCM is where the CoM can come to
+        rest over them)."""
+        band = self.params.stop_centre_deadband_m
+        if band is None:
+            return
+        omega = math.sqrt(GRAVITY_MPS2 / self.params.robot.com_height_m)
+        (cx, cy), (vx, vy) = self._state[0].tolist(), self._state[1].tolist()
+        self.machine.stop_centre_m = (cx + vx / omega, cy + vy / omega)
+        self.machine.stop_centre_deadband_m = band
 
     def _gate_first_step(self, t_now: float) -> None:
         """Postpone a walk's first lift-off while that step could not capture the DCM.

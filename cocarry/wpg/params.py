@@ -359,23 +359,31 @@ class YawImpedance:
             follower's turning off: its feet keep their heading. In closed loop it does
             not help yet: a stretcher pushed sideways at its far end by 20-30 N fell
             with B = 60 and 150 and completes without it (the object turns about the
-            robot's CoM while the partner's grip holds its far end); behind a partner
-            turning a 90 deg corner the robot turned by 6 deg at B = 150.
+            robot's CoM while the partner's grip holds its far end). Behind a partner
+            turning a 90 deg corner, heavy and lightly damped (I = 100, B = 15, at most
+            0.05 rad/s^2) it turns the stretcher smoothly with a few newtons at the
+            hands, but the robot falls before it has turned 30 deg
+            (``docs/turning/README.md``).
         deadzone_nm: The torque magnitude under this is ignored [N m] (the robot's own
             sway and the sensors' bias make a few N m).
         max_rate_radps: Largest turning rate [rad/s].
+        max_accel_radps2: Largest turning acceleration [rad/s^2] (the yaw analogue of
+            ``WalkingParams.follower_accel_max_mps2``: the robot's own sway, a few N m
+            at the stepping rate, then turns it by a fraction of a degree).
     """
 
     inertia_kg_m2: float = 20.0
     damping_nms_per_rad: float = 0.0
     deadzone_nm: float = 3.0
     max_rate_radps: float = 0.3
+    max_accel_radps2: float = 1.0
 
     def __post_init__(self) -> None:
         require_positive("inertia_kg_m2", self.inertia_kg_m2)
         _require_nonnegative("damping_nms_per_rad", self.damping_nms_per_rad)
         _require_nonnegative("deadzone_nm", self.deadzone_nm)
         require_positive("max_rate_radps", self.max_rate_radps)
+        require_positive("max_accel_radps2", self.max_accel_radps2)
 
     @property
     def enabled(self) -> bool:
@@ -481,6 +489,14 @@ class WalkingParams:
             capture offset ``|c_dot| / omega`` is within this fraction of the ZMP
             box's half-length [-]; faster, it keeps stepping while it slows down
             (:meth:`~cocarry.wpg.generator.WalkingPatternGenerator._capturable`).
+        stop_centre_deadband_m: A stop step lands beside the foot before it, moved
+            along that foot's heading so that the final feet's midpoint comes within
+            this distance of the model's DCM (``c + c_dot / omega``) [m], within the step
+            bounds (:meth:`~cocarry.wpg.timing.WalkingStateMachine.stop_pose`); None:
+            beside it, wherever the DCM is. A follower that stops while turning, its
+            feet shuffling under a CoM the partner holds ahead of them, otherwise
+            stands with its CoM 7-10 cm ahead of the feet's midpoint, on the front of
+            its soles.
         predictor: How the wrench is predicted over the horizon
             (:mod:`cocarry.wpg.predictors`): ``"constant"``, the paper's last
             measurement held, or ``"linear"``, a faded linear extrapolation.
@@ -524,6 +540,7 @@ class WalkingParams:
     leader_wrench_reference: str = "predicted"
     follower_speed_fraction: float = 0.8
     stop_capture_fraction: float = 0.5
+    stop_centre_deadband_m: float | None = 0.03
     predictor: str = "constant"
     follower_accel_max_mps2: float = 0.3
     follower_speed_time_s: float = 0.5
@@ -547,6 +564,8 @@ class WalkingParams:
         _require_nonnegative("stop_delay_s", self.stop_delay_s)
         require_positive("follower_speed_fraction", self.follower_speed_fraction)
         require_positive("stop_capture_fraction", self.stop_capture_fraction)
+        if self.stop_centre_deadband_m is not None:
+            _require_nonnegative("stop_centre_deadband_m", self.stop_centre_deadband_m)
         # the generator lets f_z reach half the weight, where psi_f = 2 c_z / (m g): at
         # K = m g / (2 c_z) the CoM's coefficient I - psi_f K of eq. 3 would vanish
         spring_max = 0.5 * self.robot.mass_kg * GRAVITY_MPS2 / self.robot.com_height_m

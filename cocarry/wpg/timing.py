@@ -274,6 +274,11 @@ class WalkingStateMachine:
         self.landing_shift_m = np.zeros(2)
         """A world shift (2,) of the stop step's landing [m]: the generator's capture
         adjustment (:meth:`WalkingPatternGenerator.update` ``dcm_error_m``)."""
+        self.stop_centre_m: tuple[float, float] | None = None
+        """The point the stop step's final feet centre on along their heading, world frame
+        [m] (the generator's model DCM), within ``stop_centre_deadband_m``; None: the stop
+        step lands beside the foot before it."""
+        self.stop_centre_deadband_m = 0.0
         self.stop_index: int | None = None  # index of the stop step relative to support
         # yaw [rad] the future steps turn towards, at most max_turn_per_step_rad a step
         self.heading_rad = feet[self.support_side].yaw_rad
@@ -420,9 +425,20 @@ class WalkingStateMachine:
         return yaw_rad + min(max(error, -limit), limit)
 
     def stop_pose(self, preceding: FootPose, side: Side) -> FootPose:
-        """Where a stop step of ``side`` lands: beside ``preceding`` at the nominal distance."""
+        """Where a stop step of ``side`` lands: beside ``preceding`` at the nominal distance,
+        moved along ``preceding``'s heading until the feet's midpoint is within the dead
+        band of :attr:`stop_centre_m` (when set), and by :attr:`landing_shift_m`, within
+        the step bounds (eq. 14)."""
         sign = 1.0 if side == "left" else -1.0
         pose = preceding.offset(0.0, sign * self.robot.feet_distance_m)
+        ahead = self._stop_centring_m(preceding, pose)
+        if ahead != 0.0:
+            pose = within_step_bounds(
+                preceding,
+                preceding.offset(2.0 * ahead, sign * self.robot.feet_distance_m),
+                side,
+                self.robot,
+            )
         if not np.any(self.landing_shift_m):
             return pose
         shifted = FootPose(
@@ -431,6 +447,18 @@ class WalkingStateMachine:
             pose.yaw_rad,
         )
         return within_step_bounds(preceding, shifted, side, self.robot)
+
+    def _stop_centring_m(self, preceding: FootPose, beside: FootPose) -> float:
+        """How far the midpoint of ``preceding`` and the stop step ``beside`` it must move
+        along ``preceding``'s heading [m] to come within the dead band of
+        :attr:`stop_centre_m` (0 when unset or already within)."""
+        if self.stop_centre_m is None:
+            return 0.0
+        cx, cy = self.stop_centre_m
+        mx, my = 0.5 * (preceding.x_m + beside.x_m), 0.5 * (preceding.y_m + beside.y_m)
+        along = (cx - mx) * math.cos(preceding.yaw_rad) + (cy - my) * math.sin(preceding.yaw_rad)
+        excess = abs(along) - self.stop_centre_deadband_m
+        return math.copysign(excess, along) if excess > 0.0 else 0.0
 
     def physical_support(self, tick: int, landing: FootPose | None) -> SupportBox:
         """The ZMP box of the feet on the ground at ``tick`` (this tick or later in the
