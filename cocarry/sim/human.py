@@ -24,6 +24,14 @@ body every physics step. The model has two layers:
   force to its grip force while the legs take its reaction (the body's admittance
   does not feel it): the human pushes sideways and keeps its course.
 
+* **Turning with the load.** A human who follows (no intention of its own: a path
+  segment of speed 0 that does not turn) turns with the object it holds, as a person
+  holding the end of a table turns with it: once the object's yaw is more than
+  :attr:`HumanParams.follow_turn_deadband_rad` away from the facing it had against the
+  object when it last led (or at the start), the body turns back to that relative
+  facing at up to :attr:`HumanParams.follow_turn_rate_radps`, about the hand (which
+  stays where it is). A human who leads turns only where its path turns.
+
 * **Steered** (optional, :meth:`HumanPartner.steer`): an outside source -- a person at
   the keyboard of the live viewer (:mod:`cocarry.live`) -- sets the intended velocity,
   which then replaces the path. A mouse dragging the hand moves it away from its place on
@@ -147,6 +155,10 @@ class HumanParams:
         max_force_n: Force norm the human never exceeds [N].
         start_delay_s: Time before the intention starts [s].
         vertical_damping_n_s_per_m: Damping of the hand-height admittance B_z [N s/m].
+        follow_turn_deadband_rad: A following human turns with the object once its
+            facing is this far from its facing relative to the object when it last led [rad]
+            (it turns until within a tenth of that); None: it never does.
+        follow_turn_rate_radps: How fast it turns then [rad/s].
     """
 
     admittance_mass_kg: float = 10.0
@@ -157,6 +169,8 @@ class HumanParams:
     max_force_n: float = 200.0
     start_delay_s: float = 0.0
     vertical_damping_n_s_per_m: float = 150.0
+    follow_turn_deadband_rad: float | None = math.radians(5.0)
+    follow_turn_rate_radps: float = math.radians(30.0)
 
     def __post_init__(self) -> None:
         for name in (
@@ -164,11 +178,17 @@ class HumanParams:
             "admittance_damping_n_s_per_m",
             "max_force_n",
             "vertical_damping_n_s_per_m",
+            "follow_turn_rate_radps",
         ):
             if not getattr(self, name) > 0:
                 raise InvalidValueError(f"HumanParams.{name}", getattr(self, name), "> 0")
         if not 0.0 <= self.weight_share <= 1.0:
             raise InvalidValueError("HumanParams.weight_share", self.weight_share, "in [0, 1]")
+        band = self.follow_turn_deadband_rad
+        if band is not None and not 0.0 < band < math.pi:
+            raise InvalidValueError(
+                "HumanParams.follow_turn_deadband_rad", band, "in (0, pi) [rad], or None"
+            )
 
 
 @dataclass
@@ -221,6 +241,9 @@ class HumanPartner:
         self.heading_rad = heading_rad
         """The direction the human faces now [rad]: the start's, turned by the path."""
         self._heading_start_rad = heading_rad
+        self._follow_turn_rad = 0.0  # how far following the object has turned it [rad]
+        self._facing_on_object_rad: float | None = None  # facing - object yaw at the start
+        self._turning_with_object = False
         self._body_offset_m = body_offset_m
         self.object_mass_kg = object_mass_kg
         facing = np.array([np.cos(heading_rad), np.sin(heading_rad)])
@@ -265,6 +288,46 @@ class HumanPartner:
         facing = np.array([np.cos(heading_rad), np.sin(heading_rad)])
         self.hand_offset_m = np.append(self._body_offset_m * facing, 0.0)
 
+    def _turn_with_object(self, t_s: float, dt_s: float, object_yaw_rad: float) -> None:
+        """Turn a following human back toward its starting facing relative to the object
+        (see the module docstring), about its hand: the body moves so that the hand stays
+        where it is."""
+        band = self.params.follow_turn_deadband_rad
+        if band is None:
+            return
+        if self._facing_on_object_rad is None or self.force_profile or self._leading(t_s):
+            # leading, it faces where its path goes; it keeps that facing on the object
+            self._facing_on_object_rad = self.heading_rad - object_yaw_rad
+            self._turning_with_object = False
+            return
+        error = math.remainder(
+            object_yaw_rad + self._facing_on_object_rad - self.heading_rad, math.tau
+        )
+        if abs(error) > band:
+            self._turning_with_object = True
+        elif abs(error) < 0.1 * band:
+            self._turning_with_object = False
+        if not self._turning_with_object:
+            return
+        step = self.params.follow_turn_rate_radps * dt_s
+        turn = min(max(error, -step), step)
+        self._follow_turn_rad += turn
+        # about the hand: the body swings round it as the hand offset turns
+        (ox, oy, _), c, s = self.hand_offset_m.tolist(), math.cos(turn), math.sin(turn)
+        bx, by = self.p_world_body_m.tolist()
+        self.p_world_body_m = np.array([bx + ox - (c * ox - s * oy), by + oy - (s * ox + c * oy)])
+        self._face(self.heading_rad + turn)
+
+    def _leading(self, t_s: float) -> bool:
+        """Whether the human has an intention of its own at ``t_s`` [s]: its path moves or
+        turns there."""
+        elapsed, start = t_s - self.start_s, 0.0
+        for seg in self.path:
+            if elapsed < start + seg.duration_s:
+                return seg.speed_mps > 0.0 or seg.turn_rad != 0.0
+            start += seg.duration_s
+        return False
+
     def start(self, t_s: float) -> None:
         """Start the intention (and force profile) at time ``t_s`` [s]."""
         self.start_s = t_s
@@ -306,6 +369,7 @@ class HumanPartner:
         dt_s: float,
         p_world_grip_m: Sequence[float],
         v_world_grip_mps: Sequence[float],
+        object_yaw_rad: float | None = None,
     ) -> tuple[float, float, float]:
         """:meth:`step` on plain floats, the world's call at every physics step: the grip's
         position [m] and velocity [m/s], world frame, in; the force on the object (x, y, z),
@@ -314,14 +378,22 @@ class HumanPartner:
         The state stays in the public arrays (``p_world_body_m``...), written anew at the
         end; the arithmetic is done on Python floats, element by element in the order of
         the vector expressions of the module docstring (a few tiny numpy arrays per
-        physics step cost more than the physics of the human itself).
+        physics step cost more than the physics of the human itself). ``object_yaw_rad``
+        [rad], when given, is the held object's yaw, which a following human turns with
+        (about its hand: that turn moves the body, not the hand).
         """
         p = self.params
         gx, gy, gz = p_world_grip_m
         vgx, vgy, vgz = v_world_grip_mps
+        if self.steered_mps is None and t_s >= self.start_s and object_yaw_rad is not None:
+            self._turn_with_object(t_s, dt_s, object_yaw_rad)
         facing_before = self.heading_rad
         if self.steered_mps is None and t_s >= self.start_s:
-            self._face(self._heading_start_rad + turned_rad(self.path, t_s - self.start_s))
+            self._face(
+                self._heading_start_rad
+                + turned_rad(self.path, t_s - self.start_s)
+                + self._follow_turn_rad
+            )
         turn_rate = float(self.heading_rad - facing_before) / dt_s  # [rad/s]
         ox, oy, _ = self.hand_offset_m.tolist()
         if self.force_profile:

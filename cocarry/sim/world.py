@@ -34,6 +34,7 @@ from cocarry.sim.conventions import StateMap, quat_xyzw_to_wxyz
 from cocarry.sim.disturbance import ObjectPush, push_force_n
 from cocarry.sim.human import ForceRamp, HumanParams, HumanPartner, PathSegment
 from cocarry.sim.objects import ObjectSpec
+from cocarry.spatial import quat_yaw_rad
 
 log = logging.getLogger(__name__)
 
@@ -825,7 +826,11 @@ class World:
         mujoco.mj_objectVelocity(
             self.model, d, mujoco.mjtObj.mjOBJ_SITE, sid, self._grip_velocity, 0
         )
-        fx, fy, fz = human.advance(float(d.time), dt, grip, self._grip_velocity[3:].tolist())
+        w, x, y, z = d.xquat[b].tolist()
+        yaw = float(quat_yaw_rad(x, y, z, w))
+        fx, fy, fz = human.advance(
+            float(d.time), dt, grip, self._grip_velocity[3:].tolist(), object_yaw_rad=yaw
+        )
         com = d.xipos[b].tolist()
         rx, ry, rz = grip[0] - com[0], grip[1] - com[1], grip[2] - com[2]
         px, py, pz = self.push_n.tolist()  # pushes act at the CoM

@@ -145,3 +145,58 @@ def test_bad_human_parameters() -> None:
         HumanParams(weight_share=1.5)
     with pytest.raises(InvalidValueError, match="duration_s"):
         PathSegment(0.1, 0.0, 0.0)
+
+
+def _follow(human: HumanPartner, seconds: float, yaw_rad: float, t0: float = 0.0) -> float:
+    """Advance a human whose grip sits on its hand at rest, the object at ``yaw_rad``."""
+    dt = 0.002
+    steps = round(seconds / dt)
+    for i in range(steps):
+        hand = human.p_world_hand_m.tolist()
+        human.advance(t0 + i * dt, dt, hand, [0.0, 0.0, 0.0], object_yaw_rad=yaw_rad)
+    return t0 + steps * dt
+
+
+def test_a_following_human_turns_with_the_object_about_its_hand() -> None:
+    # no intention of its own: it follows, and turns with the table it holds
+    still = (PathSegment(0.0, 0.0, 30.0),)
+    human = HumanPartner(
+        HumanParams(), still, np.array([1.0, 0.0, 0.9]), heading_rad=np.pi, object_mass_kg=8.0
+    )
+    t = _follow(human, 1.0, 0.0)
+    # within the 5 deg dead band it does not turn
+    t = _follow(human, 2.0, np.radians(4.0), t)
+    assert human.heading_rad == pytest.approx(np.pi)
+    hand = human.p_world_hand_m.copy()
+    body = human.p_world_body_m.copy()
+    # the object turned 30 deg: the human turns back to its facing on it, at 30 deg/s
+    t = _follow(human, 0.5, np.radians(30.0), t)
+    assert human.heading_rad == pytest.approx(np.pi + np.radians(15.0), abs=np.radians(0.1))
+    t = _follow(human, 1.5, np.radians(30.0), t)
+    assert human.heading_rad == pytest.approx(np.pi + np.radians(30.0), abs=np.radians(0.5))
+    # about its hand: the hand stayed, the body swung round it
+    np.testing.assert_allclose(human.p_world_hand_m, hand, atol=1e-6)
+    swung = human.p_world_body_m - hand[:2]
+    assert np.linalg.norm(swung) == pytest.approx(np.linalg.norm(body - hand[:2]))
+    assert np.degrees(np.arctan2(swung[1], swung[0])) == pytest.approx(30.0, abs=0.5)
+
+
+def test_a_leading_human_turns_only_with_its_path() -> None:
+    walk = (PathSegment(0.1, 0.0, 30.0),)
+    human = HumanPartner(
+        HumanParams(), walk, np.array([1.0, 0.0, 0.9]), heading_rad=np.pi, object_mass_kg=8.0
+    )
+    _follow(human, 3.0, np.radians(30.0))
+    assert human.heading_rad == pytest.approx(np.pi)
+    # nor does a follower told not to
+    off = HumanParams(follow_turn_deadband_rad=None)
+    human = HumanPartner(off, (PathSegment(0.0, 0.0, 30.0),), np.array([1.0, 0.0, 0.9]), np.pi, 8.0)
+    _follow(human, 3.0, np.radians(30.0))
+    assert human.heading_rad == pytest.approx(np.pi)
+
+
+def test_the_follow_turn_dead_band_is_checked() -> None:
+    with pytest.raises(InvalidValueError, match="follow_turn_deadband_rad"):
+        HumanParams(follow_turn_deadband_rad=0.0)
+    with pytest.raises(InvalidValueError, match="follow_turn_rate_radps"):
+        HumanParams(follow_turn_rate_radps=-1.0)
