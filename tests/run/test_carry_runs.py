@@ -233,6 +233,32 @@ def test_front_wrap_box_hugs_lifts_leads_and_places() -> None:
     assert h[0] < 0.0
 
 
+def test_front_wrap_uturn_leads_a_u_turn_and_the_partner_turns_with_it() -> None:
+    """The robot leads a 180 deg arc with the box hugged (issue 12): its body, the box and
+    the partner who follows all turn by it, and the walk keeps its pace along the arc."""
+    result, summary = _run("front-wrap-uturn")
+    sc = result.scenario
+    assert summary["completed"] is True
+    assert summary["fell"] is False and summary["object_dropped"] is False
+    assert summary["zmp_in_support_fraction"] >= 0.99
+    assert summary["fallbacks"] == 0 and "safe" not in summary["fsm_states"]
+    turn = sum(seg.turn_deg for seg in sc.leader_path)
+    assert turn == pytest.approx(180.0)
+    # the robot faces where its path turned it (within 10 deg), and so does its partner
+    assert abs(summary["robot_turned_deg"] - turn) <= 10.0
+    assert summary["heading_gap_deg"] <= 10.0
+    # the box turned with the robot all along (no slip in the arms)
+    assert abs(summary["object_turned_deg"] - summary["robot_turned_deg"]) <= 5.0
+    assert summary["object_gap_max_deg"] <= 10.0
+    # the pace along the arc: the short path walks 0.1 m/s, its start and stop included
+    # (12 % under on this short version, 8 % on the full one)
+    assert 0.085 <= summary["mean_path_speed_mps"] <= 0.105
+    assert summary["max_interaction_force_n"] <= sc.role.leader_max_force_n
+    # the partner walked round with it: it ends on the far side of the start
+    body = result.signals.array("human_body")
+    assert body[-1, 0] < body[0, 0] - 1.0
+
+
 def test_a_stop_halts_the_leader_mid_walk_and_resume_walks_on() -> None:
     """Human input "stop" mid-walk sends the FSM to its safe state: the leader stops at
     the end of its step and stands (it does not walk on along its path); "resume" takes
