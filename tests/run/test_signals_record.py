@@ -2,7 +2,6 @@
 Parquet parts written whole and read back, unreadable folders refused, stop requests."""
 
 import json
-import os
 import signal
 
 import numpy as np
@@ -74,10 +73,12 @@ def test_a_corrupt_part_or_a_foreign_folder_is_refused_with_its_name(tmp_path) -
 def test_a_first_signal_is_a_stop_request_and_a_second_acts_at_once() -> None:
     with stop_on_signals() as stop:
         assert not stop()
-        os.kill(os.getpid(), signal.SIGTERM)  # handled between bytecodes, in this thread
+        # raise_signal sends to this thread (os.kill to the process: a worker thread left
+        # by an earlier test may take it, and the handler then runs a little later)
+        signal.raise_signal(signal.SIGTERM)
         assert stop() and stop.exit_code == 128 + signal.SIGTERM
         with pytest.raises(KeyboardInterrupt):
-            os.kill(os.getpid(), signal.SIGINT)  # the default handler is back
+            signal.raise_signal(signal.SIGINT)  # the default handler is back
     assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
 
 
