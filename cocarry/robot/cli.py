@@ -1,4 +1,5 @@
-"""``cocarry robots``: list registered robots with their mass and operational frames."""
+"""``cocarry robots``: list registered robots with their mass, operational frames and own
+controller settings."""
 
 from __future__ import annotations
 
@@ -16,4 +17,10 @@ def main(argv: list[str]) -> int:
         robot = load_robot(name)
         frames = ", ".join(robot.description.operational_frames())
         print(f"{name}: {robot.mass_kg:.2f} kg, {len(robot.joint_names)} joints, frames: {frames}")
+        own = robot.description.controller_settings
+        if own:
+            settings = ", ".join(
+                f"{c}.{k}={v}" for c, table in own.items() for k, v in table.items()
+            )
+            print(f"  own controller settings: {settings}")
     return 0

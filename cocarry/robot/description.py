@@ -128,6 +128,12 @@ class RobotDescription:
         armature_kg_m2: Rotor inertia reflected at each joint [kg m^2].
         gripper_joints: Joints that open and close a hand (not used for
             balance); may be empty.
+        controller_settings: The robot's own walking and whole-body parameters:
+            controller (``"wpg"``, ``"wbc"``) -> dotted parameter name -> value, the
+            names of a scenario's ``[gains.wpg]`` / ``[gains.wbc]`` tables
+            (:mod:`cocarry.run.settings`), e.g. ``{"wpg": {"robot.zmp_margin_y_m": 0.015}}``.
+            A run applies them first, then the scenario's; empty: the controllers'
+            defaults, which are Talos's.
     """
 
     name: str
@@ -142,11 +148,17 @@ class RobotDescription:
     gains: tuple[GainRule, ...]
     armature_kg_m2: float
     gripper_joints: tuple[str, ...] = ()
+    controller_settings: Mapping[str, Mapping[str, float | str]] = field(default_factory=dict)
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
         for key in ("reference_posture_rad", "feet", "hands", "surfaces"):
             object.__setattr__(self, key, _frozen(getattr(self, key)))
+        object.__setattr__(
+            self,
+            "controller_settings",
+            _frozen({c: _frozen(v) for c, v in self.controller_settings.items()}),
+        )
         for key, part in (("feet", self.feet), ("hands", self.hands)):
             if set(part) != set(SIDES):
                 raise InvalidValueError(

@@ -138,6 +138,19 @@ def g1() -> RobotDescription:
             GainRule(r"_(shoulder|elbow|wrist)_", kp=100.0, kd=4.0),
         ),
         armature_kg_m2=0.01,
+        # the walking MPC's defaults are Talos's (a 13 cm sole, legs for a 0.88 m CoM):
+        # on the G1's 7 cm sole Talos's 3 cm margins would leave the ZMP a 1 cm band, and
+        # its steps are scaled to the G1's CoM height (0.67 m: x 0.76)
+        controller_settings={
+            "wpg": {
+                "robot.zmp_margin_x_m": 0.025,
+                "robot.zmp_margin_y_m": 0.015,
+                "robot.step_length_max_m": 0.19,
+                "robot.step_length_min_m": -0.11,
+                "robot.step_height_m": 0.05,
+                "robot.max_lean_m": 0.19,
+            }
+        },
         notes="No F/T sensor in the URDF: a virtual one sits at the wrist-to-hand joint.",
     )
 

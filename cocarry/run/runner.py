@@ -31,6 +31,7 @@ import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TypeVar
 
 import numpy as np
 import pinocchio as pin
@@ -53,7 +54,7 @@ from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
 from cocarry.run.record import RunRecord, RunResult, RunTiming, result_from_log, run_metadata
-from cocarry.run.settings import apply_settings
+from cocarry.run.settings import apply_settings, robot_settings
 from cocarry.run.signals import Signals
 from cocarry.run.stages import StageClock
 from cocarry.sim.disturbance import ObjectPush
@@ -80,6 +81,7 @@ from cocarry.wpg.roles import LeaderPath, VelocitySegment
 from cocarry.wpg.timing import FootPose
 
 log = logging.getLogger(__name__)
+P = TypeVar("P")
 
 FALL_DROP_M = 0.25
 WBC_WRENCH_CUTOFF_HZ: float | None = 0.3
@@ -213,6 +215,28 @@ def _robot_params(robot: RobotModel) -> RobotParams:
     )
 
 
+def walking_params(robot: RobotModel) -> WalkingParams:
+    """The closed loop's walking parameters for ``robot``: its reduced model
+    (:func:`_robot_params`), the follower's impedance and dead zone of this loop, the MPC
+    solved every ``MPC_SOLVE_PERIOD_S``, then the robot's own settings (its description's
+    ``controller_settings["wpg"]``). A scenario's ``[gains.wpg]`` go on top."""
+    # the partner's spring in the ZMP model (WalkingParams.partner_stiffness) stays
+    # off unless a scenario's [gains.wpg] or a campaign's --set turns it on: at 400
+    # N/m sideways under body grasps (and an arm margin of 0.6), the 500 envelope
+    # variants completed 35 that had fallen and lost 37 (README, Campaigns)
+    params = dataclasses.replace(
+        WalkingParams(),
+        robot=_robot_params(robot),
+        timing=dataclasses.replace(WalkingParams().timing, solve_period_s=MPC_SOLVE_PERIOD_S),
+        impedance=FOLLOWER_IMPEDANCE,
+        follower_deadzone_n=FOLLOWER_DEADZONE_N,
+        weights=dataclasses.replace(
+            WalkingParams().weights, follower=0.0, follower_track=FOLLOWER_TRACK_WEIGHT
+        ),
+    )
+    return apply_settings(params, robot_settings(robot.description, "wpg"), "wpg")
+
+
 def _posture_weights(robot: RobotModel, frames: tuple[str, ...]) -> tuple[float, ...]:
     """Posture weight per actuated joint: IDLE_POSTURE_WEIGHT where the joint moves
     neither a grasp frame nor a sole, POSTURE_WEIGHT elsewhere [-]."""
@@ -322,35 +346,20 @@ class CarryRun:
             ),
             object=_object_gains(scenario.grasp.type),
         )
-        self.wbc = WholeBodyController(
-            self.robot, apply_settings(wbc_params, sc.gains.get("wbc", {}), "wbc")
+        wbc_params = apply_settings(
+            wbc_params, robot_settings(self.robot.description, "wbc"), "wbc"
         )
+        self.wbc = WholeBodyController(self.robot, self._scenario_settings(wbc_params, "wbc"))
         self.wbc.reset(self.robot.q_reference)
-        rp = _robot_params(self.robot)
-        self.stabilizer = DcmStabilizer(rp.com_height_m, gain=self.options.dcm_gain)
+        wpg_params = self._scenario_settings(walking_params(self.robot), "wpg")
+        self.stabilizer = DcmStabilizer(wpg_params.robot.com_height_m, gain=self.options.dcm_gain)
         self.balance = BalanceMonitor()
         q = self.robot.q_reference
         feet: dict[Side, FootPose] = {}
         for side in SIDES:
             T = self.robot.frame_pose(q, f"{side}_sole")
             feet[side] = FootPose(float(T.translation[0]), float(T.translation[1]), 0.0)
-        # the partner's spring in the ZMP model (WalkingParams.partner_stiffness) stays
-        # off unless a scenario's [gains.wpg] or a campaign's --set turns it on: at 400
-        # N/m sideways under body grasps (and an arm margin of 0.6), the 500 envelope
-        # variants completed 35 that had fallen and lost 37 (README, Campaigns)
-        wpg_params = dataclasses.replace(
-            WalkingParams(),
-            robot=rp,
-            timing=dataclasses.replace(WalkingParams().timing, solve_period_s=MPC_SOLVE_PERIOD_S),
-            impedance=FOLLOWER_IMPEDANCE,
-            follower_deadzone_n=FOLLOWER_DEADZONE_N,
-            weights=dataclasses.replace(
-                WalkingParams().weights, follower=0.0, follower_track=FOLLOWER_TRACK_WEIGHT
-            ),
-        )
-        self.wpg = WalkingPatternGenerator(
-            apply_settings(wpg_params, sc.gains.get("wpg", {}), "wpg"), feet=feet
-        )
+        self.wpg = WalkingPatternGenerator(wpg_params, feet=feet)
         self.fsm = CarryFsm(scenario)
         self.frames = scenario.grasp.frames
         self._rng = np.random.default_rng(self.options.seed)
@@ -378,6 +387,10 @@ class CarryRun:
         self._object_bottom_m = object_bottom_m(self.object)
         self._hull_key = b""  # the loaded soles' corners [mm] of the hull below
         self._hull_equations = np.zeros((0, 3))
+
+    def _scenario_settings(self, params: P, controller: str) -> P:
+        """``params`` with the scenario's ``[gains.CONTROLLER]`` applied."""
+        return apply_settings(params, self.scenario.gains.get(controller, {}), controller)
 
     # ----------------------------------------------------------------- run
     def run(

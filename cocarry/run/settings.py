@@ -19,6 +19,7 @@ from collections.abc import Mapping
 from typing import Any, TypeVar
 
 from cocarry.errors import CocarryError
+from cocarry.robot.description import RobotDescription
 
 P = TypeVar("P")
 
@@ -105,6 +106,22 @@ def apply_settings(params: P, settings: Mapping[str, float | str], controller: s
     for name, value in settings.items():
         params = _replace(params, name.split("."), value, controller)
     return params
+
+
+def robot_settings(description: RobotDescription, controller: str) -> Mapping[str, float | str]:
+    """The robot's own settings for ``controller`` (its description's
+    ``controller_settings``), applied before a scenario's.
+
+    Raises:
+        SettingError: the description names a controller that does not exist.
+    """
+    unknown = sorted(set(description.controller_settings) - set(CONTROLLERS))
+    if unknown:
+        raise SettingError(
+            f"robot {description.name!r}: controller_settings names {unknown}; "
+            f"valid: {', '.join(CONTROLLERS)}"
+        )
+    return description.controller_settings.get(controller, {})
 
 
 def check_scenario_gains(

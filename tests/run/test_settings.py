@@ -1,8 +1,12 @@
 """Controller settings by dotted name: applied through the receiving parameter set's checks."""
 
+import dataclasses
+
 import pytest
 
-from cocarry.run.settings import SettingError, apply_settings, parse_assignment
+from cocarry.robot import get_description, load_robot, robot_names
+from cocarry.run.runner import walking_params
+from cocarry.run.settings import SettingError, apply_settings, parse_assignment, robot_settings
 from cocarry.wbc.controller import WbcParams
 from cocarry.wpg.generator import WalkingPatternGenerator
 from cocarry.wpg.params import WalkingParams
@@ -48,3 +52,31 @@ def test_assignments_parse_numbers_and_names() -> None:
     for bad in ("predictor=linear", "xyz.a=1", "wpg.a=", "wpg.a=nan"):
         with pytest.raises(SettingError):
             parse_assignment(bad)
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_each_robot_walks_with_its_own_parameters_and_a_zmp_band_its_soles_allow(
+    name: str,
+) -> None:
+    """A robot's own settings (its description) reach the walking MPC, and the ZMP box
+    they leave inside each sole is at least a quarter of the sole each way (Talos's
+    defaults on the G1's 7 cm sole would leave 1 cm)."""
+    robot = load_robot(name)
+    params = walking_params(robot)
+    for key, value in robot.description.controller_settings.get("wpg", {}).items():
+        field = params
+        for part in key.split("."):
+            field = getattr(field, part)
+        assert field == value, key
+    p = params.robot
+    assert p.sole_width_m - 2.0 * p.zmp_margin_y_m >= 0.25 * p.sole_width_m
+    assert p.sole_length_m - 2.0 * p.zmp_margin_x_m >= 0.25 * p.sole_length_m
+    # a step forward is shorter than the leg: at most 0.3 x the CoM height
+    assert p.step_length_max_m <= 0.3 * p.com_height_m
+
+
+def test_a_description_naming_an_unknown_controller_is_refused() -> None:
+    bad = dataclasses.replace(get_description("g1"), controller_settings={"mpc": {"a": 1.0}})
+    with pytest.raises(SettingError) as err:
+        robot_settings(bad, "wpg")
+    assert "'mpc'" in str(err.value) and "wpg, wbc" in str(err.value)
