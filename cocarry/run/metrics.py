@@ -191,7 +191,10 @@ def collaboration_metrics(
 
 
 STRIDE_S = 1.6
-"""A gait cycle of two steps [s]: the window that removes the CoM's sway from its path."""
+"""A gait cycle of two steps [s]: the window that removes the CoM's sway from its path
+(two steps of the walking MPC's default timing, 0.7 s swing and 0.1 s transition; the
+log does not carry the run's own step period, and a window off by a few tenths of a
+second leaves only a fraction of the sway)."""
 
 
 def path_speed_mps(t_s: np.ndarray, p_world_com_m: np.ndarray, walking: np.ndarray) -> float:
@@ -205,7 +208,8 @@ def path_speed_mps(t_s: np.ndarray, p_world_com_m: np.ndarray, walking: np.ndarr
         return 0.0
     first, last = int(idx[0]), int(idx[-1])
     dt = float(np.median(np.diff(t_s)))
-    smooth = _moving_average(p_world_com_m[:, :2], round(STRIDE_S / dt))[first : last + 1]
+    window = max(1, round(STRIDE_S / dt)) if dt > 0.0 else 1
+    smooth = _moving_average(p_world_com_m[:, :2], window)[first : last + 1]
     length = float(np.sum(np.linalg.norm(np.diff(smooth, axis=0), axis=1)))
     return length / float(t_s[last] - t_s[first])
 

@@ -178,11 +178,14 @@ def _collaboration(s: Signals) -> CollaborationMetrics:
 
 
 def _turns(s: Signals) -> TurnMetrics:
+    """The turn figures; without a partner (its body logged at the origin throughout)
+    the partner's turn and the gap to it are NaN (None in the summary)."""
+    partner = np.any(s.array("human_body"))
     return turn_metrics(
         s.array("state"),
         s.array("q")[:, 3:7],
         s.array("object_quat"),
-        s.array("human_heading").ravel(),
+        s.array("human_heading").ravel() if partner else None,
     )
 
 

@@ -131,15 +131,25 @@ def profile_force(profile: tuple[ForceRamp, ...], t_s: float) -> np.ndarray:
     return np.array(profile[-1].force_xy_n())
 
 
-def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
-    """Intended horizontal velocity at time ``t_s`` [m/s] (zero after the path ends)."""
+def segment_at(path: tuple[PathSegment, ...], t_s: float) -> tuple[PathSegment, float] | None:
+    """The segment walked at ``t_s`` [s] from the path's start and the time it started
+    [s]; None before the start and after the end."""
     start = 0.0
     for seg in path:
         if start <= t_s < start + seg.duration_s:
-            h = seg.heading_rad + seg.turn_rad * (t_s - start) / seg.duration_s
-            return np.array([seg.speed_mps * np.cos(h), seg.speed_mps * np.sin(h)])
+            return seg, start
         start += seg.duration_s
-    return np.zeros(2)
+    return None
+
+
+def path_velocity(path: tuple[PathSegment, ...], t_s: float) -> np.ndarray:
+    """Intended horizontal velocity at time ``t_s`` [m/s] (zero after the path ends)."""
+    found = segment_at(path, t_s)
+    if found is None:
+        return np.zeros(2)
+    seg, start = found
+    h = seg.heading_rad + seg.turn_rad * (t_s - start) / seg.duration_s
+    return np.array([seg.speed_mps * np.cos(h), seg.speed_mps * np.sin(h)])
 
 
 @dataclass(frozen=True)
@@ -321,12 +331,8 @@ class HumanPartner:
     def _leading(self, t_s: float) -> bool:
         """Whether the human has an intention of its own at ``t_s`` [s]: its path moves or
         turns there."""
-        elapsed, start = t_s - self.start_s, 0.0
-        for seg in self.path:
-            if elapsed < start + seg.duration_s:
-                return seg.speed_mps > 0.0 or seg.turn_rad != 0.0
-            start += seg.duration_s
-        return False
+        found = segment_at(self.path, t_s - self.start_s)
+        return found is not None and (found[0].speed_mps > 0.0 or found[0].turn_rad != 0.0)
 
     def start(self, t_s: float) -> None:
         """Start the intention (and force profile) at time ``t_s`` [s]."""

@@ -52,6 +52,7 @@ from cocarry.errors import (
 )
 from cocarry.robot import SIDES, RobotModel
 from cocarry.robot.model import BASE_FRAME
+from cocarry.spatial import quat_yaw_rad
 from cocarry.wbc import states
 from cocarry.wbc.arm_load import carried_shares
 from cocarry.wbc.constraints import (
@@ -432,7 +433,7 @@ class WholeBodyController:
         yaw = targets.heading_rad
         if yaw is None:
             x, y, z, w = self.q_cmd[3:7]
-            yaw = float(np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z)))
+            yaw = float(quat_yaw_rad(x, y, z, w))
         key = float(yaw).hex()
         if self._heading is None or self._heading[0] != key:
             c, s = np.cos(yaw), np.sin(yaw)

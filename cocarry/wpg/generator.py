@@ -228,7 +228,7 @@ class WalkingPatternGenerator:
         self._p_follower = mid.copy()
         self._yaw_follower = self.machine.heading_rad  # the yaw impedance's heading [rad]
         self._yaw_rate_follower = 0.0  # and its rate [rad/s]
-        self._heading_out = self.machine.heading_rad  # the turning body's heading [rad]
+        self._heading_out = self._body_heading(None)[0]  # the turning body's heading [rad]
         self._partner_coupled = False
         cycle = round(2 * p.timing.step_period_s / p.timing.control_period_s)
         self._com_window: deque[FloatArray] = deque(maxlen=max(1, cycle))
@@ -567,6 +567,8 @@ class WalkingPatternGenerator:
         heading, heading_rate = self._body_heading(swing_ref)
         if self.params.yaw_impedance.enabled or self._path_turns:
             heading, heading_rate = self._turning_heading(heading)
+        else:
+            self._heading_out = heading  # where a turning heading would start from
         return WalkingReference(
             t_s=self.t_s,
             p_world_com=np.array([self._state[0, 0], self._state[0, 1], z]),
@@ -624,21 +626,28 @@ class WalkingPatternGenerator:
         impedance's heading (:class:`~cocarry.wpg.params.YawImpedance`), a walking
         leader's the facing its path has reached now; standing, the feet's
         (``feet_heading_rad``). It moves by at most the yaw impedance's rate limit a
-        tick, so a walk that stops or a role that changes does not make it jump."""
+        tick (unless the feet turn faster), and stays within a step's turn
+        (``RobotParams.max_turn_per_step_rad``) of the feet, so a walk that stops, a role
+        that changes or feet that lag a fast path do not twist the body off them."""
         imp, dt = self.params.yaw_impedance, self.params.timing.control_period_s
         walking = self.machine.mode != "standing"
-        target, rate = feet_heading_rad, 0.0
+        target = feet_heading_rad
         if walking and self._role.leader_weight == 0.0 and imp.enabled:
-            target, rate = self._yaw_follower, self._yaw_rate_follower
+            target = self._yaw_follower
         elif walking and self._role.leader_weight > 0.0 and self._path is not None:
             tau = float(self._path_time(np.asarray(self.t_s)))
             target = self._path_facing + self._path.turned_rad(tau)
-            rate = self._path.turned_rad(tau + dt) - self._path.turned_rad(tau)
-            rate /= dt
+        reach = self.params.robot.max_turn_per_step_rad
+        ahead = math.remainder(target - feet_heading_rad, math.tau)
+        target = feet_heading_rad + min(max(ahead, -reach), reach)
         step = imp.max_rate_radps * dt
-        error = math.remainder(target - self._heading_out, math.tau)
-        self._heading_out += min(max(error, -step), step)
-        return self._heading_out, rate if abs(error) <= step else 0.0
+        before = self._heading_out
+        error = math.remainder(target - before, math.tau)
+        heading = before + min(max(error, -step), step)
+        # feet that turn faster than the rate limit take the body with them
+        behind = math.remainder(heading - feet_heading_rad, math.tau)
+        self._heading_out = feet_heading_rad + min(max(behind, -reach), reach)
+        return self._heading_out, math.remainder(self._heading_out - before, math.tau) / dt
 
     def _solve_due(self, anchored: bool) -> bool:
         """Whether this tick solves the MPC (else it samples the last plan): every
@@ -677,7 +686,7 @@ class WalkingPatternGenerator:
         if not np.isfinite(size) or size <= p.step_adjustment_deadband_m:
             return none
         error = error * (size - p.step_adjustment_deadband_m) / size
-        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        omega = self._omega_1_s
         t_rem = (machine.touchdown_tick - machine.tick) * p.timing.control_period_s
         shift = gain * math.exp(omega * max(t_rem, 0.0)) * error
         length = float(np.hypot(shift[0], shift[1]))
@@ -791,13 +800,22 @@ class WalkingPatternGenerator:
             return None
         return xi - box.p_world_centre
 
+    @property
+    def _omega_1_s(self) -> float:
+        """The pendulum's natural frequency ``omega = sqrt(g / c_z)`` [1/s]."""
+        return math.sqrt(GRAVITY_MPS2 / self.params.robot.com_height_m)
+
+    def _model_dcm_m(self) -> FloatArray:
+        """The model's DCM ``xi = c + c_dot / omega`` (2,), world frame [m]."""
+        return self._state[0] + self._state[1] / self._omega_1_s
+
     def _dcm_under_wrench(self) -> FloatArray:
         """Where the ZMP must be to hold the model's DCM still under the wrench (2,) [m]:
         ``xi + offset(h)``, ``xi = c + c_dot / omega`` (eq. 3)."""
         p = self.params
-        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
-        xi = self._state[0] + self._state[1] / omega
-        return xi + zmp_offset_m(self._last_wrench, p.robot.mass_kg, p.robot.com_height_m)
+        return self._model_dcm_m() + zmp_offset_m(
+            self._last_wrench, p.robot.mass_kg, p.robot.com_height_m
+        )
 
     def _advance_follower(self, f_world: FloatArray, dt_s: float) -> None:
         """Integrate the impedance (eq. 16, K = 0) under the force it is fed for one
@@ -917,9 +935,8 @@ class WalkingPatternGenerator:
         band = self.params.stop_centre_deadband_m
         if band is None:
             return
-        omega = math.sqrt(GRAVITY_MPS2 / self.params.robot.com_height_m)
-        (cx, cy), (vx, vy) = self._state[0].tolist(), self._state[1].tolist()
-        self.machine.stop_centre_m = (cx + vx / omega, cy + vy / omega)
+        x, y = self._model_dcm_m().tolist()
+        self.machine.stop_centre_m = (x, y)
         self.machine.stop_centre_deadband_m = band
 
     def _gate_first_step(self, t_now: float) -> None:
@@ -948,7 +965,7 @@ class WalkingPatternGenerator:
             p.timing.first_step_delay_max_s + 1e-9
         ):
             return
-        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        omega = self._omega_1_s
         xi = self._dcm_under_wrench()
         stance = machine.feet[machine.support_side]
         swing = other_side(machine.support_side)
@@ -992,7 +1009,7 @@ class WalkingPatternGenerator:
         its footsteps free, while the objective slows it down (a leader stopping from
         0.18 m/s after one step tipped forward over its final stance)."""
         p = self.params
-        omega = math.sqrt(GRAVITY_MPS2 / p.robot.com_height_m)
+        omega = self._omega_1_s
         offset_m = float(np.hypot(*self._state[1])) / omega
         return offset_m <= p.stop_capture_fraction * p.robot.zmp_half_length_m
 

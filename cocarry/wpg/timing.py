@@ -279,6 +279,7 @@ class WalkingStateMachine:
         [m] (the generator's model DCM), within ``stop_centre_deadband_m``; None: the stop
         step lands beside the foot before it."""
         self.stop_centre_deadband_m = 0.0
+        """How far the final feet's midpoint may stay from :attr:`stop_centre_m` [m]."""
         self.stop_index: int | None = None  # index of the stop step relative to support
         # yaw [rad] the future steps turn towards, at most max_turn_per_step_rad a step
         self.heading_rad = feet[self.support_side].yaw_rad

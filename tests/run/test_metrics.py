@@ -112,7 +112,9 @@ def test_turn_metrics_unwrap_a_u_turn() -> None:
     lag = np.zeros(n)  # while carrying, the object lags by up to 6 deg, then not
     lag[100:] = np.radians(6.0) * np.sin(np.linspace(0.0, np.pi, n - 100))
     obj = _quat_xyzw(np.pi * 0.9 + turn - lag)
-    partner = np.pi * 1.9 + turn * 0.95  # the partner turns 171 deg
+    # the partner turns 171 deg, its heading logged wrapped to (-pi, pi]: it jumps
+    partner = np.remainder(np.pi * 0.5 + turn * 0.95 + np.pi, 2 * np.pi) - np.pi
+    assert np.abs(np.diff(partner)).max() > np.pi
     m = turn_metrics(state, base, obj, partner)
     assert m.robot_turned_deg == pytest.approx(180.0 * (1 - 100 / 2000), abs=0.2)
     assert m.object_turned_deg == pytest.approx(m.robot_turned_deg, abs=1e-6)
@@ -121,6 +123,10 @@ def test_turn_metrics_unwrap_a_u_turn() -> None:
     assert m.object_gap_max_deg == pytest.approx(6.0, abs=0.05)
     # no carry: NaN
     assert np.isnan(turn_metrics(np.zeros(n), base, obj, partner).robot_turned_deg)
+    # without a partner (the report passes None): the partner's figures are NaN
+    alone = turn_metrics(state, base, obj, None)
+    assert np.isnan(alone.partner_turned_deg) and np.isnan(alone.heading_gap_deg)
+    assert alone.robot_turned_deg == pytest.approx(m.robot_turned_deg)
 
 
 def test_path_speed_follows_the_arc_not_the_displacement() -> None:

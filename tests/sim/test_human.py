@@ -1,5 +1,7 @@
 """The simulated human partner: intention, admittance, and the force it logs."""
 
+import math
+
 import numpy as np
 import pinocchio as pin
 import pytest
@@ -196,7 +198,8 @@ def test_a_leading_human_turns_only_with_its_path() -> None:
 
 
 def test_the_follow_turn_dead_band_is_checked() -> None:
-    with pytest.raises(InvalidValueError, match="follow_turn_deadband_rad"):
-        HumanParams(follow_turn_deadband_rad=0.0)
+    for bad in (0.0, math.pi):
+        with pytest.raises(InvalidValueError, match=r"follow_turn_deadband_rad.*\(0, pi\)"):
+            HumanParams(follow_turn_deadband_rad=bad)
     with pytest.raises(InvalidValueError, match="follow_turn_rate_radps"):
         HumanParams(follow_turn_rate_radps=-1.0)

@@ -43,11 +43,25 @@ def test_a_leaders_body_heading_turns_smoothly_with_its_path() -> None:
     assert not refs[-1].walking
 
 
-def test_a_straight_leader_keeps_its_feet_heading() -> None:
-    # without a turn the body's heading is the feet's, as before turning existed
-    wpg = WalkingPatternGenerator(PARAMS, role="leader", path=LeaderPath.straight(0.1, 4.0))
-    refs = _run(wpg, 6.0, np.zeros(6))
-    assert all(r.heading_rad == 0.0 for r in refs)
+@pytest.mark.parametrize("turn_s", [2.0, 12.0])
+def test_a_leaders_body_stays_within_a_steps_turn_of_its_feet(turn_s: float) -> None:
+    # a quarter turn in 2 s (45 deg/s: faster than the feet and the rate limit) and in
+    # 12 s; the body's heading never twists more than a step's turn off the feet, and
+    # the rate it reports is the one it moves at
+    path = LeaderPath(
+        (VelocitySegment(0.1, 0.0, 1.0), VelocitySegment(0.1, 0.0, turn_s, math.pi / 2))
+    )
+    wpg = WalkingPatternGenerator(PARAMS, role="leader", path=path)
+    refs = _run(wpg, turn_s + 4.0, np.zeros(6))
+    heading = np.array([r.heading_rad for r in refs])
+    feet = np.array([0.5 * (r.feet["left"].yaw_rad + r.feet["right"].yaw_rad) for r in refs])
+    assert np.abs(heading - feet).max() <= PARAMS.robot.max_turn_per_step_rad + 1e-9
+    rates = np.array([r.heading_rate_radps for r in refs[1:]])
+    assert rates == pytest.approx(np.diff(heading) / DT, abs=1e-9)
+    # standing at the end, it faces where the feet face (the fast turn's path ends
+    # before its feet, at most a step's turn a step, have turned all the way)
+    assert not refs[-1].walking and heading[-1] == pytest.approx(feet[-1], abs=1e-9)
+    assert feet[-1] > math.radians(30.0)
 
 
 def test_a_follower_turned_by_a_vertical_torque_turns_smoothly_within_its_bounds() -> None:
@@ -117,3 +131,21 @@ def test_a_stop_step_centres_the_final_feet_under_the_dcm(yaw: float) -> None:
         (machine.stop_pose(left, "right").x_m, machine.stop_pose(left, "right").y_m)
     )
     assert forward == pytest.approx(robot.step_length_min_m)
+
+
+@pytest.mark.parametrize("band_m", [0.03, None])
+def test_the_generator_gives_its_stop_step_the_model_dcm(band_m: float | None) -> None:
+    # every tick the step timing gets the model's DCM (c + c_dot / omega), where a stop
+    # step centres the final feet; with the centring off it gets none
+    params = dataclasses.replace(PARAMS, stop_centre_deadband_m=band_m)
+    wpg = WalkingPatternGenerator(params, role="leader", path=LeaderPath.straight(0.15, 3.0))
+    omega = math.sqrt(9.81 / params.robot.com_height_m)
+    for _ in range(round(2.0 / DT)):
+        ref = wpg.update(np.zeros(6))
+        if band_m is None:
+            assert wpg.machine.stop_centre_m is None
+            continue
+        dcm = ref.p_world_com[:2] + ref.v_world_com[:2] / omega
+        # given at the start of the tick, before the model moves by one tick
+        assert wpg.machine.stop_centre_m == pytest.approx(dcm, abs=2e-3)
+        assert wpg.machine.stop_centre_deadband_m == band_m
