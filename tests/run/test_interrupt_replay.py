@@ -65,7 +65,7 @@ def test_a_signal_stops_the_run_at_its_tick_and_the_report_is_written(
     t = read_log(out / "log").array("t")
     # the log reaches the tick at which the run stopped (its last row is the tick before)
     assert float(stop.group(1)) - DT_S - 0.01 <= t[-1] <= float(stop.group(1))
-    assert t[-1] >= 3.0 - DT_S
+    assert t[-1] >= 3.0 - DT_S - 1e-9  # the ticks' times add up in floating point
     assert summary["sim_time_s"] == pytest.approx(t[-1] + DT_S)
     for plot in (
         "fig06_com_zmp.png",

@@ -71,15 +71,22 @@ def test_a_corrupt_part_or_a_foreign_folder_is_refused_with_its_name(tmp_path) -
 
 
 def test_a_first_signal_is_a_stop_request_and_a_second_acts_at_once() -> None:
-    with stop_on_signals() as stop:
-        assert not stop()
-        # raise_signal sends to this thread (os.kill to the process: a worker thread left
-        # by an earlier test may take it, and the handler then runs a little later)
-        signal.raise_signal(signal.SIGTERM)
-        assert stop() and stop.exit_code == 128 + signal.SIGTERM
-        with pytest.raises(KeyboardInterrupt):
-            signal.raise_signal(signal.SIGINT)  # the default handler is back
-    assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+    # the handlers before the block are Python's own, whatever an earlier test (a Ray
+    # cluster, a viewer) left installed: the block puts back what it found
+    before = {n: signal.getsignal(n) for n in (signal.SIGINT, signal.SIGTERM)}
+    signal.signal(signal.SIGINT, signal.default_int_handler)
+    signal.signal(signal.SIGTERM, signal.SIG_DFL)
+    try:
+        with stop_on_signals() as stop:
+            assert not stop()
+            signal.raise_signal(signal.SIGTERM)  # to this thread, handled at once
+            assert stop() and stop.exit_code == 128 + signal.SIGTERM
+            with pytest.raises(KeyboardInterrupt):
+                signal.raise_signal(signal.SIGINT)  # the default handler is back
+        assert signal.getsignal(signal.SIGTERM) == signal.SIG_DFL
+    finally:
+        for number, handler in before.items():
+            signal.signal(number, handler)
 
 
 def test_the_stage_clock_gives_each_stage_its_own_time() -> None:
