@@ -620,6 +620,12 @@ class WalkingPatternGenerator:
         """Whether the leader's reference path turns anywhere."""
         return self._path is not None and any(s.turn_rad != 0.0 for s in self._path.segments)
 
+    def _path_facing_at(self, tau_s: float) -> float:
+        """Where the leader's path faces ``tau_s`` [s] into it [rad]: the facing when it
+        started, turned by its segments' turns."""
+        assert self._path is not None
+        return self._path_facing + self._path.turned_rad(tau_s)
+
     def _turning_heading(self, feet_heading_rad: float) -> tuple[float, float]:
         """The body's heading and rate [rad, rad/s] of a robot that turns as it walks,
         smooth where the feet turn a step at a time: a walking follower's is its yaw
@@ -636,7 +642,7 @@ class WalkingPatternGenerator:
             target = self._yaw_follower
         elif walking and self._role.leader_weight > 0.0 and self._path is not None:
             tau = float(self._path_time(np.asarray(self.t_s)))
-            target = self._path_facing + self._path.turned_rad(tau)
+            target = self._path_facing_at(tau)
         reach = self.params.robot.max_turn_per_step_rad
         ahead = math.remainder(target - feet_heading_rad, math.tau)
         target = feet_heading_rad + min(max(ahead, -reach), reach)
@@ -926,7 +932,7 @@ class WalkingPatternGenerator:
             machine.stop()
         if rho > 0.0 and self._path is not None:  # the feet turn with the leader's path
             ahead = tau + p.timing.step_period_s
-            machine.heading_rad = self._path_facing + self._path.turned_rad(ahead)
+            machine.heading_rad = self._path_facing_at(ahead)
 
     def _centre_stop(self) -> None:
         """Give the step timing the model's DCM, where a stop step centres the final feet
