@@ -12,8 +12,13 @@ Conventions used everywhere in cocarry:
   written once with a ``side`` argument, never duplicated per side.
 * A sole frame has its origin at the centre of the sole, on the ground plane
   when the foot is flat, z up, x forward.
-* A hand grasp frame has its origin at the centre of the hand's hold and the
-  axes of the wrist. A body-surface frame (chest, shoulder, forearm) has its
+* A hand grasp frame has its origin at the centre of the hand's hold, its -z axis
+  along the hand (from the wrist to the fingers) and, for a hand held forward with the
+  palm facing in, its y axis to the left and its x axis up (a hanging hand: x forward).
+  Scenarios give grasp orientations in this frame, so one file's poses mean the same
+  hold on every robot (Talos's wrist frame is already so; the G1's and Romeo's hand
+  links run along their x axis and take a -90 deg pitch). A body-surface frame (chest,
+  shoulder, forearm) has its
   origin on the skin and its z axis along the outward surface normal.
 """
 

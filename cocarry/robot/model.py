@@ -45,6 +45,7 @@ class RobotModel:
         urdf = assets.robot_file(description.urdf)
         self.model: pin.Model = pin.buildModelFromUrdf(str(urdf), pin.JointModelFreeFlyer())
         self.model.armature[6:] = description.armature_kg_m2
+        _balance_inertias(self.model)
         self._frame_ids: dict[str, int] = {}
         for name, spec in description.operational_frames().items():
             self._add_frame(name, spec)
@@ -149,6 +150,21 @@ def base_tilt_deg(q: np.ndarray) -> float:
 
 
 @functools.cache
+def _balance_inertias(model: pin.Model) -> None:
+    """Make each body's rotational inertia physically valid, as MuJoCo's compiler does with
+    ``balanceinertia`` (:mod:`cocarry.sim.robot_spec`), so the two models keep agreeing:
+    principal moments that break the triangle inequality (``A + B < C``: Romeo's
+    ``RShoulderYawLink``) all become their mean. Valid inertias are left untouched."""
+    for joint in range(1, model.njoints):
+        inertia = model.inertias[joint]
+        rotational = inertia.inertia
+        moments = np.linalg.eigvalsh(rotational)
+        if moments[0] + moments[1] >= moments[2] - 1e-15:
+            continue
+        balanced = np.eye(3) * float(np.mean(moments))
+        model.inertias[joint] = pin.Inertia(inertia.mass, inertia.lever, balanced)
+
+
 def load_robot(name: str) -> RobotModel:
     """The :class:`RobotModel` of a registered robot (built once per process).
 

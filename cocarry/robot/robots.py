@@ -22,6 +22,10 @@ from cocarry.robot.description import (
 )
 
 HALF_PI = 0.5 * math.pi
+HAND_ALONG_X = (0.0, -HALF_PI, 0.0)
+"""The grasp frame's rotation on a hand link whose x axis runs from the wrist to the
+fingers (the G1's, Romeo's): the frame's -z then points along the hand, its x along the
+link's z, as the grasp-frame convention asks (:mod:`cocarry.robot.description`)."""
 
 
 def _mirror_y(side: Side, y: float) -> float:
@@ -93,7 +97,8 @@ def g1() -> RobotDescription:
     }
     hands = {
         side: HandSpec(
-            grasp=FrameSpec(f"{side}_rubber_hand", xyz_m=(0.05, 0.0, 0.0)),
+            # the hand points along the link's x: the grasp frame's -z (description.py)
+            grasp=FrameSpec(f"{side}_rubber_hand", xyz_m=(0.05, 0.0, 0.0), rpy_rad=HAND_ALONG_X),
             ft_sensor=FrameSpec(f"{side}_rubber_hand"),
             ft_link=f"{side}_rubber_hand",
         )
@@ -155,7 +160,77 @@ def g1() -> RobotDescription:
     )
 
 
-_REGISTRY: dict[str, Callable[[], RobotDescription]] = {"talos": talos, "g1": g1}
+def romeo() -> RobotDescription:
+    """Aldebaran Romeo (40.5 kg, 31 DoF), from example-robot-data's model without fingers.
+
+    Its meshes are COLLADA files (read through coal, :mod:`cocarry.sim.meshes`); its URDF
+    names a side with a letter (``LHipPitch``, ``l_sole``). Frame offsets were read off
+    the collision meshes at the all-zero configuration."""
+    feet = {
+        side: FootSpec(
+            # the foot's collision shell spans x -0.089..0.155 m about the ankle
+            sole=FrameSpec(f"{side[0]}_sole", xyz_m=(0.033, 0.0, 0.0)),
+            length_m=0.22,
+            width_m=0.11,
+        )
+        for side in SIDES
+    }
+    hands = {
+        side: HandSpec(
+            # the URDF's own gripper point; the hand points along the link's x
+            grasp=FrameSpec(f"{side[0]}_wrist", xyz_m=(0.09, 0.0, -0.02), rpy_rad=HAND_ALONG_X),
+            ft_sensor=FrameSpec(f"{side[0]}_wrist"),
+            ft_link=f"{side[0]}_wrist",
+        )
+        for side in SIDES
+    }
+    surfaces: dict[str, FrameSpec] = {
+        # the front of the torso's shell (x up to 0.135 m), at the sternum
+        "chest": FrameSpec("torso", xyz_m=(0.135, 0.0, -0.10), rpy_rad=(0.0, HALF_PI, 0.0)),
+    }
+    for side in SIDES:
+        sign = 1.0 if side == "left" else -1.0
+        letter = side[0].upper()
+        # the first arm joint pitches, so the shoulder's top is taken on the torso's shell
+        surfaces[f"{side}_shoulder"] = FrameSpec("torso", xyz_m=(0.0, _mirror_y(side, 0.17), 0.09))
+        # the inner face of the forearm shell (ElbowYaw link: x 0..0.163 m, radius 0.045 m)
+        surfaces[f"{side}_forearm"] = FrameSpec(
+            f"{letter}ElbowYawLink",
+            xyz_m=(0.08, _mirror_y(side, -0.045), 0.0),
+            rpy_rad=(sign * HALF_PI, 0.0, 0.0),
+        )
+    return RobotDescription(
+        name="romeo",
+        urdf="romeo_description/urdf/romeo_small.urdf",
+        srdf="romeo_description/srdf/romeo_small.srdf",
+        srdf_reference_state="half_sitting",
+        reference_posture_rad={},
+        feet=feet,
+        hands=hands,
+        surfaces=surfaces,
+        torso=FrameSpec("torso"),
+        gains=(
+            GainRule(r"(Hip|Knee|Ankle|Toe)|^TrunkYaw$", kp=800.0, kd=16.0),
+            GainRule(r"(Shoulder|Elbow|Wrist|Neck|Head)", kp=100.0, kd=4.0),
+        ),
+        armature_kg_m2=0.01,
+        # a G1-sized robot (CoM 0.66 m above the soles, 11 cm soles): the G1's walking
+        # settings, its margins widened to the wider sole
+        controller_settings={
+            "wpg": {
+                "robot.zmp_margin_x_m": 0.03,
+                "robot.zmp_margin_y_m": 0.02,
+                "robot.step_length_max_m": 0.19,
+                "robot.step_length_min_m": -0.11,
+                "robot.step_height_m": 0.05,
+                "robot.max_lean_m": 0.19,
+            }
+        },
+        notes="No F/T sensor in the URDF: a virtual one sits at the wrist pitch joint.",
+    )
+
+
+_REGISTRY: dict[str, Callable[[], RobotDescription]] = {"talos": talos, "g1": g1, "romeo": romeo}
 DEFAULT_ROBOT = "talos"
 
 

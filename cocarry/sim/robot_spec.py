@@ -6,7 +6,10 @@ MuJoCo elements of a world spec:
 * a free joint on the URDF root, armature from the description;
 * one box per foot whose bottom face is the sole rectangle of the description
   (clean four-corner contacts, cheap), the foot meshes kept as visuals only;
-* self-collisions on, except the SRDF ``disable_collisions`` pairs;
+* meshes in any format coal reads (:mod:`cocarry.sim.meshes`), invalid inertias balanced;
+* self-collisions on, except the SRDF ``disable_collisions`` pairs and the pairs of bodies
+  already in contact in the reference posture (hulls that overlap by construction, as on a
+  robot without an SRDF: :func:`_touching_at_reference`);
 * wrist force/torque sensors: a site on the link beyond each sensor, at the
   sensor frame, with MuJoCo ``force`` and ``torque`` sensors on it;
 * each hand (the links beyond its sensor) touches the world through one sphere
@@ -33,6 +36,7 @@ from cocarry.errors import CocarryError, require_choice
 from cocarry.robot import assets
 from cocarry.robot.description import SIDES
 from cocarry.robot.model import RobotModel
+from cocarry.sim.meshes import set_mesh_source
 
 FLOOR_BIT = 1
 FEET_BIT = 2
@@ -141,6 +145,34 @@ def _surviving_body(spec: mujoco.MjSpec, link: str, kept: set[str]) -> str:
     return str(body.name)
 
 
+_TOUCHING: dict[str, tuple[tuple[str, str], ...]] = {}
+"""Robot name -> the body pairs :func:`_touching_at_reference` found (once per process)."""
+
+
+def _touching_at_reference(robot: RobotModel, spec: mujoco.MjSpec) -> tuple[tuple[str, str], ...]:
+    """The pairs of the robot's bodies whose geoms touch in its reference posture, in the
+    air: ``spec`` (the robot alone, its exclusions so far) compiled and posed. A pair in
+    contact at the reference would push the robot apart from its first step (Romeo's
+    torso hull encloses its shoulders; it has no SRDF pairs); Talos and the G1 have none."""
+    name = robot.description.name
+    if name not in _TOUCHING:
+        model = spec.copy().compile()
+        data = mujoco.MjData(model)
+        q = robot.q_reference
+        for j in range(model.njnt):
+            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
+                data.qpos[model.jnt_qposadr[j]] = q[robot.idx_q(model.joint(j).name)]
+        mujoco.mj_forward(model, data)
+        bodies = model.geom_bodyid
+        pairs = set()
+        for contact in range(data.ncon):
+            first, second = data.contact.geom1[contact], data.contact.geom2[contact]
+            names = sorted((model.body(bodies[first]).name, model.body(bodies[second]).name))
+            pairs.add((names[0], names[1]))
+        _TOUCHING[name] = tuple(sorted(pairs))
+    return _TOUCHING[name]
+
+
 def robot_spec(
     robot: RobotModel, actuators: ActuatorMode = "position"
 ) -> tuple[mujoco.MjSpec, RobotElements]:
@@ -150,8 +182,11 @@ def robot_spec(
     spec = mujoco.MjSpec.from_file(str(assets.robot_file(desc.urdf)))
     spec.compiler.discardvisual = False
     spec.compiler.fusestatic = True
+    # an inertia that breaks the triangle inequality (Romeo's RShoulderYawLink) is made
+    # valid rather than refused; valid ones are left as they are
+    spec.compiler.balanceinertia = True
     for mesh in spec.meshes:
-        mesh.file = str(assets.resolve_package_uri(mesh.file))
+        set_mesh_source(mesh, assets.resolve_package_uri(mesh.file))
 
     base = spec.worldbody.first_body()
     base.add_freejoint(name=FREE_JOINT)
@@ -243,6 +278,8 @@ def robot_spec(
         body1, body2 = _surviving_body(spec, link1, kept), _surviving_body(spec, link2, kept)
         if body1 != body2:
             spec.add_exclude(bodyname1=body1, bodyname2=body2)
+    for body1, body2 in _touching_at_reference(robot, spec):
+        spec.add_exclude(bodyname1=body1, bodyname2=body2)
 
     for joint in spec.joints:
         if joint.type != mujoco.mjtJoint.mjJNT_HINGE:

@@ -114,12 +114,16 @@ def test_body_frames_ignore_rotation_about_their_normal() -> None:
     assert orientation_error_deg("chest", R, tilted) == pytest.approx(10.0)
 
 
-def test_check_on_another_robot(reports) -> None:
-    # the table, placed for Talos, is also within the smaller G1's reach
-    report = check_feasibility(load_scenario("table"), robot_name="g1")
-    assert report.robot == "g1" and len(report.postures) == 3
+@pytest.mark.parametrize("robot", ["g1", "romeo"])
+@pytest.mark.parametrize("name", ["table", "stretcher"])
+def test_check_on_another_robot(name: str, robot: str) -> None:
+    # the handles, placed for Talos, are also within the smaller robots' reach, held as
+    # Talos holds them: the grasp frames share one convention (-z along the hand); with
+    # the G1's wrist axes instead, its hands missed the stretcher's handles by 1.5 cm
+    report = check_feasibility(load_scenario(name), robot_name=robot)
+    assert report.robot == robot and len(report.postures) == 3
     assert all(len(c.residuals) == 2 for c in report.postures)
-    # G1 has no SRDF: adjacent links are excluded from the collision pairs by the tree
+    # neither has SRDF collision pairs: adjacent links are excluded by the tree
     assert report.feasible, report.explanation
 
 

@@ -68,3 +68,20 @@ def test_gains_for_an_unmatched_joint_is_an_error() -> None:
 
     with pytest.raises(InvalidValueError, match="wheel_joint"):
         get_description("talos").gains_for("wheel_joint")
+
+
+@pytest.mark.parametrize("name", robot_names())
+def test_a_grasp_frame_points_its_minus_z_along_the_hand(name: str) -> None:
+    # the convention that lets one scenario's grasp orientations mean the same hold on
+    # every robot: -z runs from the wrist joint that moves the hand to the grasp point
+    robot = load_robot(name)
+    model = robot.model
+    data = model.createData()
+    pin.framesForwardKinematics(model, data, robot.q_reference)
+    for side in SIDES:
+        frame = robot.frame_id(f"{side}_grasp")
+        grasp = data.oMf[frame]
+        wrist = data.oMi[model.frames[frame].parentJoint].translation
+        along = (grasp.translation - wrist) / np.linalg.norm(grasp.translation - wrist)
+        angle_deg = np.degrees(np.arccos(np.clip(-grasp.rotation[:, 2] @ along, -1.0, 1.0)))
+        assert angle_deg < 15.0, f"{name} {side}: -z is {angle_deg:.1f} deg off the hand"
