@@ -278,3 +278,45 @@ def turn_metrics(
         heading_gap_deg=abs(robot_turned - partner_turned),
         object_gap_max_deg=float(np.max(np.abs(gap))),
     )
+
+
+SATURATED_RATIO = 0.999
+"""A joint torque at least this fraction of its effort limit counts as saturated [-]."""
+
+
+@dataclass(frozen=True)
+class EffortMetrics(_Figures):
+    """How hard the joints pushed against their effort limits (the URDF's), from the
+    logged actuator torques. The simulator clips each actuator to its limit, so a torque
+    never exceeds it: a saturated joint is one that asked for more and got the limit.
+
+    Attributes:
+        effort_ratio_max: Largest ``|tau| / limit`` over the joints and the ticks [-].
+        effort_saturated_fraction: Fraction of the ticks on which some joint is
+            saturated (``|tau| >= SATURATED_RATIO limit``) [-].
+        effort_saturated_joint: The joint saturated on the most ticks ("" when none).
+        effort_saturated_joint_fraction: The fraction of the ticks it is saturated on [-].
+    """
+
+    effort_ratio_max: float
+    effort_saturated_fraction: float
+    effort_saturated_joint: str
+    effort_saturated_joint_fraction: float
+
+
+def effort_metrics(
+    tau_nm: np.ndarray, limit_nm: np.ndarray, joint_names: tuple[str, ...]
+) -> EffortMetrics:
+    """The effort figures of (n, joints) logged torques against per-joint limits [N m]."""
+    if tau_nm.size == 0:
+        return EffortMetrics(0.0, 0.0, "", 0.0)
+    ratio = np.abs(tau_nm) / limit_nm
+    saturated = ratio >= SATURATED_RATIO
+    per_joint = np.mean(saturated, axis=0)
+    worst = int(np.argmax(per_joint))
+    return EffortMetrics(
+        effort_ratio_max=float(np.max(ratio)),
+        effort_saturated_fraction=float(np.mean(np.any(saturated, axis=1))),
+        effort_saturated_joint=joint_names[worst] if per_joint[worst] > 0.0 else "",
+        effort_saturated_joint_fraction=float(per_joint[worst]),
+    )

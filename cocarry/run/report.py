@@ -50,12 +50,15 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt
 import numpy as np
 
+from cocarry.robot import load_robot
 from cocarry.run.metrics import (
     CARRY_STATES,
     WALKING_STATES,
     CollaborationMetrics,
+    EffortMetrics,
     TurnMetrics,
     collaboration_metrics,
+    effort_metrics,
     outcome,
     path_speed_mps,
     turn_metrics,
@@ -143,6 +146,7 @@ def summarize(result: RunResult) -> dict[str, object]:
         "leader_fraction": float(np.mean(leader[carrying])) if carrying.any() else 0.0,
         **collaboration.as_dict(),
         **_turns(s).as_dict(),
+        **_efforts(s, result.robot).as_dict(),
         "qp_failures": result.qp_failures,
         "fallbacks": result.fallbacks,
     }
@@ -175,6 +179,13 @@ def _collaboration(s: Signals) -> CollaborationMetrics:
         s.array("zmp_margin"),
         CALIBRATION_S,
     )
+
+
+def _efforts(s: Signals, robot_name: str) -> EffortMetrics:
+    """The effort figures against the robot's URDF effort limits."""
+    robot = load_robot(robot_name)
+    limits = np.array([robot.model.effortLimit[robot.idx_v(j)] for j in robot.joint_names])
+    return effort_metrics(s.array("tau"), limits, robot.joint_names)
 
 
 def _turns(s: Signals) -> TurnMetrics:

@@ -6,6 +6,7 @@ import pytest
 from cocarry.run.metrics import (
     CARRY_STATES,
     collaboration_metrics,
+    effort_metrics,
     lag_s,
     outcome,
     path_speed_mps,
@@ -142,3 +143,19 @@ def test_path_speed_follows_the_arc_not_the_displacement() -> None:
     displacement = np.linalg.norm(p[-1] - p[0]) / (t[-1] - t[0])
     assert displacement < 0.07
     assert path_speed_mps(t, p, np.zeros(len(t), bool)) == 0.0
+
+
+def test_effort_metrics_name_the_joint_held_at_its_limit() -> None:
+    limits = np.array([10.0, 2.0, 50.0])
+    tau = np.zeros((100, 3))
+    tau[:, 0] = 5.0  # half its limit throughout
+    tau[:40, 1] = -2.0  # at its (clipped) limit on 40 ticks
+    tau[90:, 2] = 50.0  # at its limit on the last 10
+    m = effort_metrics(tau, limits, ("hip", "wrist", "knee"))
+    assert m.effort_ratio_max == pytest.approx(1.0)
+    assert m.effort_saturated_fraction == pytest.approx(0.5)  # ticks 0-39 and 90-99
+    assert m.effort_saturated_joint == "wrist"
+    assert m.effort_saturated_joint_fraction == pytest.approx(0.4)
+    quiet = effort_metrics(0.5 * tau, limits, ("hip", "wrist", "knee"))
+    assert quiet.effort_saturated_fraction == 0.0 and quiet.effort_saturated_joint == ""
+    assert quiet.effort_ratio_max == pytest.approx(0.5)
