@@ -4,7 +4,8 @@ Controllers and the simulator never use a robot's own link names directly: they
 use cocarry's *operational frame names* (``left_sole``, ``right_grasp``,
 ``chest``...), and a :class:`RobotDescription` says where each of them sits on
 the robot's URDF links. Porting cocarry to a new humanoid means writing one
-description (see :mod:`cocarry.robot.robots`), nothing else.
+description, a TOML file in ``cocarry/robot/descriptions/`` (:mod:`cocarry.robot.files`),
+nothing else.
 
 Conventions used everywhere in cocarry:
 

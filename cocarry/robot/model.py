@@ -149,7 +149,6 @@ def base_tilt_deg(q: np.ndarray) -> float:
     return float(np.degrees(np.arccos(np.clip(R_world_base[2, 2], -1.0, 1.0))))
 
 
-@functools.cache
 def _balance_inertias(model: pin.Model) -> None:
     """Make each body's rotational inertia physically valid, as MuJoCo's compiler does with
     ``balanceinertia`` (:mod:`cocarry.sim.robot_spec`), so the two models keep agreeing:
@@ -159,12 +158,13 @@ def _balance_inertias(model: pin.Model) -> None:
         inertia = model.inertias[joint]
         rotational = inertia.inertia
         moments = np.linalg.eigvalsh(rotational)
-        if moments[0] + moments[1] >= moments[2] - 1e-15:
+        if moments[0] + moments[1] >= moments[2]:
             continue
         balanced = np.eye(3) * float(np.mean(moments))
         model.inertias[joint] = pin.Inertia(inertia.mass, inertia.lever, balanced)
 
 
+@functools.cache
 def load_robot(name: str) -> RobotModel:
     """The :class:`RobotModel` of a registered robot (built once per process).
 

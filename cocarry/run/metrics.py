@@ -16,6 +16,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from cocarry.carry.fsm import CarryState
+from cocarry.errors import InvalidValueError
 from cocarry.spatial import quat_yaw_rad
 
 WALKING_STATES = [
@@ -308,6 +309,9 @@ def effort_metrics(
     tau_nm: np.ndarray, limit_nm: np.ndarray, joint_names: tuple[str, ...]
 ) -> EffortMetrics:
     """The effort figures of (n, joints) logged torques against per-joint limits [N m]."""
+    for joint, limit in zip(joint_names, limit_nm, strict=True):
+        if not limit > 0.0:
+            raise InvalidValueError(f"effort limit of {joint}", float(limit), "> 0 N m")
     if tau_nm.size == 0:
         return EffortMetrics(0.0, 0.0, "", 0.0)
     ratio = np.abs(tau_nm) / limit_nm

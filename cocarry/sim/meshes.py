@@ -25,7 +25,7 @@ MUJOCO_MESH_SUFFIXES = (".stl", ".obj", ".msh")
 
 @functools.cache
 def _triangles(path: str) -> tuple[np.ndarray, np.ndarray]:
-    """The vertices [m, file units] (n x 3) and triangle indices (m x 3) of a mesh file
+    """The vertices [file units] (n x 3) and triangle indices (m x 3) of a mesh file
     read through coal (assimp), once per file."""
     try:
         bvh = coal.MeshLoader().load(path, np.ones(3))

@@ -146,7 +146,8 @@ def _surviving_body(spec: mujoco.MjSpec, link: str, kept: set[str]) -> str:
 
 
 _TOUCHING: dict[str, tuple[tuple[str, str], ...]] = {}
-"""Robot name -> the body pairs :func:`_touching_at_reference` found (once per process)."""
+"""The description's ``repr`` -> the body pairs :func:`_touching_at_reference` found (once
+per process and description: an edited copy of a registered robot keeps its name)."""
 
 
 def _touching_at_reference(robot: RobotModel, spec: mujoco.MjSpec) -> tuple[tuple[str, str], ...]:
@@ -154,8 +155,8 @@ def _touching_at_reference(robot: RobotModel, spec: mujoco.MjSpec) -> tuple[tupl
     air: ``spec`` (the robot alone, its exclusions so far) compiled and posed. A pair in
     contact at the reference would push the robot apart from its first step (Romeo's
     torso hull encloses its shoulders; it has no SRDF pairs); Talos and the G1 have none."""
-    name = robot.description.name
-    if name not in _TOUCHING:
+    key = repr(robot.description)
+    if key not in _TOUCHING:
         model = spec.copy().compile()
         data = mujoco.MjData(model)
         q = robot.q_reference
@@ -169,8 +170,8 @@ def _touching_at_reference(robot: RobotModel, spec: mujoco.MjSpec) -> tuple[tupl
             first, second = data.contact.geom1[contact], data.contact.geom2[contact]
             names = sorted((model.body(bodies[first]).name, model.body(bodies[second]).name))
             pairs.add((names[0], names[1]))
-        _TOUCHING[name] = tuple(sorted(pairs))
-    return _TOUCHING[name]
+        _TOUCHING[key] = tuple(sorted(pairs))
+    return _TOUCHING[key]
 
 
 def robot_spec(

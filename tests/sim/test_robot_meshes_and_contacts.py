@@ -10,8 +10,9 @@ import numpy as np
 import pytest
 
 from cocarry.errors import CocarryError
-from cocarry.robot import assets
+from cocarry.robot import assets, load_robot
 from cocarry.sim.meshes import set_mesh_source
+from cocarry.sim.robot_spec import _touching_at_reference, robot_spec
 
 ROMEO_TORSO = "romeo_description/meshes/V1/collision/Torso.dae"
 
@@ -55,3 +56,24 @@ def test_a_missing_mesh_file_is_named() -> None:
     spec = mujoco.MjSpec()
     with pytest.raises(CocarryError, match=r"nowhere\.dae"):
         set_mesh_source(spec.add_mesh(name="m"), Path("/nowhere.dae"))
+
+
+@pytest.mark.parametrize(("name", "touching"), [("talos", False), ("g1", False), ("romeo", True)])
+def test_only_the_pairs_touching_in_the_reference_posture_are_excluded(
+    name: str, touching: bool
+) -> None:
+    robot = load_robot(name)
+    spec, _ = robot_spec(robot)
+    pairs = _touching_at_reference(robot, spec)
+    assert bool(pairs) is touching
+    if touching:  # Romeo's torso hull encloses its shoulders (no SRDF pairs)
+        assert ("LShoulderYawLink", "torso") in pairs and ("RShoulderYawLink", "torso") in pairs
+    # with them excluded, nothing touches any more in the reference posture
+    model = spec.compile()
+    data = mujoco.MjData(model)
+    for j in range(model.njnt):
+        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
+            data.qpos[model.jnt_qposadr[j]] = robot.q_reference[robot.idx_q(model.joint(j).name)]
+    mujoco.mj_forward(model, data)
+    assert data.ncon == 0
+    assert load_robot(name) is robot  # the model is built once per process
