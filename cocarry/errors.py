@@ -9,6 +9,25 @@ class CocarryError(Exception):
     """Root of every error raised on purpose by cocarry."""
 
 
+class FileKeyError(CocarryError, ValueError):
+    """A data file (a scenario, a robot description...) that cannot be loaded, by key.
+
+    Attributes:
+        source: The file (or shipped name) being loaded.
+        key: Dotted path of the offending key (``"human.path[1].speed_mps"``).
+        problem: What is wrong.
+        valid: What would have been accepted (keys, names or a description).
+    """
+
+    def __init__(self, source: str, key: str, problem: str, valid: Iterable[str] = ()) -> None:
+        self.source = source
+        self.key = key
+        self.problem = problem
+        self.valid = tuple(valid)
+        shown = f"; valid: {', '.join(self.valid)}" if self.valid else ""
+        super().__init__(f"{source}: {key or '<top level>'}: {problem}{shown}")
+
+
 class UnknownNameError(CocarryError, KeyError):
     """A name (robot, frame, object, scenario, option...) that does not exist.
 

@@ -106,7 +106,7 @@ from cocarry.carry.taxonomy import (
     View,
     check_declared_class,
 )
-from cocarry.errors import CocarryError
+from cocarry.errors import FileKeyError
 from cocarry.robot import get_description, robot_names
 from cocarry.sim.disturbance import PUSHERS
 from cocarry.sim.objects import get_object
@@ -204,23 +204,8 @@ EVENTS: tuple[str, ...] = ("start", "place", "stop", "resume", "lead", "follow")
 """Human-input events a scenario may script or a user may request (see :mod:`cocarry.carry.fsm`)."""
 
 
-class ScenarioError(CocarryError, ValueError):
-    """A scenario file that cannot be loaded.
-
-    Attributes:
-        source: The file (or shipped scenario name) being loaded.
-        key: Dotted path of the offending key (``"human.path[1].speed_mps"``).
-        problem: What is wrong.
-        valid: What would have been accepted (keys, names or a description).
-    """
-
-    def __init__(self, source: str, key: str, problem: str, valid: Iterable[str] = ()) -> None:
-        self.source = source
-        self.key = key
-        self.problem = problem
-        self.valid = tuple(valid)
-        shown = f"; valid: {', '.join(self.valid)}" if self.valid else ""
-        super().__init__(f"{source}: {key or '<top level>'}: {problem}{shown}")
+class ScenarioError(FileKeyError):
+    """A scenario file that cannot be loaded (:class:`cocarry.errors.FileKeyError`)."""
 
 
 # --------------------------------------------------------------------- records

@@ -28,7 +28,7 @@ from collections.abc import Iterable, Mapping
 from pathlib import Path
 from typing import Any
 
-from cocarry.errors import CocarryError
+from cocarry.errors import FileKeyError
 from cocarry.robot.description import (
     SIDES,
     FootSpec,
@@ -41,23 +41,8 @@ from cocarry.robot.description import (
 FRAME_KEYS = ("parent", "xyz_m", "rpy_deg")
 
 
-class RobotFileError(CocarryError, ValueError):
-    """A robot description file that cannot be loaded.
-
-    Attributes:
-        source: The file.
-        key: Dotted path of the offending key (``"hands.left.grasp.xyz_m"``).
-        problem: What is wrong.
-        valid: What would have been accepted.
-    """
-
-    def __init__(self, source: str, key: str, problem: str, valid: Iterable[str] = ()) -> None:
-        self.source = source
-        self.key = key
-        self.problem = problem
-        self.valid = tuple(valid)
-        shown = f"; valid: {', '.join(self.valid)}" if self.valid else ""
-        super().__init__(f"{source}: {key or '<top level>'}: {problem}{shown}")
+class RobotFileError(FileKeyError):
+    """A robot description file that cannot be loaded (:class:`cocarry.errors.FileKeyError`)."""
 
 
 class _Table:
