@@ -18,7 +18,7 @@ from cocarry.robot.model import load_robot
 from cocarry.robot.robots import robot_names
 from cocarry.sim.human import HumanParams
 from cocarry.sim.objects import get_object
-from cocarry.sim.scenes import two_hand_hold
+from cocarry.sim.scenes import hold_position_m, two_hand_hold
 from cocarry.sim.world import HumanSetup, World, WorldConfig
 
 
@@ -60,9 +60,7 @@ def main(argv: list[str]) -> int:
     robot = load_robot(args.robot)
     alone = World(WorldConfig(robot=args.robot))
     obj = get_object("box")
-    scene = two_hand_hold(
-        robot, obj, (0.55, 0.0, 0.95) if args.robot == "talos" else (0.35, 0.0, 0.75)
-    )
+    scene = two_hand_hold(robot, obj, hold_position_m(robot))
     carrying = World(
         WorldConfig(robot=args.robot), obj, scene.T_world_object, HumanSetup(HumanParams()), scene.q
     )

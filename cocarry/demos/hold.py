@@ -24,10 +24,8 @@ from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
 from cocarry.sim.human import HumanParams, PathSegment
 from cocarry.sim.objects import get_object
 from cocarry.sim.render import VideoRecorder
-from cocarry.sim.scenes import two_hand_hold
+from cocarry.sim.scenes import hold_position_m, two_hand_hold
 from cocarry.sim.world import HumanSetup, World, WorldConfig
-
-OBJECT_POSITION_M = {"talos": (0.55, 0.0, 0.95), "g1": (0.35, 0.0, 0.75)}
 
 
 @dataclass(frozen=True)
@@ -84,7 +82,7 @@ def run_hold(
     robot = load_robot(robot_name)
     obj = get_object(object_name)
     config = WorldConfig(robot=robot_name)
-    scene = two_hand_hold(robot, obj, OBJECT_POSITION_M.get(robot_name, (0.45, 0.0, 0.85)))
+    scene = two_hand_hold(robot, obj, hold_position_m(robot))
     loads = calibrate_hands(robot, scene.q, config)
     params = HumanParams()
     path = (

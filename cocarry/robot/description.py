@@ -140,6 +140,9 @@ class RobotDescription:
             (:mod:`cocarry.run.settings`), e.g. ``{"wpg": {"robot.zmp_margin_y_m": 0.015}}``.
             A run applies them first, then the scenario's; empty: the controllers'
             defaults, which are Talos's.
+        hold_object_position_m: Where an object held level in both hands sits in front
+            of the robot standing at the world origin (``cocarry demo hold``, ``cocarry
+            bench sim``) [m], or None (those commands then refuse the robot).
     """
 
     name: str
@@ -155,6 +158,7 @@ class RobotDescription:
     armature_kg_m2: float
     gripper_joints: tuple[str, ...] = ()
     controller_settings: Mapping[str, Mapping[str, float | str]] = field(default_factory=dict)
+    hold_object_position_m: tuple[float, float, float] | None = None
     notes: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:

@@ -5,6 +5,7 @@ The shipped robots are files in ``cocarry/robot/descriptions/``
 lengths in m, frame angles in deg and joint angles in rad::
 
     name, urdf, srdf?, srdf_reference_state?, armature_kg_m2, gripper_joints?, notes?
+    hold_object_position_m? = [x, y, z]     an object held in both hands (demos)
     torso = FRAME
     gains = [{ pattern, kp, kd }, ...]          first matching rule wins
     [reference_posture_rad]   JOINT = angle, ...  (optional)
@@ -182,6 +183,7 @@ TOP_KEYS = (
     "hands",
     "surfaces",
     "controller_settings",
+    "hold_object_position_m",
 )
 
 
@@ -225,6 +227,9 @@ def description_from_toml(data: Mapping[str, Any], source: str) -> RobotDescript
         armature_kg_m2=top.number("armature_kg_m2", minimum=0.0),
         gripper_joints=tuple(grippers),
         controller_settings=_settings(top),
+        hold_object_position_m=top.vector3("hold_object_position_m")
+        if "hold_object_position_m" in top.data
+        else None,
         notes=top.string("notes", required=False) or "",
     )
 

@@ -34,6 +34,18 @@ class HoldingScene:
     grasps: tuple[str, ...]
 
 
+def hold_position_m(robot: RobotModel) -> tuple[float, float, float]:
+    """Where ``robot`` holds an object in both hands (its description's
+    ``hold_object_position_m``) [m]; a description without one is refused."""
+    position = robot.description.hold_object_position_m
+    if position is None:
+        raise CocarryError(
+            f"robot {robot.description.name!r} gives no hold_object_position_m in its "
+            "description: where an object held in both hands sits in front of it"
+        )
+    return position
+
+
 def two_hand_hold(
     robot: RobotModel,
     obj: ObjectSpec,

@@ -57,3 +57,21 @@ def test_a_file_that_is_not_toml_names_itself(tmp_path: Path) -> None:
     path.write_text("name = \n")
     with pytest.raises(RobotFileError, match=r"broken\.toml.*not valid TOML"):
         load_description(path)
+
+
+def test_the_hold_position_is_optional_and_a_demo_refuses_a_robot_without_one() -> None:
+    import dataclasses
+
+    from cocarry.errors import CocarryError
+    from cocarry.robot import load_robot
+    from cocarry.sim.scenes import hold_position_m
+
+    assert get_description("talos").hold_object_position_m == (0.55, 0.0, 0.95)
+    data = _talos()
+    data.pop("hold_object_position_m")
+    assert description_from_toml(data, "my_robot.toml").hold_object_position_m is None
+    robot = load_robot("g1")
+    assert hold_position_m(robot) == (0.35, 0.0, 0.75)
+    bare = dataclasses.replace(robot.description, hold_object_position_m=None)
+    with pytest.raises(CocarryError, match="hold_object_position_m"):
+        hold_position_m(type("Robot", (), {"description": bare})())
