@@ -71,7 +71,7 @@ def test_the_hold_position_is_optional_and_a_demo_refuses_a_robot_without_one() 
     data.pop("hold_object_position_m")
     assert description_from_toml(data, "my_robot.toml").hold_object_position_m is None
     robot = load_robot("g1")
-    assert hold_position_m(robot) == (0.35, 0.0, 0.75)
+    assert hold_position_m(robot) == (0.45, 0.0, 0.85)
     bare = dataclasses.replace(robot.description, hold_object_position_m=None)
     with pytest.raises(CocarryError, match="hold_object_position_m"):
         hold_position_m(type("Robot", (), {"description": bare})())
