@@ -22,7 +22,13 @@ DEFAULT_ROBOT = "talos"
 
 def robot_names() -> list[str]:
     """Names of every registered robot."""
-    return sorted(path.stem for path in DESCRIPTIONS_DIR.glob("*.toml"))
+    return list(_shipped_names())
+
+
+@functools.cache
+def _shipped_names() -> tuple[str, ...]:
+    """The description files' names, the folder listed once per process."""
+    return tuple(sorted(path.stem for path in DESCRIPTIONS_DIR.glob("*.toml")))
 
 
 @functools.cache
@@ -37,6 +43,6 @@ def _load(name: str) -> RobotDescription:
 
 def get_description(name: str) -> RobotDescription:
     """The description of a registered robot; an unknown name lists the valid ones."""
-    if name not in robot_names():
-        raise UnknownNameError("robot", name, robot_names())
+    if name not in _shipped_names():
+        raise UnknownNameError("robot", name, _shipped_names())
     return _load(name)

@@ -36,6 +36,7 @@ from cocarry.errors import CocarryError, require_choice
 from cocarry.robot import assets
 from cocarry.robot.description import SIDES
 from cocarry.robot.model import RobotModel
+from cocarry.sim.conventions import StateMap
 from cocarry.sim.meshes import set_mesh_source
 
 FLOOR_BIT = 1
@@ -152,17 +153,14 @@ per process and description: an edited copy of a registered robot keeps its name
 
 def _touching_at_reference(robot: RobotModel, spec: mujoco.MjSpec) -> tuple[tuple[str, str], ...]:
     """The pairs of the robot's bodies whose geoms touch in its reference posture, in the
-    air: ``spec`` (the robot alone, its exclusions so far) compiled and posed. A pair in
+    air (no floor): ``spec`` (the robot alone, its exclusions so far) compiled and posed. A pair in
     contact at the reference would push the robot apart from its first step (Romeo's
     torso hull encloses its shoulders; it has no SRDF pairs); Talos and the G1 have none."""
     key = repr(robot.description)
     if key not in _TOUCHING:
         model = spec.copy().compile()
         data = mujoco.MjData(model)
-        q = robot.q_reference
-        for j in range(model.njnt):
-            if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
-                data.qpos[model.jnt_qposadr[j]] = q[robot.idx_q(model.joint(j).name)]
+        StateMap.build(robot, model, FREE_JOINT).write_q(robot.q_reference, data.qpos)
         mujoco.mj_forward(model, data)
         bodies = model.geom_bodyid
         pairs = set()

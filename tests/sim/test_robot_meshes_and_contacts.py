@@ -11,8 +11,9 @@ import pytest
 
 from cocarry.errors import CocarryError
 from cocarry.robot import assets, load_robot
+from cocarry.sim.conventions import StateMap
 from cocarry.sim.meshes import set_mesh_source
-from cocarry.sim.robot_spec import _touching_at_reference, robot_spec
+from cocarry.sim.robot_spec import FREE_JOINT, _touching_at_reference, robot_spec
 
 ROMEO_TORSO = "romeo_description/meshes/V1/collision/Torso.dae"
 
@@ -71,9 +72,7 @@ def test_only_the_pairs_touching_in_the_reference_posture_are_excluded(
     # with them excluded, nothing touches any more in the reference posture
     model = spec.compile()
     data = mujoco.MjData(model)
-    for j in range(model.njnt):
-        if model.jnt_type[j] == mujoco.mjtJoint.mjJNT_HINGE:
-            data.qpos[model.jnt_qposadr[j]] = robot.q_reference[robot.idx_q(model.joint(j).name)]
+    StateMap.build(robot, model, FREE_JOINT).write_q(robot.q_reference, data.qpos)
     mujoco.mj_forward(model, data)
     assert data.ncon == 0
     assert load_robot(name) is robot  # the model is built once per process
