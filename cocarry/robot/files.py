@@ -55,9 +55,12 @@ class _Table:
             raise RobotFileError(source, path, f"expected a table, got {type(data).__name__}")
         self.data: dict[str, Any] = data
 
+    def where(self, key: str) -> str:
+        """The dotted path of ``key`` in this table."""
+        return f"{self.path}.{key}" if self.path else key
+
     def error(self, key: str, problem: str, valid: Iterable[str] = ()) -> RobotFileError:
-        where = f"{self.path}.{key}" if self.path else key
-        return RobotFileError(self.source, where, problem, valid)
+        return RobotFileError(self.source, self.where(key), problem, valid)
 
     def only(self, allowed: Iterable[str]) -> None:
         """Refuse any key outside ``allowed``."""
@@ -105,7 +108,7 @@ class _Table:
         value = self._get(key, required)
         if value is None:
             return None
-        return _Table(self.source, f"{self.path}.{key}" if self.path else key, value)
+        return _Table(self.source, self.where(key), value)
 
     def frame(self, key: str) -> FrameSpec:
         """A FRAME (module docstring): its angles converted to rad."""
@@ -127,7 +130,7 @@ class _Table:
         for side in SIDES:
             if side not in t.data:
                 raise t.error(side, "missing", SIDES)
-        return {side: _Table(self.source, f"{t.path}.{side}", t.data[side]) for side in SIDES}
+        return {side: _Table(self.source, t.where(side), t.data[side]) for side in SIDES}
 
 
 def _gains(top: _Table) -> tuple[GainRule, ...]:
