@@ -314,6 +314,16 @@ BAD_FILES: dict[str, tuple[Callable[[], bytes], str, str]] = {
         "gains.wpg.predictor",
         "constant",
     ),
+    "gain-monitor-threshold": (
+        _append("[gains.monitor]\nbrace_load = 1.5"),
+        "gains.monitor.brace_load",
+        "in (0, 1]",
+    ),
+    "gain-monitor-unknown": (
+        _append("[gains.monitor]\nbrace = 0.5"),
+        "gains.monitor.brace",
+        "valid: enabled, brace_load",
+    ),
     "gain-too-large-for-float": (
         _append("[gains.wpg]\nstart_force_n = 1" + "0" * 400),
         "gains.wpg.start_force_n",
@@ -342,14 +352,12 @@ def test_a_bad_scenario_file_is_refused_naming_file_key_and_range(
 
 def test_the_shipped_scenarios_still_load_and_their_gains_pass() -> None:
     from cocarry.carry.scenario import load_scenario, scenario_names
-    from cocarry.run.settings import check_scenario_gains
+    from cocarry.run.settings import check_scenario_gains, controller_defaults
 
     for name in scenario_names():
         for short in (False, True):
             scenario = load_scenario(name, short=short)
-            check_scenario_gains(
-                scenario.gains, scenario.source, {"wpg": WalkingParams(), "wbc": WbcParams()}
-            )
+            check_scenario_gains(scenario.gains, scenario.source, controller_defaults())
 
 
 # ------------------------------------------------------------ command-line arguments

@@ -25,9 +25,7 @@ from cocarry.carry.scenario import (
     shipped_scenario_path,
 )
 from cocarry.errors import CocarryError
-from cocarry.run.settings import SettingError, check_scenario_gains
-from cocarry.wbc.controller import WbcParams
-from cocarry.wpg.params import WalkingParams
+from cocarry.run.settings import SettingError, check_scenario_gains, controller_defaults
 
 
 def _role_text(s: Scenario) -> str:
@@ -77,7 +75,7 @@ def _check(name_or_path: str, robot: str | None) -> int:
     try:
         scenario = load_scenario(name_or_path)
         check_scenario_gains(
-            scenario.gains, scenario.source, {"wpg": WalkingParams(), "wbc": WbcParams()}
+            scenario.gains, scenario.source, controller_defaults()
         )
     except (ScenarioError, SettingError) as err:
         print(f"invalid scenario: {err}", file=sys.stderr)

@@ -175,6 +175,12 @@ class SensedState:
         follower_moving: True while the walking generator's follower impedance
             still moves (in step with its partner, a light damper needs little
             force): a follower does not stop then, whatever the force.
+        force_brace: True while the dangerous-force monitor
+            (:mod:`cocarry.control.force_monitor`) says the partner's force is more
+            than a walk can hold: the robot stands and leans against it, whatever
+            its role.
+        force_cause: The monitor's reason on a tick where it starts or stops
+            bracing, else None (logged).
     """
 
     time_s: float
@@ -189,6 +195,8 @@ class SensedState:
     wbc_ok: bool = True
     fall_risk: bool = False
     follower_moving: bool = False
+    force_brace: bool = False
+    force_cause: str | None = None
 
     @property
     def interaction_force_norm_n(self) -> float:
@@ -207,6 +215,8 @@ class WpgRequest:
         reference: ``"approach"``, ``"carry"`` or None: which scenario path the
             leader objective tracks.
         carry_time_s: Time since the start of the carry [s], None before it.
+        brace: Whether the robot braces against the partner's force: it leads a
+            path that stands still, whatever ``role`` (the role it takes up again).
     """
 
     mode: WpgMode
@@ -214,6 +224,7 @@ class WpgRequest:
     leader_weight: float
     reference: str | None
     carry_time_s: float | None
+    brace: bool = False
 
 
 @dataclass(frozen=True)
@@ -222,14 +233,16 @@ class LogEntry:
 
     Attributes:
         time_s: Time of the event [s].
-        kind: ``"transition"`` or ``"role"``.
+        kind: ``"transition"``, ``"role"``, or ``"monitor"`` (the dangerous-force
+            monitor starts or stops bracing: source and target are the role and
+            ``"brace"``).
         source: State (or role) before.
         target: State (or role) after.
         cause: Why, with the numbers that triggered it.
     """
 
     time_s: float
-    kind: Literal["transition", "role"]
+    kind: Literal["transition", "role", "monitor"]
     source: str
     target: str
     cause: str
@@ -373,14 +386,17 @@ def _lifted(fsm: CarryFsm, s: SensedState) -> str | None:
 
 
 def _leads(fsm: CarryFsm) -> bool:
+    if fsm.bracing:
+        return True
     role = fsm.role
     return role == Role.LEADER or (role == Role.BLEND and fsm.scenario.role.leader_weight >= 0.5)
 
 
 def _leader_path_left(fsm: CarryFsm, s: SensedState) -> bool:
-    """Whether the leader reference path has a moving segment still ahead."""
+    """Whether the leader reference path has a moving segment still ahead (never while
+    bracing: the braced robot's path stands still)."""
     t = fsm.carry_time(s.time_s)
-    if t is None:
+    if t is None or fsm.bracing:
         return False
     start = 0.0
     for seg in fsm.scenario.leader_path:
@@ -422,6 +438,8 @@ def _start_walking(fsm: CarryFsm, s: SensedState) -> str | None:
 def _stop_walking(fsm: CarryFsm, s: SensedState) -> str | None:
     if fsm.pending("place"):
         return "human input: place (stop stepping first)"
+    if fsm.bracing:
+        return None if s.walking else "force monitor: bracing, standing"
     if _leads(fsm):
         if not _leader_path_left(fsm, s) and not s.walking:
             return f"leading ({fsm.role}): no reference motion left, standing"
@@ -444,7 +462,8 @@ def _place(fsm: CarryFsm, s: SensedState) -> str | None:
         return "human input: place"
     if standing < settle or s.walking:
         return None
-    if _leads(fsm) and _leader_path_done(fsm, s):
+    if not fsm.bracing and _leads(fsm) and _leader_path_done(fsm, s):
+        # (a braced robot stands on a path that stands still: not the end of its own)
         return f"reference path completed, standing {standing:.2f} s"
     carry = fsm.carry_time(s.time_s)
     limit = fsm.scenario.durations.carry_s
@@ -487,6 +506,8 @@ def _fmt(values: list[float]) -> str:
 S = CarryState
 _ACTIVE = frozenset(set(S) - {S.DONE, S.SAFE})
 _HOLD_WALK = frozenset({S.HOLD_WALK_DOUBLE, S.HOLD_WALK_LEFT, S.HOLD_WALK_RIGHT})
+_BRACE_STATES = _HOLD_WALK | {S.HOLD_STAND}
+"""Where the robot braces against a dangerous force: carrying, standing or walking."""
 
 TRANSITIONS: tuple[Transition, ...] = (
     # safety first: any active state
@@ -603,6 +624,7 @@ class CarryFsm:
         self._role = scenario.role.default
         self._held_when_safe = False
         self.stops = 0
+        self.bracing = False
 
     # ---------------------------------------------------------------- inputs
     def request(self, event: str) -> None:
@@ -656,6 +678,7 @@ class CarryFsm:
             self.request(self._script.pop(0).event)
         entries: list[LogEntry] = []
         self._update_role(t, entries)
+        self._update_brace(sensed, entries)
         self._update_low_force(sensed)
         for row in TRANSITIONS:
             if self.state not in row.sources:
@@ -708,6 +731,24 @@ class CarryFsm:
             logger.info("%.3f s: role %s -> %s (%s)", t, self._role, role, cause)
             self._role = role
 
+    def _update_brace(self, s: SensedState, entries: list[LogEntry]) -> None:
+        """Follow the dangerous-force monitor while the robot holds the object in a carry
+        (standing or walking); elsewhere a brace ends at once."""
+        carrying = self.state in _BRACE_STATES
+        brace = s.force_brace and carrying
+        if brace == self.bracing:
+            return
+        self.bracing = brace
+        if brace or carrying:
+            cause = s.force_cause or "force monitor: " + ("brace" if brace else "release")
+        else:
+            cause = f"force monitor: release, the robot no longer carries ({self.state})"
+        source, target = (str(self._role), "brace") if brace else ("brace", str(self._role))
+        entry = LogEntry(s.time_s, "monitor", source, target, cause)
+        self.log.append(entry)
+        entries.append(entry)
+        logger.warning("%.3f s: %s -> %s (%s)", s.time_s, source, target, cause)
+
     def _update_low_force(self, s: SensedState) -> None:
         if s.interaction_force_norm_n < self.scenario.role.follower_stop_force_n:
             if self.low_force_since_s is None:
@@ -731,6 +772,7 @@ class CarryFsm:
                 leader_weight=self.scenario.role.leader_weight,
                 reference=spec.reference,
                 carry_time_s=self.carry_time(t),
+                brace=self.bracing,
             ),
             holding=holding,
             grasp_targets=spec.grasp_targets,

@@ -65,10 +65,11 @@ component; ``deg`` angles lie in [-360, 360])::
                 ramp_s? 0 [0, 60], by? (environment|partner) environment  (a force on the
                 object, from the carry start; without duration_s, to the end of the carry)
     [world]     floor_friction? 1.0 [0.05, 3]
-    [gains.wpg], [gains.wbc]   DOTTED.NAME = number or string, e.g.
-                ``impedance.damping_ns_per_m = 40``, ``predictor = "linear"``
-                (applied to WalkingParams / WbcParams, each value checked by the
-                parameter set that receives it: :mod:`cocarry.run.settings`)
+    [gains.wpg], [gains.wbc], [gains.monitor]   DOTTED.NAME = number or string, e.g.
+                ``impedance.damping_ns_per_m = 40``, ``predictor = "linear"``,
+                ``brace_load = 0.7`` (applied to WalkingParams / WbcParams /
+                ForceMonitorParams, each value checked by the parameter set that
+                receives it: :mod:`cocarry.run.settings`)
     [short]     time_scale? 0.3 (0, 1]   (the CI version, :meth:`Scenario.shortened`)
 
 The ranges are what the pair can physically do: a mass the robot and a human lift
@@ -108,6 +109,7 @@ from cocarry.carry.taxonomy import (
 )
 from cocarry.errors import FileKeyError
 from cocarry.robot import get_description, robot_names
+from cocarry.run.settings import CONTROLLERS
 from cocarry.sim.disturbance import PUSHERS
 from cocarry.sim.objects import get_object
 from cocarry.spatial import arc
@@ -1272,7 +1274,7 @@ def _parse(source: str, data: Mapping[str, Any]) -> Scenario:
     world_t.done()
     gains_t = top.table("gains", required=False)
     gains: dict[str, Mapping[str, float | str]] = {}
-    for controller in ("wpg", "wbc"):
+    for controller in CONTROLLERS:
         gains[controller] = MappingProxyType(_settings(gains_t.table(controller, required=False)))
     gains_t.done()
     short_t = top.table("short", required=False)

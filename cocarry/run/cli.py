@@ -32,9 +32,7 @@ from cocarry.robot.robots import robot_names
 from cocarry.run.interrupt import stop_on_signals
 from cocarry.run.report import write_report
 from cocarry.run.runner import CarryRun, RunOptions
-from cocarry.run.settings import check_scenario_gains
-from cocarry.wbc.controller import WbcParams
-from cocarry.wpg.params import WalkingParams
+from cocarry.run.settings import check_scenario_gains, controller_defaults
 
 EXIT_REFUSED = 3
 
@@ -52,7 +50,7 @@ def _checked_inputs(args: argparse.Namespace) -> tuple[Scenario, Path]:
     """
     scenario = load_scenario(args.scenario, short=args.short)
     check_scenario_gains(
-        scenario.gains, scenario.source, {"wpg": WalkingParams(), "wbc": WbcParams()}
+        scenario.gains, scenario.source, controller_defaults()
     )
     out = args.out or Path("out") / scenario.name
     problem = arguments.output_problem(out)

@@ -42,6 +42,7 @@ from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
 from cocarry.carry.targets import CarryTargets
 from cocarry.control.balance_monitor import BalanceMonitor
+from cocarry.control.force_monitor import ForceMonitor, ForceMonitorParams
 from cocarry.control.stabilizer import DcmStabilizer
 from cocarry.estimation.centroidal_wrench import CentroidalWrenchObserver
 from cocarry.estimation.hold_wrench import hand_wrenches_for_dynamics
@@ -354,6 +355,12 @@ class CarryRun:
         wpg_params = self._scenario_settings(walking_params(self.robot), "wpg")
         self.stabilizer = DcmStabilizer(wpg_params.robot.com_height_m, gain=self.options.dcm_gain)
         self.balance = BalanceMonitor()
+        self.force_monitor = ForceMonitor(
+            wpg_params.robot, self._scenario_settings(ForceMonitorParams(), "monitor")
+        )
+        self._force = self.force_monitor.update(0.0, np.zeros(6), 0.0)
+        """This tick's judgement of the partner's force (the dangerous-force monitor)."""
+        self._braced = False
         q = self.robot.q_reference
         feet: dict[Side, FootPose] = {}
         for side in SIDES:
@@ -375,8 +382,8 @@ class CarryRun:
         timing = self.wpg.params.timing
         self._pull_ticks = round(2 * (timing.single_support_s + timing.transition_s) / self.dt)
         self._pull_window: list[np.ndarray] = []
-        self._pull_sum = np.zeros(3)
-        self._pull_mean = np.zeros(3)
+        self._pull_sum = np.zeros(6)
+        self._pull_mean = np.zeros(6)
         self._fallback_s = 0.0  # how long the whole-body QP has been failing [s]
         self._measured_com = (np.zeros(3), np.zeros(3))
         """This tick's measured CoM position [m] and velocity [m/s], world frame."""
@@ -437,8 +444,13 @@ class CarryRun:
             wrench = self._estimate(sensors)
             h = wrench.at_com.copy() if wrench is not None else np.zeros(6)
             f_follower = h[:2].copy()
-            averaged = self._pull_average(h[[0, 1, 5]])
+            averaged = self._pull_average(h)
             h[:2] = averaged[:2]
+            self._force = self.force_monitor.update(
+                sensors.time_s,
+                averaged if self._carry_started else np.zeros(6),
+                self.wpg.feet_heading_rad,
+            )
             clock.lap("sensing")
             ref = self._walking_step(h, f_follower, float(h[5]), out)
             if ref.qp.solved:
@@ -615,18 +627,20 @@ class CarryRun:
             follower_moving=bool(
                 np.linalg.norm(self.wpg.v_world_follower) > self.wpg.params.follower_moving_mps
             ),
+            force_brace=self._force.brace,
+            force_cause=self._force.cause,
         )
 
-    def _pull_average(self, f_xy_n_z: np.ndarray) -> np.ndarray:
-        """The partner's horizontal pull and vertical torque at the CoM averaged over one
-        gait cycle (two steps) [N, N, N m].
+    def _pull_average(self, h_world_com: np.ndarray) -> np.ndarray:
+        """The partner's wrench at the CoM (6,) averaged over one gait cycle (two steps)
+        [N, N m]: its horizontal pull decides walking, the whole wrench the force monitor.
 
         The robot's own sway makes the measured force oscillate at the stepping
         rate, forward at each step and sideways at every second one (about +-1.5 N
         with a stretcher); decisions on a 1 N threshold need that component gone. A
         moving average over exactly one gait cycle removes it, with one step of lag.
         """
-        self._pull_window.append(np.array(f_xy_n_z, dtype=float))  # a copy, never a view
+        self._pull_window.append(np.array(h_world_com, dtype=float))  # a copy, never a view
         self._pull_sum += self._pull_window[-1]
         if len(self._pull_window) > self._pull_ticks:
             self._pull_sum -= self._pull_window.pop(0)
@@ -712,8 +726,8 @@ class CarryRun:
         newton, which ``FOLLOWER_DEADZONE_N`` absorbs."""
         self._carry_started = True
         self._pull_window.clear()
-        self._pull_sum = np.zeros(3)
-        self._pull_mean = np.zeros(3)
+        self._pull_sum = np.zeros(6)
+        self._pull_mean = np.zeros(6)
         self.targets.start_carry(self.wpg.state[0], self.wpg.feet_heading_rad)
         self.wpg.set_equilibrium(self.wpg.state[0].copy())
         self.world.start_carry(self.world.time_s)
@@ -721,10 +735,13 @@ class CarryRun:
 
     def _update_role(self, out: FsmOutput) -> None:
         role = out.wpg.role
-        if role == self._role:
+        if role == self._role and out.wpg.brace == self._braced:
             return
-        self._role = role
-        if role == Role.FOLLOWER:
+        self._role, self._braced = role, out.wpg.brace
+        if out.wpg.brace:
+            # braced: a leader whose path stands still, leaning against the force (eq. 3)
+            self.wpg.set_role("leader", path=LeaderPath((VelocitySegment(0.0, 0.0, 1.0),)))
+        elif role == Role.FOLLOWER:
             self.wpg.set_role("follower")
         else:
             path = _leader_path(self.scenario.leader_path)

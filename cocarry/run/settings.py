@@ -3,7 +3,8 @@ tables and a campaign's ``--set wpg.NAME=VALUE``.
 
 A setting is a dotted path into a frozen parameter dataclass
 (:class:`cocarry.wpg.params.WalkingParams` for ``wpg``,
-:class:`cocarry.wbc.controller.WbcParams` for ``wbc``), for example
+:class:`cocarry.wbc.controller.WbcParams` for ``wbc``,
+:class:`cocarry.control.force_monitor.ForceMonitorParams` for ``monitor``), for example
 ``impedance.damping_ns_per_m`` or ``predictor``. :func:`apply_settings` rebuilds
 the dataclasses along the path with :func:`dataclasses.replace`, so every value
 goes through the ``__post_init__`` check of the parameter set that receives it: a
@@ -23,8 +24,18 @@ from cocarry.robot.description import RobotDescription
 
 P = TypeVar("P")
 
-CONTROLLERS: tuple[str, ...] = ("wpg", "wbc")
-"""Controllers whose parameters a setting may name."""
+CONTROLLERS: tuple[str, ...] = ("wpg", "wbc", "monitor")
+"""Controllers whose parameters a setting may name (``monitor``: the dangerous-force
+monitor, :class:`cocarry.control.force_monitor.ForceMonitorParams`)."""
+
+
+def controller_defaults() -> dict[str, Any]:
+    """Each controller's default parameter set, which a setting is checked against."""
+    from cocarry.control.force_monitor import ForceMonitorParams
+    from cocarry.wbc.controller import WbcParams
+    from cocarry.wpg.params import WalkingParams
+
+    return {"wpg": WalkingParams(), "wbc": WbcParams(), "monitor": ForceMonitorParams()}
 
 
 class SettingError(CocarryError, ValueError):

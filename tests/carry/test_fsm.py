@@ -22,6 +22,7 @@ from cocarry.errors import UnknownNameError
 
 S = CarryState
 DT = 0.005  # control period [s]
+HOLD_WALK = (S.HOLD_WALK_DOUBLE, S.HOLD_WALK_LEFT, S.HOLD_WALK_RIGHT)
 
 
 class FakeWorld:
@@ -38,8 +39,10 @@ class FakeWorld:
         qp_fails_at: float | None = None,
         fall_risk_at: float | None = None,
         reach_speed_mps: float = 0.2,
+        brace: Callable[[float | None], bool] = lambda t: False,
     ) -> None:
         self.s = scenario
+        self.brace = brace
         self.t = 0.0
         self.pull = pull
         self.qp_fails_at = qp_fails_at
@@ -76,6 +79,8 @@ class FakeWorld:
             else 0.0,
             wbc_ok=not (self.qp_fails_at is not None and self.t >= self.qp_fails_at),
             fall_risk=self.fall_risk_at is not None and self.t >= self.fall_risk_at,
+            force_brace=self.brace(carry),
+            force_cause="test: the monitor's cause" if self.brace(carry) else None,
         )
 
     def _advance(self, out: FsmOutput) -> None:
@@ -95,8 +100,10 @@ class FakeWorld:
             self.height += max(-step, min(step, out.object_lift_m - self.height))
         durations = (0.1, 0.7, 0.1, 0.7)
         in_double = self.phase_index in (0, 2)
-        if out.wpg.mode == WpgMode.WALKING and self._reference_done(out):
-            stepping = False  # a leader's reference is over: the WPG stands by itself
+        if out.wpg.mode == WpgMode.WALKING and (out.wpg.brace or self._reference_done(out)):
+            # a leader's reference is over, or it braces (its path stands still): the WPG
+            # stands by itself
+            stepping = False
         else:
             stepping = out.wpg.mode == WpgMode.WALKING
         if stepping or not in_double:
@@ -324,6 +331,43 @@ def test_role_switch_is_logged_and_the_robot_then_leads() -> None:
     assert stops and "leading (leader)" in stops[0].cause
     roles = [o.wpg.role for o in outputs if o.wpg.carry_time_s is not None]
     assert roles[0] == Role.FOLLOWER and roles[-1] == Role.LEADER
+
+
+def test_a_braced_follower_stops_walking_stands_and_then_follows_again() -> None:
+    scenario = load_scenario("stretcher")  # a carry of 32 s
+    fsm = CarryFsm(scenario)
+    # the partner pulls 5 N for 8 s of the carry; the monitor braces from 2 to 4 s
+    world = FakeWorld(
+        scenario,
+        pull=lambda t: 0.0 if t is None else (5.0 if t < 8.0 else 0.2),
+        brace=lambda t: t is not None and 2.0 <= t < 4.0,
+    )
+    outputs = run(fsm, world, t_max=60.0)
+    monitor = [e for e in fsm.log if e.kind == "monitor"]
+    assert [(e.source, e.target) for e in monitor] == [("follower", "brace"), ("brace", "follower")]
+    assert monitor[0].cause == "test: the monitor's cause"
+    start = fsm.carry_start_s
+    assert start is not None
+    assert monitor[0].time_s == pytest.approx(start + 2.0, abs=2 * DT)
+    # braced: the walking request says so, and the robot comes to stand in double support
+    braced = [o for o in outputs if o.wpg.brace]
+    assert braced and all(o.state in (S.HOLD_STAND, *HOLD_WALK) for o in braced)
+    stood = [
+        e
+        for e in fsm.log
+        if e.kind == "transition" and e.cause == "stop_walking: force monitor: bracing, standing"
+    ]
+    assert len(stood) == 1 and start + 2.0 <= stood[0].time_s < start + 4.0
+    # it does not start walking while braced, whatever the pull, and walks on after
+    restarts = [
+        e.time_s
+        for e in fsm.log
+        if e.kind == "transition"
+        and e.cause.startswith("start_walking")
+        and e.time_s > stood[0].time_s
+    ]
+    assert restarts and restarts[0] >= monitor[1].time_s
+    assert fsm.done
 
 
 def test_walking_states_of_an_approach_precede_the_grasp() -> None:

@@ -1,0 +1,161 @@
+"""The dangerous-force monitor: when the partner's force is more than a walk can hold.
+
+The paper names an automatic switch to a safer behaviour as future work. Under a steady
+wrench ``h`` at the CoM the ZMP of eq. 3 sits ``offset(h)`` away from the CoM's ground
+point (:func:`cocarry.wpg.model.zmp_offset_m`: ``c_z f / (m g)`` and the moments' share).
+A walk puts that ZMP inside one sole for each single support: the offset uses up part
+of the sole's ZMP band (the sole's half-size less its margin, per axis of the feet's
+heading), and what is left is all the gait has to move the ZMP from foot to foot and to
+correct the sway. On Talos a sideways force of 35 N leaves no band at all; the envelope
+campaigns (``docs/campaign-envelope``) lost most of their hand-grasp carries under
+sideways pushes of 20-30 N, all of them while stepping. Standing, the same force moves
+the ZMP by the same few centimetres inside a support as wide as the stance, which holds
+it with room to spare.
+
+So the monitor compares the offset with the single-support band: its *load* is the
+larger ratio of the two axes (1: the ZMP at the band's edge before any gait motion).
+Above :attr:`ForceMonitorParams.brace_load` for :attr:`ForceMonitorParams.confirm_s`,
+the robot *braces*: it stops walking and stands, leaning against the force (a leader with
+a zero path, eq. 3 in the standing ZMP model), whatever its role; below
+:attr:`ForceMonitorParams.release_load` for :attr:`ForceMonitorParams.release_s`, it
+takes up its role again. The two thresholds and the delays make a hysteresis, so that a
+force about the bound does not make it start and stop at the stepping rate. A force the
+stance cannot hold either is the walking generator's business: it steps
+(``WalkingPatternGenerator._outside_stance``), braced or not.
+
+The monitor reads the gait-averaged wrench the walking decisions read (the robot's own
+sway, at the stepping rate, averaged out), so that it judges the partner's force, not
+the robot's rocking.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from cocarry.errors import InvalidValueError, require_positive
+from cocarry.wpg.model import zmp_offset_m
+from cocarry.wpg.params import RobotParams
+
+
+@dataclass(frozen=True)
+class ForceMonitorParams:
+    """When the monitor braces and when it lets go.
+
+    Attributes:
+        enabled: Whether the monitor acts (False: it only reports the load).
+        brace_load: Load (offset over the single-support ZMP band, larger axis) above
+            which the robot braces [-], in (0, 1].
+        release_load: Load below which a braced robot takes up its role again [-], below
+            ``brace_load``.
+        confirm_s: How long the load must stay above ``brace_load`` before bracing [s].
+        release_s: How long it must stay below ``release_load`` before letting go [s].
+    """
+
+    enabled: bool = True
+    brace_load: float = 0.6
+    release_load: float = 0.35
+    confirm_s: float = 0.2
+    release_s: float = 1.5
+
+    def __post_init__(self) -> None:
+        if not 0.0 < self.brace_load <= 1.0:
+            raise InvalidValueError("brace_load", self.brace_load, "in (0, 1]")
+        if not 0.0 < self.release_load < self.brace_load:
+            raise InvalidValueError(
+                "release_load", self.release_load, f"in (0, brace_load = {self.brace_load})"
+            )
+        require_positive("confirm_s", self.confirm_s)
+        require_positive("release_s", self.release_s)
+
+
+@dataclass(frozen=True)
+class ForceAssessment:
+    """One tick's judgement of the partner's force.
+
+    Attributes:
+        load: Offset of eq. 3 over the single-support ZMP band, larger axis [-].
+        offset_feet_m: That offset in the feet's heading frame (forward, left) [m].
+        brace: Whether the robot must brace now.
+        cause: Why it started or stopped bracing on this tick, with the numbers; None
+            when nothing changed.
+    """
+
+    load: float
+    offset_feet_m: tuple[float, float]
+    brace: bool
+    cause: str | None
+
+
+class ForceMonitor:
+    """Judges the partner's wrench against what a single support holds (module docstring).
+
+    Usage per control tick: ``a = monitor.update(t_s, h_world_com, feet_heading_rad)``.
+    """
+
+    def __init__(self, robot: RobotParams, params: ForceMonitorParams | None = None) -> None:
+        self.robot = robot
+        self.params = params or ForceMonitorParams()
+        band_x = 0.5 * robot.sole_length_m - robot.zmp_margin_x_m
+        band_y = 0.5 * robot.sole_width_m - robot.zmp_margin_y_m
+        if band_x <= 0.0 or band_y <= 0.0:
+            raise InvalidValueError(
+                "zmp margins",
+                (robot.zmp_margin_x_m, robot.zmp_margin_y_m),
+                "smaller than half the sole",
+            )
+        self.band_m = (band_x, band_y)
+        """The single-support ZMP band's half-size, forward and sideways [m]."""
+        self.bracing = False
+        self._above_since: float | None = None
+        self._below_since: float | None = None
+
+    def load(
+        self, h_world_com: np.ndarray, feet_heading_rad: float
+    ) -> tuple[float, tuple[float, float]]:
+        """The load of a wrench (6,) at the CoM (world axes) and its offset in the feet's
+        frame (forward, left) [m]."""
+        off = zmp_offset_m(
+            np.asarray(h_world_com, dtype=float), self.robot.mass_kg, self.robot.com_height_m
+        )
+        c, s = math.cos(feet_heading_rad), math.sin(feet_heading_rad)
+        fwd = c * float(off[0]) + s * float(off[1])
+        left = -s * float(off[0]) + c * float(off[1])
+        return max(abs(fwd) / self.band_m[0], abs(left) / self.band_m[1]), (fwd, left)
+
+    def update(
+        self, t_s: float, h_world_com: np.ndarray, feet_heading_rad: float
+    ) -> ForceAssessment:
+        """One tick: the load of ``h_world_com`` and whether to brace (with hysteresis)."""
+        load, offset = self.load(h_world_com, feet_heading_rad)
+        p = self.params
+        cause = None
+        if load > p.brace_load:
+            self._above_since = t_s if self._above_since is None else self._above_since
+        else:
+            self._above_since = None
+        if load < p.release_load:
+            self._below_since = t_s if self._below_since is None else self._below_since
+        else:
+            self._below_since = None
+        above_for = None if self._above_since is None else t_s - self._above_since
+        below_for = None if self._below_since is None else t_s - self._below_since
+        text = (
+            f"eq. 3 ZMP offset ({offset[0] * 100:+.1f}, {offset[1] * 100:+.1f}) cm in the feet's "
+            f"frame, {load:.2f} of the single-support band ({self.band_m[0] * 100:.1f}, "
+            f"{self.band_m[1] * 100:.1f}) cm"
+        )
+        if (
+            not self.bracing
+            and p.enabled
+            and above_for is not None
+            and above_for >= p.confirm_s - 1e-9
+        ):
+            self.bracing = True
+            cause = f"force monitor: brace, {text} > {p.brace_load:.2f} for {p.confirm_s:.2f} s"
+        elif self.bracing and below_for is not None and below_for >= p.release_s - 1e-9:
+            self.bracing = False
+            cause = f"force monitor: release, {text} < {p.release_load:.2f} for {p.release_s:.2f} s"
+        return ForceAssessment(load, offset, self.bracing, cause)
