@@ -74,9 +74,7 @@ def _fsm() -> int:
 def _check(name_or_path: str, robot: str | None) -> int:
     try:
         scenario = load_scenario(name_or_path)
-        check_scenario_gains(
-            scenario.gains, scenario.source, controller_defaults()
-        )
+        check_scenario_gains(scenario.gains, scenario.source, controller_defaults())
     except (ScenarioError, SettingError) as err:
         print(f"invalid scenario: {err}", file=sys.stderr)
         return 1

@@ -181,6 +181,9 @@ class SensedState:
             its role.
         force_cause: The monitor's reason on a tick where it starts or stops
             bracing, else None (logged).
+        force_over_bound: True when the monitor finds the partner's force beyond the
+            leader's bound for long enough: a leader yields.
+        force_over_bound_cause: The monitor's reason for that, with the numbers.
     """
 
     time_s: float
@@ -197,6 +200,8 @@ class SensedState:
     follower_moving: bool = False
     force_brace: bool = False
     force_cause: str | None = None
+    force_over_bound: bool = False
+    force_over_bound_cause: str | None = None
 
     @property
     def interaction_force_norm_n(self) -> float:
@@ -215,8 +220,8 @@ class WpgRequest:
         reference: ``"approach"``, ``"carry"`` or None: which scenario path the
             leader objective tracks.
         carry_time_s: Time since the start of the carry [s], None before it.
-        brace: Whether the robot braces against the partner's force: it leads a
-            path that stands still, whatever ``role`` (the role it takes up again).
+        brace: Whether the robot braces against the partner's force: it stands
+            (a leader's path waits), whatever ``role`` (the role it takes up again).
     """
 
     mode: WpgMode
@@ -678,6 +683,7 @@ class CarryFsm:
             self.request(self._script.pop(0).event)
         entries: list[LogEntry] = []
         self._update_role(t, entries)
+        self._update_yield(sensed, entries)
         self._update_brace(sensed, entries)
         self._update_low_force(sensed)
         for row in TRANSITIONS:
@@ -730,6 +736,24 @@ class CarryFsm:
             entries.append(entry)
             logger.info("%.3f s: role %s -> %s (%s)", t, self._role, role, cause)
             self._role = role
+
+    def _update_yield(self, s: SensedState, entries: list[LogEntry]) -> None:
+        """A leader whose partner pushes or pulls harder than its bound (the monitor's
+        ``force_over_bound``: eq. 21's ``leader_max_force_n``, for long enough) yields: it
+        follows for the rest of the carry (a ``lead`` request makes it lead again). A
+        braced robot does not yield: it already stands against a force it cannot walk
+        under."""
+        leading = self._role == Role.LEADER or (
+            self._role == Role.BLEND and self.scenario.role.leader_weight >= 0.5
+        )
+        if not (leading and s.force_over_bound) or self.bracing or self.state not in _BRACE_STATES:
+            return
+        cause = s.force_over_bound_cause or "force monitor: yield"
+        entry = LogEntry(s.time_s, "role", str(self._role), str(Role.FOLLOWER), cause)
+        self.log.append(entry)
+        entries.append(entry)
+        logger.warning("%.3f s: role %s -> follower (%s)", s.time_s, self._role, cause)
+        self._role_override = self._role = Role.FOLLOWER
 
     def _update_brace(self, s: SensedState, entries: list[LogEntry]) -> None:
         """Follow the dangerous-force monitor while the robot holds the object in a carry

@@ -1126,13 +1126,17 @@ def _push(t: _Table) -> Push:
 
 def _settings(t: _Table, prefix: str = "") -> dict[str, float | str]:
     """A ``[gains.*]`` table flattened to dotted names (``impedance.damping_ns_per_m``)
-    with number or string values; what they name is checked where they are applied."""
+    with number or string values (a boolean as ``"true"`` / ``"false"``); what they name
+    is checked where they are applied."""
     flat: dict[str, float | str] = {}
     for name, value in t.data.items():
         if isinstance(value, dict):
             flat.update(_settings(t.table(name), f"{prefix}{name}."))
         elif isinstance(value, str):
             flat[prefix + name] = t.string(name)
+        elif isinstance(value, bool):  # a switch, as --set writes it: "true" / "false"
+            t.known.append(name)
+            flat[prefix + name] = "true" if value else "false"
         else:
             flat[prefix + name] = t.number(name)
     t.done()

@@ -15,13 +15,20 @@ it with room to spare.
 So the monitor compares the offset with the single-support band: its *load* is the
 larger ratio of the two axes (1: the ZMP at the band's edge before any gait motion).
 Above :attr:`ForceMonitorParams.brace_load` for :attr:`ForceMonitorParams.confirm_s`,
-the robot *braces*: it stops walking and stands, leaning against the force (a leader with
-a zero path, eq. 3 in the standing ZMP model), whatever its role; below
+the robot *braces*: it stops walking and stands, leaning against the force (eq. 3 in the
+standing ZMP model; a leader's path waits), whatever its role; below
 :attr:`ForceMonitorParams.release_load` for :attr:`ForceMonitorParams.release_s`, it
 takes up its role again. The two thresholds and the delays make a hysteresis, so that a
 force about the bound does not make it start and stop at the stepping rate. A force the
 stance cannot hold either is the walking generator's business: it steps
-(``WalkingPatternGenerator._outside_stance``), braced or not.
+(``WalkingPatternGenerator._outside_stance``), braced or not
+(``WalkingPatternGenerator.halt(recovery_steps=True)``).
+
+A leader has a second bound: the force it may exchange with its partner (eq. 21's,
+the scenario's ``leader_max_force_n``). A partner who pushes or pulls harder than that
+for :attr:`ForceMonitorParams.yield_s` disagrees with where the robot leads; the monitor
+says so (:attr:`ForceAssessment.over_bound`) and the carrying FSM makes a leader yield:
+it follows.
 
 The monitor reads the gait-averaged wrench the walking decisions read (the robot's own
 sway, at the stepping rate, averaged out), so that it judges the partner's force, not
@@ -52,6 +59,8 @@ class ForceMonitorParams:
             ``brace_load``.
         confirm_s: How long the load must stay above ``brace_load`` before bracing [s].
         release_s: How long it must stay below ``release_load`` before letting go [s].
+        yield_s: How long the horizontal force must exceed the leader's bound before
+            the monitor reports it [s].
     """
 
     enabled: bool = True
@@ -59,6 +68,7 @@ class ForceMonitorParams:
     release_load: float = 0.35
     confirm_s: float = 0.2
     release_s: float = 1.5
+    yield_s: float = 0.5
 
     def __post_init__(self) -> None:
         if not 0.0 < self.brace_load <= 1.0:
@@ -69,6 +79,7 @@ class ForceMonitorParams:
             )
         require_positive("confirm_s", self.confirm_s)
         require_positive("release_s", self.release_s)
+        require_positive("yield_s", self.yield_s)
 
 
 @dataclass(frozen=True)
@@ -81,12 +92,17 @@ class ForceAssessment:
         brace: Whether the robot must brace now.
         cause: Why it started or stopped bracing on this tick, with the numbers; None
             when nothing changed.
+        over_bound: Whether the horizontal force has exceeded the leader's bound for
+            ``yield_s`` (a leader must yield).
+        over_bound_cause: Why, with the numbers, while ``over_bound``; else None.
     """
 
     load: float
     offset_feet_m: tuple[float, float]
     brace: bool
     cause: str | None
+    over_bound: bool = False
+    over_bound_cause: str | None = None
 
 
 class ForceMonitor:
@@ -95,9 +111,19 @@ class ForceMonitor:
     Usage per control tick: ``a = monitor.update(t_s, h_world_com, feet_heading_rad)``.
     """
 
-    def __init__(self, robot: RobotParams, params: ForceMonitorParams | None = None) -> None:
+    def __init__(
+        self,
+        robot: RobotParams,
+        params: ForceMonitorParams | None = None,
+        leader_bound_n: float = math.inf,
+    ) -> None:
         self.robot = robot
         self.params = params or ForceMonitorParams()
+        if not leader_bound_n > 0.0:  # (inf: no bound)
+            raise InvalidValueError("leader_bound_n", leader_bound_n, "a number > 0 [N]")
+        self.leader_bound_n = leader_bound_n
+        """The horizontal force a leader may exchange with its partner (eq. 21) [N]."""
+        self._over_since: float | None = None
         band_x = 0.5 * robot.sole_length_m - robot.zmp_margin_x_m
         band_y = 0.5 * robot.sole_width_m - robot.zmp_margin_y_m
         if band_x <= 0.0 or band_y <= 0.0:
@@ -158,4 +184,16 @@ class ForceMonitor:
         elif self.bracing and below_for is not None and below_for >= p.release_s - 1e-9:
             self.bracing = False
             cause = f"force monitor: release, {text} < {p.release_load:.2f} for {p.release_s:.2f} s"
-        return ForceAssessment(load, offset, self.bracing, cause)
+        force = math.hypot(float(h_world_com[0]), float(h_world_com[1]))
+        if force > self.leader_bound_n and p.enabled:
+            self._over_since = t_s if self._over_since is None else self._over_since
+        else:
+            self._over_since = None
+        over = self._over_since is not None and t_s - self._over_since >= p.yield_s - 1e-9
+        over_cause = (
+            f"force monitor: yield, interaction force {force:.1f} N > the leader's bound "
+            f"{self.leader_bound_n:.1f} N for {p.yield_s:.2f} s"
+            if over
+            else None
+        )
+        return ForceAssessment(load, offset, self.bracing, cause, over, over_cause)

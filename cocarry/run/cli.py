@@ -49,9 +49,7 @@ def _checked_inputs(args: argparse.Namespace) -> tuple[Scenario, Path]:
         CocarryError: a scenario file, a gain or the output folder that cannot be used.
     """
     scenario = load_scenario(args.scenario, short=args.short)
-    check_scenario_gains(
-        scenario.gains, scenario.source, controller_defaults()
-    )
+    check_scenario_gains(scenario.gains, scenario.source, controller_defaults())
     out = args.out or Path("out") / scenario.name
     problem = arguments.output_problem(out)
     if problem is not None:

@@ -261,16 +261,26 @@ def _object_gains(grasp_type: str) -> TaskGains:
     return dataclasses.replace(default, weight=BODY_OBJECT_WEIGHT)
 
 
-def _leader_path(segments: tuple) -> LeaderPath:
-    """The scenario's leader path (headings in degrees) as the WPG's reference path."""
-    return LeaderPath(
-        tuple(
-            VelocitySegment(
-                s.speed_mps, np.radians(s.heading_deg), s.duration_s, np.radians(s.turn_deg)
-            )
-            for s in segments
-        )
-    )
+def _leader_path(segments: tuple, skip_s: float = 0.0) -> LeaderPath:
+    """The scenario's leader path (headings in degrees) as the WPG's reference path,
+    without its first ``skip_s`` seconds [s] (a segment cut short keeps its heading at
+    the cut, its turn shortened in proportion)."""
+    out = []
+    for s in segments:
+        duration = s.duration_s
+        heading, turn = np.radians(s.heading_deg), np.radians(s.turn_deg)
+        if skip_s >= duration:
+            skip_s -= duration
+            continue
+        if skip_s > 0.0:
+            heading += turn * skip_s / duration
+            turn *= (duration - skip_s) / duration
+            duration -= skip_s
+            skip_s = 0.0
+        out.append(VelocitySegment(s.speed_mps, heading, duration, turn))
+    if segments and not out:  # the whole path is behind: stand
+        out.append(VelocitySegment(0.0, np.radians(segments[-1].heading_deg), 1.0))
+    return LeaderPath(tuple(out))
 
 
 def build_world(scenario: Scenario, robot: str) -> World:
@@ -356,7 +366,9 @@ class CarryRun:
         self.stabilizer = DcmStabilizer(wpg_params.robot.com_height_m, gain=self.options.dcm_gain)
         self.balance = BalanceMonitor()
         self.force_monitor = ForceMonitor(
-            wpg_params.robot, self._scenario_settings(ForceMonitorParams(), "monitor")
+            wpg_params.robot,
+            self._scenario_settings(ForceMonitorParams(), "monitor"),
+            leader_bound_n=scenario.role.leader_max_force_n,
         )
         self._force = self.force_monitor.update(0.0, np.zeros(6), 0.0)
         """This tick's judgement of the partner's force (the dangerous-force monitor)."""
@@ -629,6 +641,8 @@ class CarryRun:
             ),
             force_brace=self._force.brace,
             force_cause=self._force.cause,
+            force_over_bound=self._force.over_bound,
+            force_over_bound_cause=self._force.over_bound_cause,
         )
 
     def _pull_average(self, h_world_com: np.ndarray) -> np.ndarray:
@@ -737,14 +751,19 @@ class CarryRun:
         role = out.wpg.role
         if role == self._role and out.wpg.brace == self._braced:
             return
+        released = self._braced and not out.wpg.brace
         self._role, self._braced = role, out.wpg.brace
         if out.wpg.brace:
-            # braced: a leader whose path stands still, leaning against the force (eq. 3)
+            # braced: a leader whose path stands still, leaning against the force (eq. 3;
+            # a recovery step when the stance cannot hold it, as any standing leader)
             self.wpg.set_role("leader", path=LeaderPath((VelocitySegment(0.0, 0.0, 1.0),)))
         elif role == Role.FOLLOWER:
             self.wpg.set_role("follower")
         else:
-            path = _leader_path(self.scenario.leader_path)
+            # a leader's path, or what is left of it at this carry time after a brace
+            # (the FSM's "path left" runs on the carry time too)
+            skip = (out.wpg.carry_time_s or 0.0) if released else 0.0
+            path = _leader_path(self.scenario.leader_path, skip)
             weight = out.wpg.leader_weight if role == Role.BLEND else None
             self.wpg.set_role(str(role), leader_weight=weight, path=path)
 

@@ -40,9 +40,11 @@ class FakeWorld:
         fall_risk_at: float | None = None,
         reach_speed_mps: float = 0.2,
         brace: Callable[[float | None], bool] = lambda t: False,
+        over_bound: Callable[[float | None], bool] = lambda t: False,
     ) -> None:
         self.s = scenario
         self.brace = brace
+        self.over_bound = over_bound
         self.t = 0.0
         self.pull = pull
         self.qp_fails_at = qp_fails_at
@@ -81,6 +83,8 @@ class FakeWorld:
             fall_risk=self.fall_risk_at is not None and self.t >= self.fall_risk_at,
             force_brace=self.brace(carry),
             force_cause="test: the monitor's cause" if self.brace(carry) else None,
+            force_over_bound=self.over_bound(carry),
+            force_over_bound_cause="test: the monitor's yield" if self.over_bound(carry) else None,
         )
 
     def _advance(self, out: FsmOutput) -> None:
@@ -331,6 +335,48 @@ def test_role_switch_is_logged_and_the_robot_then_leads() -> None:
     assert stops and "leading (leader)" in stops[0].cause
     roles = [o.wpg.role for o in outputs if o.wpg.carry_time_s is not None]
     assert roles[0] == Role.FOLLOWER and roles[-1] == Role.LEADER
+
+
+def test_a_leader_pushed_beyond_its_bound_yields_and_follows() -> None:
+    scenario = load_scenario("shoulder-box", short=True)
+    fsm = CarryFsm(scenario)
+    # the monitor finds the partner's force beyond the leader's bound from 1 s of the carry
+    world = FakeWorld(
+        scenario,
+        pull=lambda t: 0.0 if t is None else (35.0 if 1.0 <= t < 3.0 else 0.1),
+        over_bound=lambda t: t is not None and 1.0 <= t < 3.0,
+    )
+    outputs = run(fsm, world, t_max=60.0)
+    assert fsm.done
+    (entry,) = [e for e in fsm.log if e.kind == "role"]
+    assert (entry.source, entry.target) == ("leader", "follower")
+    assert entry.cause == "test: the monitor's yield"
+    carry = fsm.carry_time(entry.time_s)
+    assert carry == pytest.approx(1.0, abs=2 * DT)
+    # it follows for the rest of the carry, and places on the carry time, not the path
+    after = [
+        o.wpg.role for o in outputs if o.wpg.carry_time_s is not None and o.wpg.carry_time_s > carry
+    ]
+    assert after and all(role == Role.FOLLOWER for role in after)
+    place = next(e for e in fsm.log if e.target == "hold_place")
+    assert place.cause.startswith("place: carry time")
+
+
+def test_a_braced_leader_does_not_yield() -> None:
+    scenario = load_scenario("shoulder-box", short=True)
+    fsm = CarryFsm(scenario)
+    world = FakeWorld(
+        scenario,
+        pull=lambda t: 0.0 if t is None else (35.0 if 1.0 <= t < 3.0 else 0.1),
+        brace=lambda t: t is not None and 0.8 <= t < 3.0,
+        over_bound=lambda t: t is not None and 1.0 <= t < 3.0,
+    )
+    run(fsm, world, t_max=60.0)
+    assert not [e for e in fsm.log if e.kind == "role"]
+    assert [(e.source, e.target) for e in fsm.log if e.kind == "monitor"] == [
+        ("leader", "brace"),
+        ("brace", "leader"),
+    ]
 
 
 def test_a_braced_follower_stops_walking_stands_and_then_follows_again() -> None:

@@ -84,11 +84,33 @@ def test_a_short_push_or_a_force_between_the_thresholds_changes_nothing() -> Non
         assert monitor.update(t, _sideways(17.0), 0.0).brace
 
 
+def test_a_force_beyond_the_leaders_bound_for_the_yield_time_is_reported() -> None:
+    monitor = ForceMonitor(ROBOT, ForceMonitorParams(yield_s=0.5), leader_bound_n=30.0)
+    pull = np.array([-35.0, 0.0, 0.0, 0.0, 0.0, 0.0])  # held back, within the band (0.54)
+    t, first = 0.0, None
+    for _ in range(int(1.0 / DT)):
+        t += DT
+        a = monitor.update(t, pull, 0.0)
+        assert not a.brace
+        if a.over_bound and first is None:
+            first = t
+            assert a.over_bound_cause == (
+                "force monitor: yield, interaction force 35.0 N > the leader's bound 30.0 N "
+                "for 0.50 s"
+            )
+    assert first == pytest.approx(0.5, abs=2 * DT)
+    # a force at the bound, or beyond it only briefly, is not reported
+    monitor = ForceMonitor(ROBOT, leader_bound_n=30.0)
+    for k in range(int(2.0 / DT)):
+        h = pull if k % 80 < 60 else np.zeros(6)  # beyond it for 0.3 s at a time
+        assert not monitor.update(k * DT, h, 0.0).over_bound
+
+
 def test_a_disabled_monitor_reports_the_load_and_never_braces() -> None:
-    monitor = ForceMonitor(ROBOT, ForceMonitorParams(enabled=False))
+    monitor = ForceMonitor(ROBOT, ForceMonitorParams(enabled=False), leader_bound_n=10.0)
     for k in range(400):
         a = monitor.update(k * DT, _sideways(40.0), 0.0)
-        assert not a.brace and a.cause is None
+        assert not a.brace and a.cause is None and not a.over_bound
     assert a.load > 1.0
 
 
@@ -100,6 +122,7 @@ def test_a_disabled_monitor_reports_the_load_and_never_braces() -> None:
         ({"release_load": 0.7}, "release_load"),
         ({"confirm_s": 0.0}, "confirm_s"),
         ({"release_s": -1.0}, "release_s"),
+        ({"yield_s": 0.0}, "yield_s"),
     ],
 )
 def test_bad_thresholds_are_refused_by_name(kwargs: dict, name: str) -> None:

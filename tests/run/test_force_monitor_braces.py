@@ -78,3 +78,23 @@ def test_while_braced_the_robot_holds_the_sideways_push_on_its_two_feet(braced) 
     # the measured CoP stays inside the support, and the robot upright
     assert np.all(signals.array("zmp_in_support").ravel()[held] > 0.5)
     assert np.max(signals.array("tilt_deg").ravel()[held]) < 5.0
+
+
+def test_a_leader_path_resumed_after_a_brace_skips_the_carry_time_spent() -> None:
+    from cocarry.carry.scenario import PathSegment
+    from cocarry.run.runner import _leader_path
+
+    segments = (
+        PathSegment(0.1, 0.0, 2.0, 0.0),
+        PathSegment(0.0, 0.0, 1.0, 0.0),
+        PathSegment(0.1, 0.0, 4.0, 90.0),
+    )
+    path = _leader_path(segments, skip_s=4.0)  # 1 s into the turning segment
+    (segment,) = path.segments
+    assert segment.duration_s == pytest.approx(3.0)
+    assert segment.heading_rad == pytest.approx(np.radians(22.5))
+    assert segment.turn_rad == pytest.approx(np.radians(67.5))
+    assert _leader_path(segments).segments[0].duration_s == pytest.approx(2.0)
+    # all of it behind: a path that stands
+    (still,) = _leader_path(segments, skip_s=10.0).segments
+    assert still.speed_mps == 0.0
