@@ -33,9 +33,13 @@ from cocarry.carry.feasibility import check_feasibility
 from cocarry.carry.scenario import load_scenario, scenario_names, shipped_scenario_path
 from cocarry.errors import CocarryError
 from cocarry.robot.robots import robot_names
-from cocarry.run.settings import SettingError, apply_settings, parse_assignment
-from cocarry.wbc.controller import WbcParams
-from cocarry.wpg.params import WalkingParams
+from cocarry.run.settings import (
+    CONTROLLERS,
+    SettingError,
+    apply_settings,
+    controller_defaults,
+    parse_assignment,
+)
 
 MAX_RUNS = 100_000
 """Most runs one campaign may ask for."""
@@ -71,12 +75,12 @@ def families_to_run(names: list[str], robot: str | None) -> tuple[list[str], dic
 
 def _settings(assignments: list[str]) -> dict[str, dict[str, float | str]]:
     """``--set`` values by controller, checked now against the default parameters."""
-    settings: dict[str, dict[str, float | str]] = {"wpg": {}, "wbc": {}}
+    settings: dict[str, dict[str, float | str]] = {c: {} for c in CONTROLLERS}
     for text in assignments:
         controller, name, value = parse_assignment(text)
         settings[controller][name] = value
-    apply_settings(WalkingParams(), settings["wpg"], "wpg")
-    apply_settings(WbcParams(), settings["wbc"], "wbc")
+    for controller, params in controller_defaults().items():
+        apply_settings(params, settings[controller], controller)
     return settings
 
 

@@ -45,6 +45,8 @@ INTENT_MIN_MPS = 1e-3
 """The partner intends to walk when its intended speed exceeds this [m/s]."""
 LAG_MAX_S = 4.0
 """Longest lag the cross-correlation looks for [s]."""
+HELD_S = 1.5
+"""How long a force must be carried against to count as held [s]."""
 VELOCITY_WINDOW_S = 0.8
 """Moving-average window of the robot's CoM velocity (one step: removes the sway) [s]."""
 
@@ -98,6 +100,9 @@ class CollaborationMetrics(_Figures):
         zmp_margin_min_m: Smallest signed distance of the measured CoP inside the
             support polygon of the loaded soles after the hand calibration [m]
             (negative: it left the polygon).
+        partner_force_held_n: Largest horizontal force of the human's that the robot
+            carried against for :data:`HELD_S` without a break, its minimum over that
+            time (the carry ends at a fall: the safe state is not a carrying state) [N].
     """
 
     partner_effort_mean_n: float
@@ -106,6 +111,7 @@ class CollaborationMetrics(_Figures):
     partner_speed_ratio: float
     follower_lag_s: float
     zmp_margin_min_m: float
+    partner_force_held_n: float
 
 
 def _moving_average(x: np.ndarray, n: int) -> np.ndarray:
@@ -167,10 +173,16 @@ def collaboration_metrics(
     margins = zmp_margin_m[(t_s >= calibration_s) & np.isfinite(zmp_margin_m)]
     margin_min = float(np.min(margins)) if margins.size else nan
     if not carrying.any() or len(t_s) < 2:
-        return CollaborationMetrics(nan, nan, nan, nan, nan, margin_min)
+        return CollaborationMetrics(nan, nan, nan, nan, nan, margin_min, nan)
     dt = float(np.median(np.diff(t_s)))
     f_xy = human_force_n[:, :2]
-    effort = np.linalg.norm(f_xy, axis=1)[carrying]
+    effort_all = np.linalg.norm(f_xy, axis=1)
+    effort = effort_all[carrying]
+    window = max(1, round(HELD_S / dt))
+    held = nan
+    if len(t_s) >= window:
+        carried = np.where(carrying, effort_all, 0.0)  # a tick out of the carry breaks it
+        held = float(np.max(np.lib.stride_tricks.sliding_window_view(carried, window).min(axis=1)))
     work = float(np.sum(np.sum(f_xy * human_vel_mps, axis=1)[carrying]) * dt)
     intent_speed = np.linalg.norm(human_intent_mps, axis=1)
     intends = carrying & (intent_speed > INTENT_MIN_MPS)
@@ -188,6 +200,7 @@ def collaboration_metrics(
         partner_speed_ratio=ratio,
         follower_lag_s=lag,
         zmp_margin_min_m=margin_min,
+        partner_force_held_n=held,
     )
 
 

@@ -753,9 +753,11 @@ class CarryRun:
             return
         released = self._braced and not out.wpg.brace
         self._role, self._braced = role, out.wpg.brace
+        self.wpg.braced = out.wpg.brace
         if out.wpg.brace:
-            # braced: a leader whose path stands still, leaning against the force (eq. 3;
-            # a recovery step when the stance cannot hold it, as any standing leader)
+            # braced: a leader whose path stands still, leaning against the whole force
+            # (eq. 3; a recovery step when the stance cannot hold it, as any standing
+            # leader)
             self.wpg.set_role("leader", path=LeaderPath((VelocitySegment(0.0, 0.0, 1.0),)))
         elif role == Role.FOLLOWER:
             self.wpg.set_role("follower")

@@ -311,6 +311,20 @@ class WalkingPatternGenerator:
         self._replan = True
 
     @property
+    def braced(self) -> bool:
+        """Whether the robot braces against a force it cannot walk under (the carrying
+        FSM's force monitor): the leader's wrench bounds (eq. 22) then hold the measured
+        wrench (:class:`~cocarry.wpg.params.WrenchBounds`), so that the standing model
+        leans against the whole force, as a follower's model does."""
+        return self.mpc.bounds_hold_prediction
+
+    @braced.setter
+    def braced(self, value: bool) -> None:
+        if bool(value) != self.mpc.bounds_hold_prediction:
+            self.mpc.bounds_hold_prediction = bool(value)
+            self._replan = True
+
+    @property
     def halted(self) -> bool:
         """Whether :meth:`halt` holds the generator standing."""
         return self._halted_at is not None

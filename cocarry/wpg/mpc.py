@@ -186,6 +186,9 @@ class WalkingMpc:
         self._torque_sign = np.array([1.0, -1.0])  # [n_y, n_x] -> [n_y, -n_x], exactly
         self._jerk_diag = 2.0 * params.weights.jerk * np.eye(self.N)
         self._wrench_upper = np.repeat([wb.torque_nm, wb.force_n, wb.torque_nm, wb.force_n], self.N)
+        self.bounds_hold_prediction = False
+        """Widen each sample's wrench bounds (eq. 22) to the predicted wrench where that is
+        larger (:attr:`WalkingPatternGenerator.braced`)."""
         self._tick_integrator = integrator(params.timing.control_period_s)
 
     def _cached(self, first_dt_s: float) -> _Blocks:
@@ -455,10 +458,15 @@ class WalkingMpc:
             H.flat[: nd * step : step] += 1e-8
         if with_wrench:
             H.flat[ow * step : (ow + nw) * step : step] += 2.0 * w.wrench
+            predicted = wrench_samples[:, [4, 0, 3, 1]].T.ravel()  # [n_y, f_x, n_x, f_y]
             if p.leader_wrench_reference == "predicted":
-                ref = wrench_samples[:, [4, 0, 3, 1]].T.ravel()  # [n_y, f_x, n_x, f_y]
-                f[ow : ow + nw] -= 2.0 * w.wrench * ref
+                f[ow : ow + nw] -= 2.0 * w.wrench * predicted
             w_upper = self._wrench_upper
+            if self.bounds_hold_prediction:
+                # the bounds (eq. 22) widened to hold the predicted wrench: a partner who
+                # pushes harder than the leader may push back is felt all the same, and
+                # a plan that caps it models a ZMP the robot does not have
+                w_upper = np.maximum(w_upper, np.abs(predicted))
         else:
             w_upper = np.zeros(0)
         upper = np.concatenate((d_upper, w_upper, a_lim - a_const))

@@ -412,6 +412,13 @@ class TrackingGains:
 class WrenchBounds:
     """Bounds of the leader's wrench variables (eq. 22), symmetric about 0.
 
+    While the robot braces (:attr:`WalkingPatternGenerator.braced`), each sample's bound
+    is widened to the predicted wrench where that is larger: the bound limits what a
+    leader plans to apply beyond what it feels, not what its partner applies. Capped at
+    the bound, a standing leader pulled by 130 N planned its ZMP with 40 N, 9 cm from the
+    measured CoP; its model's CoM ran away backwards and it fell (``sustained-force``
+    ramped up, 2026-12-22). Widened, it held 150 N.
+
     Attributes:
         force_n: Largest |f_x|, |f_y| the leader may plan with [N].
         torque_nm: Largest |n_x|, |n_y| [N m].

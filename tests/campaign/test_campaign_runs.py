@@ -117,6 +117,7 @@ def test_a_small_campaign_on_ray(tmp_path: Path) -> None:
         (["table", "--runs", "2", "--jobs", "x"], "--jobs 'x' is not an integer"),
         (["table", "--runs", "2", "--set", "wpg.predictor=cubic"], "'constant', 'linear'"),
         (["table", "--runs", "2", "--set", "predictor=linear"], "CONTROLLER.NAME=VALUE"),
+        (["table", "--runs", "2", "--set", "monitor.brace_load=2"], "brace_load = 2.0: invalid"),
         (["table", "--runs", "2", "--file", "nosuch.toml"], "nosuch.toml: <top level>: no such"),
         (["table", "--runs", "2", "--seed", "-1"], "--seed: '-1' is out of range"),
         (["table"], "FAMILY... and --runs N are required"),
@@ -133,6 +134,13 @@ def test_bad_campaign_arguments_are_refused_before_anything_runs(args, needle, c
         code = main(args)
         assert code == 2
     assert needle in capsys.readouterr().err
+
+
+def test_monitor_settings_reach_every_variant() -> None:
+    from cocarry.campaign.cli import _settings
+
+    settings = _settings(["monitor.enabled=false", "wpg.predictor=linear"])
+    assert settings["monitor"] == {"enabled": "false"} and settings["wpg"] == {"predictor": "linear"}
 
 
 def test_an_out_that_is_a_file_is_refused(tmp_path, capsys) -> None:

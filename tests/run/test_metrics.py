@@ -45,6 +45,21 @@ def test_effort_work_speed_ratio_and_margin() -> None:
     assert m.zmp_margin_min_m == pytest.approx(0.004)
 
 
+def test_the_force_held_is_the_largest_carried_for_the_hold_time() -> None:
+    t, state, force, vel, intent, com, margin = _signals(n=3000)
+    force[:, :2] = 0.0
+    force[100:, 0] = np.minimum(10.0 * (t[100:] - t[100]), 120.0)  # a ramp to 120 N at 12.5 s
+    force[1000:1200, 0] = 80.0  # 80 N for 1 s only (shorter than HELD_S), at 5-6 s
+    m = collaboration_metrics(t, state, force, vel, intent, com, margin, calibration_s=0.4)
+    assert m.partner_force_held_n == pytest.approx(120.0)  # its last 2.5 s
+    # the robot falls (leaves the carrying states) at 8 s: what it held before counts
+    state[1600:] = 0
+    m = collaboration_metrics(t, state, force, vel, intent, com, margin, calibration_s=0.4)
+    # the 1.5 s before the fall: the ramp from 6.5 s on, 60 N at its start (the 80 N
+    # second does not count: no 1.5 s window holds more than 55 N with it)
+    assert m.partner_force_held_n == pytest.approx(force[1300, 0], abs=1e-6)
+
+
 def test_lag_of_a_delayed_copy() -> None:
     dt = 0.005
     t = np.arange(3000) * dt

@@ -51,6 +51,20 @@ def test_resisting_partner_keeps_the_wrench_variables_in_bounds(resist_n: float)
         assert np.median(fx) == pytest.approx(-bounds.force_n, abs=1e-3)
 
 
+def test_a_braced_leaders_model_takes_the_whole_force_beyond_its_bounds() -> None:
+    """Braced (the force monitor), the wrench bounds hold the felt wrench: the model's
+    ZMP is eq. 3's with the partner's 80 N, as the robot's, not with 40 N."""
+    gen = make_generator("leader", PARAMS, path=LeaderPath.straight(0.0, 30.0))
+    gen.braced = True
+    log = simulate(gen, constant_profile(np.array([-80.0, 0, -100.0, 0, 0, 0])), 4.0)
+    fx = log.leader_wrench[len(log.leader_wrench) // 2 :, 1]
+    assert np.median(fx) == pytest.approx(-80.0, abs=1.0)
+    assert log.qp_failures == 0
+    assert log.zmp_violation_measured_m[round(2.0 / 0.005) :].max() < 1e-6
+    gen.braced = False
+    assert not gen.mpc.bounds_hold_prediction
+
+
 @pytest.fixture(scope="module")
 def switch():
     """Follower pulled at 10 N for 6 s, then leader going back 0.2 m in 10 s (paper Fig. 12)."""
