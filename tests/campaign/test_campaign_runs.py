@@ -140,7 +140,8 @@ def test_monitor_settings_reach_every_variant() -> None:
     from cocarry.campaign.cli import _settings
 
     settings = _settings(["monitor.enabled=false", "wpg.predictor=linear"])
-    assert settings["monitor"] == {"enabled": "false"} and settings["wpg"] == {"predictor": "linear"}
+    assert settings["monitor"] == {"enabled": "false"}
+    assert settings["wpg"] == {"predictor": "linear"}
 
 
 def test_an_out_that_is_a_file_is_refused(tmp_path, capsys) -> None:

@@ -337,16 +337,24 @@ def test_role_switch_is_logged_and_the_robot_then_leads() -> None:
     assert roles[0] == Role.FOLLOWER and roles[-1] == Role.LEADER
 
 
-def test_a_leader_pushed_beyond_its_bound_yields_and_follows() -> None:
+def _pushed_leader(
+    brace: Callable[[float | None], bool] = lambda t: False,
+) -> tuple[CarryFsm, list[FsmOutput]]:
+    """The shoulder-box leader, its partner pushing 35 N from 1 to 3 s of the carry, which
+    the monitor finds beyond the leader's bound (and braces as ``brace`` says)."""
     scenario = load_scenario("shoulder-box", short=True)
     fsm = CarryFsm(scenario)
-    # the monitor finds the partner's force beyond the leader's bound from 1 s of the carry
     world = FakeWorld(
         scenario,
         pull=lambda t: 0.0 if t is None else (35.0 if 1.0 <= t < 3.0 else 0.1),
+        brace=brace,
         over_bound=lambda t: t is not None and 1.0 <= t < 3.0,
     )
-    outputs = run(fsm, world, t_max=60.0)
+    return fsm, run(fsm, world, t_max=60.0)
+
+
+def test_a_leader_pushed_beyond_its_bound_yields_and_follows() -> None:
+    fsm, outputs = _pushed_leader()
     assert fsm.done
     (entry,) = [e for e in fsm.log if e.kind == "role"]
     assert (entry.source, entry.target) == ("leader", "follower")
@@ -363,15 +371,7 @@ def test_a_leader_pushed_beyond_its_bound_yields_and_follows() -> None:
 
 
 def test_a_braced_leader_does_not_yield() -> None:
-    scenario = load_scenario("shoulder-box", short=True)
-    fsm = CarryFsm(scenario)
-    world = FakeWorld(
-        scenario,
-        pull=lambda t: 0.0 if t is None else (35.0 if 1.0 <= t < 3.0 else 0.1),
-        brace=lambda t: t is not None and 0.8 <= t < 3.0,
-        over_bound=lambda t: t is not None and 1.0 <= t < 3.0,
-    )
-    run(fsm, world, t_max=60.0)
+    fsm, _ = _pushed_leader(brace=lambda t: t is not None and 0.8 <= t < 3.0)
     assert not [e for e in fsm.log if e.kind == "role"]
     assert [(e.source, e.target) for e in fsm.log if e.kind == "monitor"] == [
         ("leader", "brace"),
