@@ -365,14 +365,21 @@ class CarryRun:
         wpg_params = self._scenario_settings(walking_params(self.robot), "wpg")
         self.stabilizer = DcmStabilizer(wpg_params.robot.com_height_m, gain=self.options.dcm_gain)
         self.balance = BalanceMonitor()
+        monitor_params = apply_settings(
+            ForceMonitorParams(), robot_settings(self.robot.description, "monitor"), "monitor"
+        )
         self.force_monitor = ForceMonitor(
             wpg_params.robot,
-            self._scenario_settings(ForceMonitorParams(), "monitor"),
+            self._scenario_settings(monitor_params, "monitor"),
             leader_bound_n=scenario.role.leader_max_force_n,
         )
         self._force = self.force_monitor.update(0.0, np.zeros(6), 0.0)
         """This tick's judgement of the partner's force (the dangerous-force monitor)."""
         self._braced = False
+        self._braced_at_carry_s = 0.0  # the carry time a brace started at [s]
+        self._monitor_tare = np.zeros(6)
+        """The carried load's static wrench (f_z, n_x, n_y at the carry's start), which the
+        force monitor does not count as the partner's [N, N m]."""
         q = self.robot.q_reference
         feet: dict[Side, FootPose] = {}
         for side in SIDES:
@@ -460,7 +467,7 @@ class CarryRun:
             h[:2] = averaged[:2]
             self._force = self.force_monitor.update(
                 sensors.time_s,
-                averaged if self._carry_started else np.zeros(6),
+                averaged - self._monitor_tare if self._carry_started else np.zeros(6),
                 self.wpg.feet_heading_rad,
             )
             clock.lap("sensing")
@@ -695,7 +702,7 @@ class CarryRun:
         ``f_follower``; a gait-cycle mean would lag it by half a cycle). Before the carry
         the horizontal force is not fed at all (the robot stands)."""
         if out is not None and out.wpg.carry_time_s is not None and not self._carry_started:
-            self._start_carry()
+            self._start_carry(h)
         if out is not None and self._carry_started:
             self._update_role(out)
         # the partner's spring is in the ZMP model while the robot holds the object in a
@@ -732,12 +739,17 @@ class CarryRun:
             n_follower_z_nm=n_z_nm if self._carry_started and walking_allowed else 0.0,
         )
 
-    def _start_carry(self) -> None:
+    def _start_carry(self, h_world_com: np.ndarray) -> None:
         """The carry starts: the partner's intention starts, and the pull's gait-cycle
         average starts again from the carry's first tick. The pull is not tared: the code
         computed a tare here and then discarded it since it was written (e9fd07a), so no
         run has ever used one; the hand calibration leaves a bias of a few tenths of a
-        newton, which ``FOLLOWER_DEADZONE_N`` absorbs."""
+        newton, which ``FOLLOWER_DEADZONE_N`` absorbs. The force monitor's input is tared
+        of the carried load's weight (``h_world_com``'s f_z, n_x, n_y now): it judges the
+        partner's force, and a heavy object held far out would otherwise brace the robot
+        at the carry's start for good (15 kg carried 0.35 m ahead: a load of 0.62)."""
+        self._monitor_tare = np.zeros(6)
+        self._monitor_tare[2:5] = np.asarray(h_world_com, dtype=float)[2:5]
         self._carry_started = True
         self._pull_window.clear()
         self._pull_sum = np.zeros(6)
@@ -752,6 +764,8 @@ class CarryRun:
         if role == self._role and out.wpg.brace == self._braced:
             return
         released = self._braced and not out.wpg.brace
+        if out.wpg.brace and not self._braced:
+            self._braced_at_carry_s = out.wpg.carry_time_s or 0.0
         self._role, self._braced = role, out.wpg.brace
         self.wpg.braced = out.wpg.brace
         if out.wpg.brace:
@@ -762,9 +776,10 @@ class CarryRun:
         elif role == Role.FOLLOWER:
             self.wpg.set_role("follower")
         else:
-            # a leader's path, or what is left of it at this carry time after a brace
-            # (the FSM's "path left" runs on the carry time too)
-            skip = (out.wpg.carry_time_s or 0.0) if released else 0.0
+            # a leader's path, or after a brace what was left of it when the brace
+            # began: the path waited, as the generator's halt makes it wait (its turns
+            # are turns of the facing the robot has, which it did not make standing)
+            skip = self._braced_at_carry_s if released else 0.0
             path = _leader_path(self.scenario.leader_path, skip)
             weight = out.wpg.leader_weight if role == Role.BLEND else None
             self.wpg.set_role(str(role), leader_weight=weight, path=path)
