@@ -315,7 +315,9 @@ class WalkingPatternGenerator:
         """Whether the robot braces against a force it cannot walk under (the carrying
         FSM's force monitor): the leader's wrench bounds (eq. 22) then hold the measured
         wrench (:class:`~cocarry.wpg.params.WrenchBounds`), so that the standing model
-        leans against the whole force, as a follower's model does."""
+        leans against the whole force, as a follower's model does. That needs the wrench
+        variables drawn toward the prediction (``leader_wrench_reference = "predicted"``,
+        the default); with ``"zero"`` the wider bounds change nothing."""
         return self.mpc.bounds_hold_prediction
 
     @braced.setter

@@ -80,7 +80,7 @@ def test_while_braced_the_robot_holds_the_sideways_push_on_its_two_feet(braced) 
     assert np.max(signals.array("tilt_deg").ravel()[held]) < 5.0
 
 
-def test_a_leader_path_resumed_after_a_brace_skips_the_carry_time_spent() -> None:
+def test_a_leader_path_resumed_after_a_brace_skips_what_was_walked_before_it() -> None:
     from cocarry.carry.scenario import PathSegment
     from cocarry.run.runner import _leader_path
 
