@@ -390,11 +390,15 @@ def _lifted(fsm: CarryFsm, s: SensedState) -> str | None:
     return None
 
 
-def _leads(fsm: CarryFsm) -> bool:
-    if fsm.bracing:
-        return True
+def _role_leads(fsm: CarryFsm) -> bool:
+    """Whether the robot's role leads (a leader, or a blend weighted to lead)."""
     role = fsm.role
     return role == Role.LEADER or (role == Role.BLEND and fsm.scenario.role.leader_weight >= 0.5)
+
+
+def _leads(fsm: CarryFsm) -> bool:
+    """Whether the robot leads now: its role leads, or it braces (a still path)."""
+    return fsm.bracing or _role_leads(fsm)
 
 
 def _leader_path_left(fsm: CarryFsm, s: SensedState) -> bool:
@@ -731,10 +735,7 @@ class CarryFsm:
             if role != self._role:
                 cause = f"scheduled switch at carry time {carry or 0.0:.2f} s"
         if role != self._role:
-            entry = LogEntry(t, "role", str(self._role), str(role), cause or "")
-            self.log.append(entry)
-            entries.append(entry)
-            logger.info("%.3f s: role %s -> %s (%s)", t, self._role, role, cause)
+            self._record(entries, LogEntry(t, "role", str(self._role), str(role), cause or ""))
             self._role = role
 
     def _update_yield(self, s: SensedState, entries: list[LogEntry]) -> None:
@@ -743,16 +744,13 @@ class CarryFsm:
         follows for the rest of the carry (a ``lead`` request makes it lead again). A
         braced robot does not yield: it already stands against a force it cannot walk
         under."""
-        leading = self._role == Role.LEADER or (
-            self._role == Role.BLEND and self.scenario.role.leader_weight >= 0.5
-        )
-        if not (leading and s.force_over_bound) or self.bracing or self.state not in _BRACE_STATES:
+        if not (_role_leads(self) and s.force_over_bound):
+            return
+        if self.bracing or self.state not in _BRACE_STATES:
             return
         cause = s.force_over_bound_cause or "force monitor: yield"
         entry = LogEntry(s.time_s, "role", str(self._role), str(Role.FOLLOWER), cause)
-        self.log.append(entry)
-        entries.append(entry)
-        logger.warning("%.3f s: role %s -> follower (%s)", s.time_s, self._role, cause)
+        self._record(entries, entry, logging.WARNING)
         self._role_override = self._role = Role.FOLLOWER
 
     def _update_brace(self, s: SensedState, entries: list[LogEntry]) -> None:
@@ -768,10 +766,22 @@ class CarryFsm:
         else:
             cause = f"force monitor: release, the robot no longer carries ({self.state})"
         source, target = (str(self._role), "brace") if brace else ("brace", str(self._role))
-        entry = LogEntry(s.time_s, "monitor", source, target, cause)
+        self._record(entries, LogEntry(s.time_s, "monitor", source, target, cause), logging.WARNING)
+
+    def _record(self, entries: list[LogEntry], entry: LogEntry, level: int = logging.INFO) -> None:
+        """Log a role change or a brace: in the FSM's log, this tick's entries, and the
+        Python log."""
         self.log.append(entry)
         entries.append(entry)
-        logger.warning("%.3f s: %s -> %s (%s)", s.time_s, source, target, cause)
+        logger.log(
+            level,
+            "%.3f s: %s %s -> %s (%s)",
+            entry.time_s,
+            entry.kind,
+            entry.source,
+            entry.target,
+            entry.cause,
+        )
 
     def _update_low_force(self, s: SensedState) -> None:
         if s.interaction_force_norm_n < self.scenario.role.follower_stop_force_n:

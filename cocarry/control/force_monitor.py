@@ -20,9 +20,9 @@ standing ZMP model; a leader's path waits), whatever its role; below
 :attr:`ForceMonitorParams.release_load` for :attr:`ForceMonitorParams.release_s`, it
 takes up its role again. The two thresholds and the delays make a hysteresis, so that a
 force about the bound does not make it start and stop at the stepping rate. A force the
-stance cannot hold either is the walking generator's business: it steps
-(``WalkingPatternGenerator._outside_stance``), braced or not
-(``WalkingPatternGenerator.halt(recovery_steps=True)``).
+stance cannot hold either is the walking generator's business: a braced robot is a
+standing leader, which steps when its stance cannot hold its DCM
+(``WalkingPatternGenerator._outside_stance``).
 
 A leader has a second bound: the force it may exchange with its partner (eq. 21's,
 the scenario's ``leader_max_force_n``). A partner who pushes or pulls harder than that
@@ -105,6 +105,22 @@ class ForceAssessment:
     over_bound_cause: str | None = None
 
 
+class _Persistence:
+    """How long a condition has held without a break."""
+
+    def __init__(self) -> None:
+        self._since_s: float | None = None
+
+    def lasted(self, t_s: float, holds: bool, duration_s: float) -> bool:
+        """Whether the condition, ``holds`` at ``t_s`` [s], has held for ``duration_s`` [s]."""
+        if not holds:
+            self._since_s = None
+            return False
+        if self._since_s is None:
+            self._since_s = t_s
+        return t_s - self._since_s >= duration_s - 1e-9
+
+
 class ForceMonitor:
     """Judges the partner's wrench against what a single support holds (module docstring).
 
@@ -123,20 +139,13 @@ class ForceMonitor:
             raise InvalidValueError("leader_bound_n", leader_bound_n, "a number > 0 [N]")
         self.leader_bound_n = leader_bound_n
         """The horizontal force a leader may exchange with its partner (eq. 21) [N]."""
-        self._over_since: float | None = None
-        band_x = 0.5 * robot.sole_length_m - robot.zmp_margin_x_m
-        band_y = 0.5 * robot.sole_width_m - robot.zmp_margin_y_m
-        if band_x <= 0.0 or band_y <= 0.0:
-            raise InvalidValueError(
-                "zmp margins",
-                (robot.zmp_margin_x_m, robot.zmp_margin_y_m),
-                "smaller than half the sole",
-            )
-        self.band_m = (band_x, band_y)
-        """The single-support ZMP band's half-size, forward and sideways [m]."""
+        self.band_m = (robot.zmp_half_length_m, robot.zmp_half_width_m)
+        """The single-support ZMP band's half-size, forward and sideways [m] (the sole's
+        ZMP box, which :class:`RobotParams` keeps positive)."""
         self.bracing = False
-        self._above_since: float | None = None
-        self._below_since: float | None = None
+        self._above = _Persistence()
+        self._below = _Persistence()
+        self._over = _Persistence()
 
     def load(
         self, h_world_com: np.ndarray, feet_heading_rad: float
@@ -158,38 +167,21 @@ class ForceMonitor:
         load, offset = self.load(h_world_com, feet_heading_rad)
         p = self.params
         cause = None
-        if load > p.brace_load:
-            self._above_since = t_s if self._above_since is None else self._above_since
-        else:
-            self._above_since = None
-        if load < p.release_load:
-            self._below_since = t_s if self._below_since is None else self._below_since
-        else:
-            self._below_since = None
-        above_for = None if self._above_since is None else t_s - self._above_since
-        below_for = None if self._below_since is None else t_s - self._below_since
+        above = self._above.lasted(t_s, load > p.brace_load, p.confirm_s)
+        below = self._below.lasted(t_s, load < p.release_load, p.release_s)
+        force = math.hypot(float(h_world_com[0]), float(h_world_com[1]))
+        over = self._over.lasted(t_s, p.enabled and force > self.leader_bound_n, p.yield_s)
         text = (
             f"eq. 3 ZMP offset ({offset[0] * 100:+.1f}, {offset[1] * 100:+.1f}) cm in the feet's "
             f"frame, {load:.2f} of the single-support band ({self.band_m[0] * 100:.1f}, "
             f"{self.band_m[1] * 100:.1f}) cm"
         )
-        if (
-            not self.bracing
-            and p.enabled
-            and above_for is not None
-            and above_for >= p.confirm_s - 1e-9
-        ):
+        if not self.bracing and p.enabled and above:
             self.bracing = True
             cause = f"force monitor: brace, {text} > {p.brace_load:.2f} for {p.confirm_s:.2f} s"
-        elif self.bracing and below_for is not None and below_for >= p.release_s - 1e-9:
+        elif self.bracing and below:
             self.bracing = False
             cause = f"force monitor: release, {text} < {p.release_load:.2f} for {p.release_s:.2f} s"
-        force = math.hypot(float(h_world_com[0]), float(h_world_com[1]))
-        if force > self.leader_bound_n and p.enabled:
-            self._over_since = t_s if self._over_since is None else self._over_since
-        else:
-            self._over_since = None
-        over = self._over_since is not None and t_s - self._over_since >= p.yield_s - 1e-9
         over_cause = (
             f"force monitor: yield, interaction force {force:.1f} N > the leader's bound "
             f"{self.leader_bound_n:.1f} N for {p.yield_s:.2f} s"

@@ -42,7 +42,7 @@ from cocarry.carry.grasp_plan import GraspPlan, plan_grasp
 from cocarry.carry.scenario import Role, Scenario
 from cocarry.carry.targets import CarryTargets
 from cocarry.control.balance_monitor import BalanceMonitor
-from cocarry.control.force_monitor import ForceMonitor, ForceMonitorParams
+from cocarry.control.force_monitor import ForceAssessment, ForceMonitor, ForceMonitorParams
 from cocarry.control.stabilizer import DcmStabilizer
 from cocarry.estimation.centroidal_wrench import CentroidalWrenchObserver
 from cocarry.estimation.hold_wrench import hand_wrenches_for_dynamics
@@ -373,7 +373,7 @@ class CarryRun:
             self._scenario_settings(monitor_params, "monitor"),
             leader_bound_n=scenario.role.leader_max_force_n,
         )
-        self._force = self.force_monitor.update(0.0, np.zeros(6), 0.0)
+        self._force = ForceAssessment(0.0, (0.0, 0.0), brace=False, cause=None)
         """This tick's judgement of the partner's force (the dangerous-force monitor)."""
         self._braced = False
         self._braced_at_carry_s = 0.0  # the carry time a brace started at [s]
