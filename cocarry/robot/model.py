@@ -64,6 +64,13 @@ class RobotModel:
         """Actuated joint names in Pinocchio order (the free-flyer excluded)."""
         return tuple(self.model.names[i] for i in range(2, self.model.njoints))
 
+    @functools.cached_property
+    def effort_limits_nm(self) -> np.ndarray:
+        """The URDF effort limit of each actuated joint, :attr:`joint_names` order [N m]."""
+        limits = np.array([self.model.effortLimit[self.idx_v(j)] for j in self.joint_names])
+        limits.flags.writeable = False  # shared by every caller of load_robot
+        return limits
+
     def frame_id(self, name: str) -> int:
         """Id of a frame (a cocarry operational frame or any URDF frame)."""
         frame = self._frame_ids.get(name)

@@ -318,19 +318,44 @@ class EffortMetrics(_Figures):
     effort_saturated_joint_fraction: float
 
 
+def effort_ratio(
+    tau_nm: np.ndarray, limit_nm: np.ndarray, joint_names: tuple[str, ...]
+) -> np.ndarray:
+    """``|tau| / limit`` of (n, joints) logged torques against per-joint limits [N m]
+    (each limit must be positive) [-]."""
+    _require_positive(limit_nm, joint_names)
+    return np.abs(tau_nm) / limit_nm
+
+
+def _require_positive(limit_nm: np.ndarray, joint_names: tuple[str, ...]) -> None:
+    for joint, limit in zip(joint_names, limit_nm, strict=True):
+        if not limit > 0.0:
+            raise InvalidValueError(f"effort limit of {joint}", float(limit), "> 0 N m")
+
+
+def effort_ranking(ratio: np.ndarray) -> np.ndarray:
+    """The joints' indices nearest their limits first, from (n, joints) ``|tau| / limit``:
+    the joints saturated on more ticks first (among equally often saturated ones, model
+    order), then the joints never saturated by their largest ratio. Its first joint is
+    :class:`EffortMetrics`'s ``effort_saturated_joint`` when some joint saturates."""
+    if ratio.shape[0] == 0:
+        return np.arange(ratio.shape[1])
+    fraction = np.mean(ratio >= SATURATED_RATIO, axis=0)
+    never = np.where(fraction > 0.0, 0.0, -np.max(ratio, axis=0))
+    return np.lexsort((never, -fraction))  # stable: ties keep model order
+
+
 def effort_metrics(
     tau_nm: np.ndarray, limit_nm: np.ndarray, joint_names: tuple[str, ...]
 ) -> EffortMetrics:
     """The effort figures of (n, joints) logged torques against per-joint limits [N m]."""
-    for joint, limit in zip(joint_names, limit_nm, strict=True):
-        if not limit > 0.0:
-            raise InvalidValueError(f"effort limit of {joint}", float(limit), "> 0 N m")
+    _require_positive(limit_nm, joint_names)
     if tau_nm.size == 0:
         return EffortMetrics(0.0, 0.0, "", 0.0)
-    ratio = np.abs(tau_nm) / limit_nm
+    ratio = effort_ratio(tau_nm, limit_nm, joint_names)
     saturated = ratio >= SATURATED_RATIO
     per_joint = np.mean(saturated, axis=0)
-    worst = int(np.argmax(per_joint))
+    worst = int(effort_ranking(ratio)[0])
     return EffortMetrics(
         effort_ratio_max=float(np.max(ratio)),
         effort_saturated_fraction=float(np.mean(np.any(saturated, axis=1))),

@@ -184,8 +184,7 @@ def _collaboration(s: Signals) -> CollaborationMetrics:
 def _efforts(s: Signals, robot_name: str) -> EffortMetrics:
     """The effort figures against the robot's URDF effort limits."""
     robot = load_robot(robot_name)
-    limits = np.array([robot.model.effortLimit[robot.idx_v(j)] for j in robot.joint_names])
-    return effort_metrics(s.array("tau"), limits, robot.joint_names)
+    return effort_metrics(s.array("tau"), robot.effort_limits_nm, robot.joint_names)
 
 
 def _turns(s: Signals) -> TurnMetrics:

@@ -7,6 +7,8 @@ from cocarry.run.metrics import (
     CARRY_STATES,
     collaboration_metrics,
     effort_metrics,
+    effort_ranking,
+    effort_ratio,
     lag_s,
     outcome,
     path_speed_mps,
@@ -174,3 +176,21 @@ def test_effort_metrics_name_the_joint_held_at_its_limit() -> None:
     quiet = effort_metrics(0.5 * tau, limits, ("hip", "wrist", "knee"))
     assert quiet.effort_saturated_fraction == 0.0 and quiet.effort_saturated_joint == ""
     assert quiet.effort_ratio_max == pytest.approx(0.5)
+
+
+def test_effort_ranking_puts_the_most_often_saturated_joints_first() -> None:
+    limits = np.array([10.0, 2.0, 50.0, 4.0])
+    names = ("hip", "wrist", "knee", "elbow")
+    tau = np.zeros((100, 4))
+    tau[:, 0] = 9.0  # 0.9 of its limit throughout, never saturated
+    tau[:40, 1] = -2.0  # saturated on 40 ticks
+    tau[90:, 2] = 50.0  # on 10
+    tau[:10, 3] = 4.0  # on 10 too: after the knee, in model order
+    ratio = effort_ratio(tau, limits, names)
+    assert [names[i] for i in effort_ranking(ratio)] == ["wrist", "knee", "elbow", "hip"]
+    assert effort_metrics(tau, limits, names).effort_saturated_joint == "wrist"
+    # no joint saturated: by the largest ratio (the knee and the elbow tie at 0.5)
+    ratio = effort_ratio(0.5 * tau, limits, names)
+    assert [names[i] for i in effort_ranking(ratio)] == ["wrist", "knee", "elbow", "hip"]
+    ratio = effort_ratio(np.column_stack([tau[:, 0], 0.1 * tau[:, 1:]]), limits, names)
+    assert [names[i] for i in effort_ranking(ratio)] == ["hip", "wrist", "knee", "elbow"]
