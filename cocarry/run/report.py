@@ -65,6 +65,7 @@ from cocarry.run.metrics import (
 )
 from cocarry.run.record import RunResult, write_fsm_log
 from cocarry.run.runner import CALIBRATION_S
+from cocarry.run.shading import phase_shading
 from cocarry.run.signals import Signals
 from cocarry.run.topview import plot_top_view
 from cocarry.sim.objects import get_object
@@ -199,17 +200,10 @@ def _turns(s: Signals) -> TurnMetrics:
     )
 
 
-def _phase_shading(ax: plt.Axes, t: np.ndarray, state: np.ndarray) -> None:
-    walking = np.isin(state, WALKING_STATES)
-    edges = np.flatnonzero(np.diff(np.r_[0, walking.astype(int), 0]))
-    for start, end in zip(edges[::2], edges[1::2], strict=True):
-        ax.axvspan(t[start], t[min(end, len(t) - 1)], color="0.92", lw=0)
-
-
 def _com_zmp_axis(ax: plt.Axes, signals: Signals, i: int, zmp: bool = True) -> None:
     """CoM (and ZMP) along world axis ``i``: WPG reference dashed, measured solid."""
     name = "xy"[i]
-    _phase_shading(ax, signals.array("t"), signals.array("state"))
+    phase_shading(ax, signals.array("t"), signals.array("state"))
     t = signals.array("t")
     ax.plot(t, signals.array("com_ref")[:, i], "C0--", label=f"CoM {name} reference")
     ax.plot(t, signals.array("com")[:, i], "C0", label=f"CoM {name} measured")
@@ -252,7 +246,7 @@ def plot_follower(signals: Signals, path: Path, title: str) -> None:
     _com_zmp_axis(axes[0], signals, 0)
     axes[0].legend(fontsize=8)
     axes[0].set_title(title)
-    _phase_shading(axes[1], t, state)
+    phase_shading(axes[1], t, state)
     axes[1].plot(t, signals.array("h")[:, 0], "C2", label="f_x at the CoM (wrist sensors)")
     axes[1].plot(
         t, signals.array("human_force")[:, 0], "C1", lw=0.7, label="human force x (ground truth)"
@@ -284,7 +278,7 @@ def plot_collaboration(signals: Signals, path: Path, title: str) -> None:
     m = _collaboration(signals)
     fig, axes = plt.subplots(2, 1, figsize=(9, 6), sharex=True)
     for ax in axes:
-        _phase_shading(ax, t, state)
+        phase_shading(ax, t, state)
     force = signals.array("human_force")[:, :2]
     axes[0].plot(t, np.linalg.norm(force, axis=1), "C1", lw=0.8, label="partner force |f_xy|")
     push = signals.array("push")
