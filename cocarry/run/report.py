@@ -32,7 +32,9 @@ Files written into the output folder (the first three streamed while the run run
   ``fig12_roles.png`` (role and interaction force), as in the paper;
   ``fig13_collaboration.png`` (the partner's force and speeds, :mod:`cocarry.run.metrics`);
   ``fig14_top_view.png`` (paths, footsteps and the object seen from above,
-  :mod:`cocarry.run.topview`).
+  :mod:`cocarry.run.topview`); ``fig15_torque_margins.png`` (each joint's largest
+  ``|tau|`` over its effort limit, and the joints nearest their limits over time,
+  :mod:`cocarry.run.torque_plot`).
 * ``summary.json`` (see :func:`summarize`): the same bytes for the same scenario, robot
   and seed.
 * ``timing.json``: wall-clock figures (real-time factor, whole-body and MPC times), which
@@ -68,6 +70,7 @@ from cocarry.run.runner import CALIBRATION_S
 from cocarry.run.shading import phase_shading
 from cocarry.run.signals import Signals
 from cocarry.run.topview import plot_top_view
+from cocarry.run.torque_plot import plot_torque_margins
 from cocarry.sim.objects import get_object
 
 
@@ -363,5 +366,7 @@ def write_report(result: RunResult, out: Path, plots: bool = True) -> dict[str, 
         plot_collaboration(result.signals, out / "fig13_collaboration.png", title)
         spec = get_object(result.scenario.object.kind)
         plot_top_view(result.signals, result.robot, spec, out / "fig14_top_view.png", title)
+        robot = load_robot(result.robot)
+        plot_torque_margins(result.signals, robot, out / "fig15_torque_margins.png", title)
     # what a run prints: the summary and the timing's totals (the stages are in timing.json)
     return {**summary, **{k: v for k, v in timing.items() if k != "stages_ms"}}

@@ -72,6 +72,7 @@ def test_a_signal_stops_the_run_at_its_tick_and_the_report_is_written(
         "fig11_wrists.png",
         "fig13_collaboration.png",
         "fig14_top_view.png",
+        "fig15_torque_margins.png",
     ):
         assert (out / plot).stat().st_size > 10_000
 
