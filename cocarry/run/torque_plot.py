@@ -50,6 +50,14 @@ def joint_chains(model: pin.Model) -> tuple[int, ...]:
     return tuple(chains)
 
 
+def _percent(fraction: float) -> str:
+    """A share of the ticks as a label: whole percents, tenths below 1 %, never "0 %"."""
+    percent = 100.0 * fraction
+    if percent >= 1.0:
+        return f"{percent:.0f} %"
+    return f"{percent:.1f} %" if percent >= 0.1 else "<0.1 %"
+
+
 def _limit_lines(ax: plt.Axes) -> None:
     """The effort limit and the saturation threshold across ``ax`` [-]."""
     ax.axhline(1.0, color="k", lw=0.8, label="effort limit")
@@ -82,7 +90,7 @@ def plot_torque_margins(
     top.bar(x, ratio_max, color=colours, width=0.8)
     for j in np.flatnonzero(saturated > 0.0):
         top.annotate(
-            f"{100 * saturated[j]:.0f} %",
+            _percent(float(saturated[j])),
             (x[j], ratio_max[j]),
             xytext=(0, 2),
             textcoords="offset points",
