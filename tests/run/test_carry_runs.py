@@ -14,6 +14,8 @@ import pytest
 from cocarry.carry.feasibility import InfeasibleGraspError, require_feasible
 from cocarry.carry.fsm import CarryState
 from cocarry.carry.scenario import ScriptedEvent, load_scenario
+from cocarry.robot import load_robot
+from cocarry.run.metrics import SATURATED_RATIO
 from cocarry.run.report import summarize
 from cocarry.run.runner import QP_FAILURE_S, CarryRun, RunOptions, RunResult
 
@@ -173,6 +175,21 @@ def test_shoulder_box_leader_completes_at_its_path_speed() -> None:
     assert summary["load_share_robot"] is None
     placed = next(e for e in result.fsm_log if e["target"] == str(CarryState.RELEASE))
     assert "support carries" in str(placed["cause"])
+    # issue 16: no joint torque at its effort limit, from the logged actuator torques (the
+    # only shipped short scenario where none saturates; measured 0.64 of the limit at most)
+    _assert_no_joint_saturates(result)
+    assert summary["effort_saturated_fraction"] == 0.0
+
+
+def _assert_no_joint_saturates(result: RunResult) -> None:
+    """Every logged ``|tau|`` stays under SATURATED_RATIO of its joint's effort limit."""
+    robot = load_robot(result.robot)
+    ratio_max = np.max(np.abs(result.signals.array("tau")) / robot.effort_limits_nm, axis=0)
+    saturated = {
+        robot.joint_names[i]: round(float(ratio_max[i]), 3)
+        for i in np.flatnonzero(ratio_max >= SATURATED_RATIO)
+    }
+    assert not saturated, f"joints at their effort limits (largest |tau| / limit): {saturated}"
 
 
 def test_the_partner_spring_turned_on_couples_while_carrying_and_the_leader_completes() -> None:
