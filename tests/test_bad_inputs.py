@@ -352,12 +352,21 @@ def test_a_bad_scenario_file_is_refused_naming_file_key_and_range(
 
 def test_the_shipped_scenarios_still_load_and_their_gains_pass() -> None:
     from cocarry.carry.scenario import load_scenario, scenario_names
+    from cocarry.robot.robots import robot_names
     from cocarry.run.settings import check_scenario_gains, controller_defaults
 
     for name in scenario_names():
         for short in (False, True):
             scenario = load_scenario(name, short=short)
             check_scenario_gains(scenario.gains, scenario.source, controller_defaults())
+    # and on every robot, for the hand grasps (the body grasps are refused on the smaller
+    # robots by the feasibility check, before their settings are checked)
+    for robot in robot_names():
+        defaults = controller_defaults(robot)
+        for name in scenario_names():
+            scenario = load_scenario(name)
+            if scenario.grasp.type == "hand":
+                check_scenario_gains(scenario.gains, scenario.source, defaults)
 
 
 # ------------------------------------------------------------ command-line arguments

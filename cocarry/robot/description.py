@@ -68,12 +68,18 @@ class FootSpec:
         width_m: Sole width along the sole y axis [m].
         contact_thickness_m: Thickness of the collision box that stands for the
             foot in the simulator [m] (the box's bottom face is the sole).
+        contact_time_constant_s: Time constant of the foot-floor contact's soft
+            constraint in the simulator (MuJoCo's ``solref``, damping ratio 1) [s], or
+            None for MuJoCo's default (0.02 s). A light robot on narrow soles rolls on a
+            soft contact: the G1's foot roll stiffness at 0.02 s is 2.2 times its
+            ``m g h``, Talos's 7 times (README, "Every scenario on every robot").
     """
 
     sole: FrameSpec
     length_m: float
     width_m: float
     contact_thickness_m: float = 0.02
+    contact_time_constant_s: float | None = None
 
 
 @dataclass(frozen=True)
@@ -180,6 +186,13 @@ class RobotDescription:
                     raise InvalidValueError(
                         f"{self.name}.feet.{side}.{dim}", getattr(foot, dim), "> 0"
                     )
+            tc = foot.contact_time_constant_s
+            if tc is not None and not 0.002 <= tc <= 0.1:
+                raise InvalidValueError(
+                    f"{self.name}.feet.{side}.contact_time_constant_s",
+                    tc,
+                    "0.002-0.1 s (at least twice the 1 ms physics step)",
+                )
         if self.armature_kg_m2 < 0:
             raise InvalidValueError(f"{self.name}.armature_kg_m2", self.armature_kg_m2, ">= 0")
 

@@ -9,7 +9,8 @@ lengths in m, frame angles in deg and joint angles in rad::
     torso = FRAME
     gains = [{ pattern, kp, kd }, ...]          first matching rule wins
     [reference_posture_rad]   JOINT = angle, ...  (optional)
-    [feet.left], [feet.right]    sole = FRAME, length_m, width_m, contact_thickness_m?
+    [feet.left], [feet.right]    sole = FRAME, length_m, width_m, contact_thickness_m?,
+                                 contact_time_constant_s?
     [hands.left], [hands.right]  grasp = FRAME, ft_sensor = FRAME, ft_link
     [surfaces]                NAME = FRAME, ...  (chest, left_shoulder, left_forearm...)
     [controller_settings.wpg], [controller_settings.wbc]   "dotted.name" = value
@@ -196,12 +197,15 @@ def description_from_toml(data: Mapping[str, Any], source: str) -> RobotDescript
     top.only(TOP_KEYS)
     feet = {}
     for side, t in top.sides("feet").items():
-        t.only(("sole", "length_m", "width_m", "contact_thickness_m"))
+        t.only(("sole", "length_m", "width_m", "contact_thickness_m", "contact_time_constant_s"))
         feet[side] = FootSpec(
             sole=t.frame("sole"),
             length_m=t.number("length_m"),
             width_m=t.number("width_m"),
             contact_thickness_m=t.number("contact_thickness_m", default=0.02),
+            contact_time_constant_s=(
+                t.number("contact_time_constant_s") if "contact_time_constant_s" in t.data else None
+            ),
         )
     hands = {}
     for side, t in top.sides("hands").items():

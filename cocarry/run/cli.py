@@ -131,6 +131,12 @@ def main(argv: list[str]) -> int:
             )
         )
         return EXIT_REFUSED
+    try:  # against the robot's own figures and settings (the G1's feet distance, ...)
+        defaults = controller_defaults(args.robot or scenario.robot)
+        check_scenario_gains(scenario.gains, scenario.source, defaults)
+    except CocarryError as err:
+        print(f"cocarry run: {err}", file=sys.stderr)
+        return 2
     options = RunOptions(
         robot=args.robot,
         duration_s=args.duration,
@@ -139,8 +145,13 @@ def main(argv: list[str]) -> int:
         record=out,
         seed=args.seed,
     )
+    try:  # the controllers' settings, the robot's with the scenario's on top
+        run = CarryRun(scenario, options)
+    except CocarryError as err:
+        print(f"cocarry run: {err}", file=sys.stderr)
+        return 2
     with stop_on_signals() as stop:
-        result = CarryRun(scenario, options).run(progress=_progress, stop=stop)
+        result = run.run(progress=_progress, stop=stop)
         if sys.stderr.isatty():
             sys.stderr.write("\n")
         summary = write_report(result, out)

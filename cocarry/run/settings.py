@@ -29,13 +29,26 @@ CONTROLLERS: tuple[str, ...] = ("wpg", "wbc", "monitor")
 monitor, :class:`cocarry.control.force_monitor.ForceMonitorParams`)."""
 
 
-def controller_defaults() -> dict[str, Any]:
-    """Each controller's default parameter set, which a setting is checked against."""
+def controller_defaults(robot: str | None = None) -> dict[str, Any]:
+    """Each controller's default parameter set, which a setting is checked against: with
+    a ``robot`` name, the closed loop's for that robot, its own settings applied (a
+    robot's figures bound some settings: the G1's feet stand at least 0.21 m apart)."""
     from cocarry.control.force_monitor import ForceMonitorParams
     from cocarry.wbc.controller import WbcParams
     from cocarry.wpg.params import WalkingParams
 
-    return {"wpg": WalkingParams(), "wbc": WbcParams(), "monitor": ForceMonitorParams()}
+    defaults = {"wpg": WalkingParams(), "wbc": WbcParams(), "monitor": ForceMonitorParams()}
+    if robot is None:
+        return defaults
+    from cocarry.robot.model import load_robot
+    from cocarry.run.runner import walking_params  # the runner imports this module
+
+    model = load_robot(robot)
+    out: dict[str, Any] = {"wpg": walking_params(model)}
+    for controller in ("wbc", "monitor"):
+        own = robot_settings(model.description, controller)
+        out[controller] = apply_settings(defaults[controller], own, controller)
+    return out
 
 
 class SettingError(CocarryError, ValueError):
@@ -86,24 +99,35 @@ def _converted(owner: str, current: Any, value: float | str) -> Any:
     raise SettingError(f"{owner}: a {type(current).__name__} cannot be set from {value!r}")
 
 
-def _replace(params: Any, path: list[str], value: float | str, owner: str) -> Any:
+_Tree = dict[str, "_Tree | float | str"]
+"""Settings grouped by parameter set: a field name -> a value, or the settings of the
+parameter set it holds."""
+
+
+def _replace(params: Any, tree: _Tree, owner: str) -> Any:
+    """``params`` with every field of ``tree`` set, all at once: the fields of one
+    parameter set are validated together (``robot.feet_distance_m`` and
+    ``robot.feet_distance_min_m`` set in either order)."""
     if not dataclasses.is_dataclass(params) or isinstance(params, type):
         raise SettingError(f"{owner}: {type(params).__name__} has no fields to set")
     names = [f.name for f in dataclasses.fields(params)]
-    head = path[0]
-    if head not in names:
-        raise SettingError(f"{owner}: unknown name {head!r}; valid: {', '.join(names)}")
-    current = getattr(params, head)
-    where = f"{owner}.{head}" if owner else head
-    new = (
-        _replace(current, path[1:], value, where)
-        if len(path) > 1
-        else _converted(where, current, value)
-    )
+    changes: dict[str, Any] = {}
+    for head, value in tree.items():
+        if head not in names:
+            raise SettingError(f"{owner}: unknown name {head!r}; valid: {', '.join(names)}")
+        current = getattr(params, head)
+        where = f"{owner}.{head}" if owner else head
+        if isinstance(value, dict):
+            changes[head] = _replace(current, value, where)
+        else:
+            changes[head] = _converted(where, current, value)
     try:
-        return dataclasses.replace(params, **{head: new})
+        return dataclasses.replace(params, **changes)
     except CocarryError as err:
-        raise SettingError(f"{where} = {value!r}: {err}") from None
+        shown = ", ".join(
+            f"{owner}.{k} = {v!r}" for k, v in tree.items() if not isinstance(v, dict)
+        )
+        raise SettingError(f"{shown or owner}: {err}") from None
 
 
 def apply_settings(params: P, settings: Mapping[str, float | str], controller: str) -> P:
@@ -114,9 +138,19 @@ def apply_settings(params: P, settings: Mapping[str, float | str], controller: s
         settings: Dotted field path -> number or name.
         controller: The controller's name, for the error messages (``"wpg"``).
     """
+    tree: _Tree = {}
     for name, value in settings.items():
-        params = _replace(params, name.split("."), value, controller)
-    return params
+        *parents, leaf = name.split(".")
+        node = tree
+        for part in parents:
+            child = node.setdefault(part, {})
+            if not isinstance(child, dict):
+                raise SettingError(f"{controller}.{name}: {part!r} is set as a value too")
+            node = child
+        if isinstance(node.get(leaf), dict):
+            raise SettingError(f"{controller}.{name}: {leaf!r} is a parameter set, not a value")
+        node[leaf] = value
+    return _replace(params, tree, controller)
 
 
 def robot_settings(description: RobotDescription, controller: str) -> Mapping[str, float | str]:
@@ -142,18 +176,26 @@ def check_scenario_gains(
 ) -> None:
     """Refuse a scenario's ``[gains.*]`` before anything runs.
 
-    Each setting is applied, in file order, to ``defaults[controller]`` (the
-    parameter set that receives it, e.g. ``{"wpg": WalkingParams(), "wbc": WbcParams()}``),
-    so the parameter set's own checks see it.
+    A controller's settings are applied together to ``defaults[controller]`` (the
+    parameter set that receives them, e.g. ``{"wpg": WalkingParams(), "wbc": WbcParams()}``),
+    so the parameter set's own checks see them, whatever their order in the file. When
+    they are refused, the first that is refused on its own is named; if none is, all
+    the refused set's are.
 
     Raises:
         SettingError: naming the file, the ``gains.CONTROLLER.NAME`` key and why.
     """
     for controller, settings in gains.items():
         params = defaults[controller]
+        try:
+            apply_settings(params, settings, controller)
+            continue
+        except SettingError as together:
+            combined = together
         for name, value in settings.items():
             try:
-                params = apply_settings(params, {name: value}, controller)
+                apply_settings(params, {name: value}, controller)
             except SettingError as err:
                 why = str(err).removeprefix(f"{controller}.{name} = {value!r}: ")
                 raise SettingError(f"{source}: gains.{controller}.{name}: {why}") from None
+        raise SettingError(f"{source}: gains.{combined}") from None

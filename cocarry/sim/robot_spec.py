@@ -260,6 +260,10 @@ def robot_spec(
         box.contype = FEET_BIT
         box.conaffinity = FLOOR_BIT | OBJECT_BIT
         box.rgba = np.array([0.3, 0.3, 0.35, 1.0])
+        if foot.contact_time_constant_s is not None:
+            # the foot's contact parameters win over the floor's (a higher priority)
+            box.priority = 1
+            box.solref = np.array([foot.contact_time_constant_s, 1.0])
         elements["foot_geoms"][side] = box.name
         elements["foot_bodies"][side] = link
 

@@ -42,6 +42,7 @@ from cocarry.wpg.timing import (
     SupportBox,
     WalkingStateMachine,
     double_support_box,
+    recovery_swing,
     step_captures,
     within_step_bounds,
 )
@@ -933,8 +934,15 @@ class WalkingPatternGenerator:
         wants = wants or self._recovering
         if machine.mode == "standing" and outside is not None and not self.halted:
             self._recovering = self._recovery_walk = True
-            machine.start("left" if float(outside[1]) > 0 else "right")
-            log.info("walking MPC at t = %.3f s: recovery step (DCM outside the stance)", t_now)
+            first_swing = recovery_swing(
+                machine.feet, self._dcm_under_wrench(), p.robot.sole_width_m
+            )
+            machine.start(first_swing)
+            log.info(
+                "walking MPC at t = %.3f s: recovery step (DCM outside the stance), %s foot first",
+                t_now,
+                first_swing,
+            )
         elif machine.mode == "standing" and wants and (rho > 0.0 or pulled):
             direction = pull[:2]
             if rho > 0.0 and leader_wants and self._path is not None:
@@ -1024,16 +1032,31 @@ class WalkingPatternGenerator:
         return self._capturable()
 
     def _capturable(self) -> bool:
-        """Whether the walk may stop now: the CoM's capture offset ``|c_dot| / omega``
-        (the DCM's lead on the CoM, omega = sqrt(g / c_z)) is within
-        ``stop_capture_fraction`` of the ZMP box's half-length. A faster CoM cannot be
-        brought to rest over a stance of feet side by side: the walk keeps stepping,
+        """Whether the walk may stop now.
+
+        Forward (along the feet's heading), the CoM's capture offset ``|c_dot| / omega``
+        (the DCM's lead on the CoM, omega = sqrt(g / c_z)) must be within
+        ``stop_capture_fraction`` of the ZMP box's half-length: a faster CoM cannot be
+        brought to rest over a stance of feet side by side, so the walk keeps stepping,
         its footsteps free, while the objective slows it down (a leader stopping from
-        0.18 m/s after one step tipped forward over its final stance)."""
+        0.18 m/s after one step tipped forward over its final stance). Sideways, the
+        model's DCM ``c + c_dot / omega`` must lie within the ZMP box around both feet,
+        where the final stance can hold it. The sideways sway runs between the feet at
+        every step; judged on the speed's norm, as before, it let a walk on a wide
+        stance and narrow soles stop only at the turns of its sway (a G1: up to
+        0.44 m/s sideways; its stretcher follower stopped, took a recovery step 30 ms
+        later and fell)."""
         p = self.params
         omega = self._omega_1_s
-        offset_m = float(np.hypot(*self._state[1])) / omega
-        return offset_m <= p.stop_capture_fraction * p.robot.zmp_half_length_m
+        yaw = self.feet_heading_rad
+        v = self._state[1]
+        forward_mps = math.cos(yaw) * float(v[0]) + math.sin(yaw) * float(v[1])
+        if abs(forward_mps) / omega > p.stop_capture_fraction * p.robot.zmp_half_length_m:
+            return False
+        box = double_support_box(self.machine.feet, p.robot)
+        d = self._model_dcm_m() - box.p_world_centre
+        lateral_m = -math.sin(box.yaw_rad) * float(d[0]) + math.cos(box.yaw_rad) * float(d[1])
+        return abs(lateral_m) <= box.half_y_m
 
     def _objective(
         self, sample_t: FloatArray, h_last: FloatArray, box: SupportBox | None

@@ -160,6 +160,39 @@ def double_support_box(feet: dict[Side, FootPose], robot: RobotParams) -> Suppor
     return SupportBox(centre, yaw, half_x, half_y)
 
 
+def recovery_swing(
+    feet: dict[Side, FootPose], p_world_point: FloatArray, sole_width_m: float
+) -> Side:
+    """The foot a standing robot's recovery step lifts, for a point (the DCM under the
+    wrench) that has left the box around both feet (2,) [m].
+
+    Sideways beyond a sole's outer edge (``sole_width_m`` wide), that foot steps out:
+    the other cannot cross over it. Anywhere else (ahead, behind, between the feet, or
+    over a sole beyond its ZMP margin), the foot nearer the point stays as the stance:
+    the ZMP can then sit closest to the point while the other foot swings, and the
+    point runs away least before the landing. (A G1 whose walk stopped with its DCM
+    2 cm left of its left sole's centre, 1 mm beyond the ZMP margin of its 7 cm sole,
+    lifted its left foot; the ZMP went to the right sole, 26 cm from the DCM, and the
+    plan ran away within 0.6 s.)
+    """
+    left, right = feet["left"], feet["right"]
+    yaw = math.atan2(
+        math.sin(left.yaw_rad) + math.sin(right.yaw_rad),
+        math.cos(left.yaw_rad) + math.cos(right.yaw_rad),
+    )
+    c, s = math.cos(yaw), math.sin(yaw)
+    centre_x, centre_y = 0.5 * (left.x_m + right.x_m), 0.5 * (left.y_m + right.y_m)
+
+    def lateral(x_m: float, y_m: float) -> float:
+        return -s * (x_m - centre_x) + c * (y_m - centre_y)
+
+    d = lateral(float(p_world_point[0]), float(p_world_point[1]))
+    left_y = lateral(left.x_m, left.y_m)  # +half the feet distance, the left foot's side
+    if abs(d) > abs(left_y) + 0.5 * sole_width_m:
+        return "left" if d * left_y > 0 else "right"
+    return "right" if d * left_y >= 0 else "left"
+
+
 def support_hull(feet: list[FootPose], robot: RobotParams) -> FloatArray:
     """Convex hull (K, 2) [m], counter-clockwise, of the soles' ZMP boxes (margins removed)."""
     hx, hy = robot.zmp_half_length_m, robot.zmp_half_width_m

@@ -41,6 +41,11 @@ def test_frame_angles_are_read_in_degrees() -> None:
         (lambda d: d["gains"][0].update(kp=-1.0), "gains[0].kp", ">= 0.0"),
         (lambda d: d.update(gains=[]), "gains", "non-empty"),
         (lambda d: d.update(armature_kg_m2=float("nan")), "armature_kg_m2", "finite"),
+        (
+            lambda d: d["feet"]["left"].update(contact_time_constant_s="stiff"),
+            "feet.left.contact_time_constant_s",
+            "number",
+        ),
     ],
 )
 def test_a_bad_file_is_refused_naming_the_key(edit, key: str, says: str) -> None:
@@ -75,3 +80,17 @@ def test_the_hold_position_is_optional_and_a_demo_refuses_a_robot_without_one() 
     bare = dataclasses.replace(robot.description, hold_object_position_m=None)
     with pytest.raises(CocarryError, match="hold_object_position_m"):
         hold_position_m(type("Robot", (), {"description": bare})())
+
+
+def test_a_foot_contact_time_constant_out_of_range_is_refused() -> None:
+    from cocarry.errors import InvalidValueError
+
+    data = _talos()
+    data["feet"]["left"]["contact_time_constant_s"] = 0.001
+    with pytest.raises(
+        InvalidValueError, match=r"feet\.left\.contact_time_constant_s.*0\.002-0\.1 s"
+    ):
+        description_from_toml(data, "my_robot.toml")
+    data["feet"]["left"]["contact_time_constant_s"] = 0.01
+    assert description_from_toml(data, "my_robot.toml").feet["left"].contact_time_constant_s == 0.01
+    assert get_description("talos").feet["left"].contact_time_constant_s is None

@@ -1,9 +1,12 @@
 """Controller settings by dotted name: applied through the receiving parameter set's checks."""
 
 import dataclasses
+from pathlib import Path
 
 import pytest
 
+from cocarry.carry.scenario import shipped_scenario_path
+from cocarry.cli import main
 from cocarry.robot import get_description, load_robot, robot_names
 from cocarry.run.runner import walking_params
 from cocarry.run.settings import SettingError, apply_settings, parse_assignment, robot_settings
@@ -80,3 +83,38 @@ def test_a_description_naming_an_unknown_controller_is_refused() -> None:
     with pytest.raises(SettingError) as err:
         robot_settings(bad, "wpg")
     assert "'mpc'" in str(err.value) and "wpg, wbc" in str(err.value)
+
+
+@pytest.mark.parametrize(
+    "order",
+    [("feet_distance_m", "feet_distance_min_m"), ("feet_distance_min_m", "feet_distance_m")],
+)
+def test_the_fields_of_one_parameter_set_are_set_together_in_any_order(order) -> None:
+    """Each field is validated against the others once all are set: a feet distance
+    below the robot's minimum is accepted with the new minimum named after it."""
+    values = {"feet_distance_m": 0.20, "feet_distance_min_m": 0.18}
+    params = walking_params(load_robot("g1"))  # its own minimum: 0.213 m
+    assert params.robot.feet_distance_min_m > 0.20
+    settings = {f"robot.{name}": values[name] for name in order}
+    robot = apply_settings(params, settings, "wpg").robot
+    assert (robot.feet_distance_m, robot.feet_distance_min_m) == (0.20, 0.18)
+    with pytest.raises(SettingError, match=r"wpg\.robot\.feet_distance_m = 0\.2: .*feet_distance"):
+        apply_settings(params, {"robot.feet_distance_m": 0.20}, "wpg")
+
+
+def test_a_setting_the_robot_refuses_is_refused_before_the_run(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A setting valid for the defaults but not for the chosen robot (the G1's feet stand
+    at least 0.21 m apart) is refused in one line before anything runs; set with a new
+    minimum, in either order, it is accepted (checked, not run: see test_settings)."""
+    path = tmp_path / "narrow.toml"
+    stretcher = shipped_scenario_path("stretcher").read_text(encoding="utf-8")
+    path.write_text(stretcher + '\n[gains.wpg]\n"robot.feet_distance_m" = 0.2\n')
+    code = main(["run", str(path), "--robot", "g1", "--short", "--out", str(tmp_path / "out")])
+    captured = capsys.readouterr()
+    lines = [line for line in captured.err.splitlines() if line.strip()]
+    assert code == 2, captured.err
+    assert len(lines) == 1 and "Traceback" not in captured.err, captured.err
+    assert "gains.wpg.robot.feet_distance_m" in lines[0] and "0.213" in lines[0], lines[0]
+    assert not (tmp_path / "out" / "summary.json").exists()  # (checked after feasibility)

@@ -58,3 +58,26 @@ def test_bad_actuator_mode_and_period() -> None:
         WorldConfig(control_period_s=0.0025, timestep_s=0.001)
     with pytest.raises(UnknownNameError, match="hrp4"):
         load_robot("hrp4")
+
+
+def test_a_foot_contact_time_constant_from_the_description_reaches_the_simulator() -> None:
+    """The G1's description asks for a 5 ms foot contact (MuJoCo's default is 20 ms):
+    its soles' boxes carry it, with a priority over the floor's, and standing it sinks
+    under a fifth of a millimetre into the floor; Talos keeps the default."""
+    world = World(WorldConfig(robot="g1"))
+    model = world.model
+    for side in SIDES:
+        geom = model.geom(world.elements.foot_geoms[side])
+        tc = world.robot.description.feet[side].contact_time_constant_s
+        assert tc == 0.005
+        np.testing.assert_allclose(geom.solref, [tc, 1.0])
+        assert geom.priority[0] > model.geom("floor").priority[0]
+    q_set = world.robot.q_reference[7:]
+    for _ in range(400):
+        world.send(JointCommand(q_set_rad=q_set))
+        world.step()
+    depth_m = max(-world.data.contact[i].dist for i in range(world.data.ncon))
+    assert 0.0 < depth_m < 2e-4
+    talos = World(WorldConfig())
+    geom = talos.model.geom(talos.elements.foot_geoms["left"])
+    np.testing.assert_allclose(geom.solref, [0.02, 1.0])

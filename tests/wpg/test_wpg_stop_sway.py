@@ -1,0 +1,54 @@
+"""When a walk may stop (:meth:`cocarry.wpg.generator.WalkingPatternGenerator._capturable`):
+its forward motion must be slow enough to be caught over feet side by side, and its DCM
+must lie sideways between the feet. The sideways sway itself, which on a wide stance and
+narrow soles is fast (a G1: up to 0.44 m/s in the closed loop), does not keep it
+stepping: judged on the speed's norm, a walk on the G1 could stop only at the turns of
+its sway."""
+
+import math
+
+import numpy as np
+import pytest
+
+from cocarry.robot.model import load_robot
+from cocarry.run.runner import walking_params
+from cocarry.wpg.standalone import make_generator
+
+
+@pytest.fixture(scope="module")
+def params():
+    return walking_params(load_robot("g1"))  # 0.24 m stance, 7 cm soles, CoM at 0.67 m
+
+
+def _swaying(params, v_world_mps: tuple[float, float], y_world_m: float = 0.0):
+    """A G1 generator whose model CoM sits between its feet at ``y_world_m`` [m], moving
+    at ``v_world_mps`` [m/s]."""
+    generator = make_generator("follower", params)
+    generator._state[0] = np.array([generator._state[0][0], y_world_m])
+    generator._state[1] = np.asarray(v_world_mps, dtype=float)
+    return generator
+
+
+def test_a_fast_sideways_sway_with_the_dcm_between_the_feet_may_stop(params) -> None:
+    omega = math.sqrt(9.81 / params.robot.com_height_m)
+    bound_m = params.stop_capture_fraction * params.robot.zmp_half_length_m
+    sway = 0.3
+    assert sway / omega > 2.0 * bound_m  # beyond the bound the speed's norm was held to
+    assert _swaying(params, (0.0, sway))._capturable()
+    assert _swaying(params, (0.0, -sway))._capturable()
+
+
+def test_a_dcm_beyond_the_feet_sideways_keeps_the_walk_stepping(params) -> None:
+    # the CoM over the left foot (0.12 m out), still swinging out at 0.3 m/s: its DCM is
+    # 8 cm beyond the sole's centre, outside the ZMP box around both feet
+    assert not _swaying(params, (0.0, 0.3), y_world_m=0.12)._capturable()
+    assert not _swaying(params, (0.0, -0.3), y_world_m=-0.12)._capturable()
+
+
+def test_a_fast_forward_motion_keeps_the_walk_stepping(params) -> None:
+    omega = math.sqrt(9.81 / params.robot.com_height_m)
+    bound_m = params.stop_capture_fraction * params.robot.zmp_half_length_m
+    slow, fast = 0.9 * bound_m * omega, 1.1 * bound_m * omega
+    assert _swaying(params, (slow, 0.0))._capturable()
+    assert not _swaying(params, (fast, 0.0))._capturable()
+    assert not _swaying(params, (-fast, 0.1))._capturable()
