@@ -968,6 +968,23 @@ class WalkingPatternGenerator:
         x, y = self._model_dcm_m().tolist()
         self.machine.stop_centre_m = (x, y)
         self.machine.stop_centre_deadband_m = band
+        self.machine.stop_capture_m = self._dcm_after_landing()
+
+    def _dcm_after_landing(self) -> tuple[float, float] | None:
+        """The model's DCM under the wrench (eq. 3) forecast at the end of the transition
+        after the coming touchdown (world, [m]), the ZMP held at the stance sole's centre
+        until then: ``z + (xi - z) exp(omega t)``. The ZMP moves onto the landed foot
+        over the transition, so this overestimates how far the DCM runs; None in double
+        support."""
+        machine, timing = self.machine, self.params.timing
+        if machine.swing_side is None:
+            return None
+        t_rem = (machine.touchdown_tick - machine.tick) * timing.control_period_s
+        t_rem += timing.transition_s
+        z = machine.feet[machine.support_side].p_world_foot
+        xi = self._dcm_under_wrench()
+        x, y = (z + (xi - z) * math.exp(self._omega_1_s * max(t_rem, 0.0))).tolist()
+        return (x, y)
 
     def _gate_first_step(self, t_now: float) -> None:
         """Postpone a walk's first lift-off while that step could not capture the DCM.

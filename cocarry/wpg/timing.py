@@ -172,7 +172,7 @@ def recovery_swing(
     the ZMP can then sit closest to the point while the other foot swings, and the
     point runs away least before the landing. (A G1 whose walk stopped with its DCM
     2 cm left of its left sole's centre, 1 mm beyond the ZMP margin of its 7 cm sole,
-    lifted its left foot; the ZMP went to the right sole, 26 cm from the DCM, and the
+    lifted its left foot; the ZMP went to the right sole, 24 cm from the DCM, and the
     plan ran away within 0.6 s.)
     """
     left, right = feet["left"], feet["right"]
@@ -313,6 +313,11 @@ class WalkingStateMachine:
         step lands beside the foot before it."""
         self.stop_centre_deadband_m = 0.0
         """How far the final feet's midpoint may stay from :attr:`stop_centre_m` [m]."""
+        self.stop_capture_m: tuple[float, float] | None = None
+        """Where the model's DCM will be once the stop step has landed, world frame [m]
+        (the generator's forecast); the stop step lands sideways far enough out for its
+        ZMP box to hold it, within the feet distance's bounds. None: at the nominal
+        distance."""
         self.stop_index: int | None = None  # index of the stop step relative to support
         # yaw [rad] the future steps turn towards, at most max_turn_per_step_rad a step
         self.heading_rad = feet[self.support_side].yaw_rad
@@ -464,14 +469,12 @@ class WalkingStateMachine:
         band of :attr:`stop_centre_m` (when set), and by :attr:`landing_shift_m`, within
         the step bounds (eq. 14)."""
         sign = 1.0 if side == "left" else -1.0
-        pose = preceding.offset(0.0, sign * self.robot.feet_distance_m)
+        out = sign * self._stop_width_m(preceding, sign)
+        pose = preceding.offset(0.0, out)
         ahead = self._stop_centring_m(preceding, pose)
-        if ahead != 0.0:
+        if ahead != 0.0 or out != sign * self.robot.feet_distance_m:
             pose = within_step_bounds(
-                preceding,
-                preceding.offset(2.0 * ahead, sign * self.robot.feet_distance_m),
-                side,
-                self.robot,
+                preceding, preceding.offset(2.0 * ahead, out), side, self.robot
             )
         if not np.any(self.landing_shift_m):
             return pose
@@ -481,6 +484,22 @@ class WalkingStateMachine:
             pose.yaw_rad,
         )
         return within_step_bounds(preceding, shifted, side, self.robot)
+
+    def _stop_width_m(self, preceding: FootPose, sign: float) -> float:
+        """How far sideways from ``preceding`` the stop step lands [m]: the nominal feet
+        distance, or far enough out for the landed sole's ZMP box to reach the DCM
+        forecast once it has landed (:attr:`stop_capture_m`), at most the largest feet
+        distance. (A G1 whose walk stopped with its sideways sway at its fastest,
+        0.41 m/s, landed its stop step beside the stance foot; its DCM ran 2 cm past that
+        foot's ZMP bound while the ZMP moved onto it, and it fell.)"""
+        nominal = self.robot.feet_distance_m
+        if self.stop_capture_m is None:
+            return nominal
+        cx, cy = self.stop_capture_m
+        c, s = math.cos(preceding.yaw_rad), math.sin(preceding.yaw_rad)
+        lateral = sign * (-s * (cx - preceding.x_m) + c * (cy - preceding.y_m))
+        needed = lateral - self.robot.zmp_half_width_m
+        return min(max(nominal, needed), self.robot.feet_distance_max_m)
 
     def _stop_centring_m(self, preceding: FootPose, beside: FootPose) -> float:
         """How far the midpoint of ``preceding`` and the stop step ``beside`` it must move

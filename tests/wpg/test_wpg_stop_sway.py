@@ -52,3 +52,34 @@ def test_a_fast_forward_motion_keeps_the_walk_stepping(params) -> None:
     assert _swaying(params, (slow, 0.0))._capturable()
     assert not _swaying(params, (fast, 0.0))._capturable()
     assert not _swaying(params, (-fast, 0.1))._capturable()
+
+
+def test_a_stop_step_lands_out_far_enough_to_hold_the_dcm_forecast(params) -> None:
+    """The stop step lands beside the stance foot at the nominal distance, or further out
+    when the DCM forecast after its landing lies beyond the landed sole's ZMP box; never
+    beyond the largest feet distance."""
+    from cocarry.wpg.timing import FootPose, WalkingStateMachine
+
+    robot = params.robot
+    stance = FootPose(0.8, -0.17, 0.0)
+    machine = WalkingStateMachine(robot, params.timing, {"left": stance, "right": stance})
+    nominal = machine.stop_pose(stance, "left")
+    assert nominal.y_m - stance.y_m == pytest.approx(robot.feet_distance_m)
+    # a forecast within reach of the nominal landing's ZMP box: no change
+    machine.stop_capture_m = (0.8, stance.y_m + robot.feet_distance_m + robot.zmp_half_width_m)
+    assert machine.stop_pose(stance, "left").y_m == pytest.approx(nominal.y_m)
+    # 3 cm beyond it: the landing moves out 3 cm, its box's edge on the forecast
+    far_y = stance.y_m + robot.feet_distance_m + robot.zmp_half_width_m + 0.03
+    machine.stop_capture_m = (0.8, far_y)
+    wide = machine.stop_pose(stance, "left")
+    assert wide.y_m + robot.zmp_half_width_m == pytest.approx(far_y)
+    assert wide.x_m == pytest.approx(stance.x_m)
+    # far beyond: the largest feet distance
+    machine.stop_capture_m = (0.8, stance.y_m + 1.0)
+    widest = machine.stop_pose(stance, "left")
+    assert widest.y_m - stance.y_m == pytest.approx(robot.feet_distance_max_m)
+    # mirrored for a right stop step
+    left_stance = FootPose(0.8, 0.07, 0.0)
+    machine.stop_capture_m = (0.8, left_stance.y_m - 1.0)
+    right = machine.stop_pose(left_stance, "right")
+    assert left_stance.y_m - right.y_m == pytest.approx(robot.feet_distance_max_m)
