@@ -1057,21 +1057,29 @@ class WalkingPatternGenerator:
         brought to rest over a stance of feet side by side, so the walk keeps stepping,
         its footsteps free, while the objective slows it down (a leader stopping from
         0.18 m/s after one step tipped forward over its final stance). Sideways, the
-        model's DCM ``c + c_dot / omega`` must lie within the ZMP box around both feet,
-        where the final stance can hold it. The sideways sway runs between the feet at
+        point that holds the model's DCM still under the wrench (``xi + offset(h)``,
+        eq. 3) must lie within the ZMP box around both feet, where the final stance can
+        hold it. The sideways sway runs between the feet at
         every step; judged on the speed's norm, as before, it let a walk on a wide
         stance and narrow soles stop only at the turns of its sway (a G1: up to
         0.44 m/s sideways; its stretcher follower stopped, took a recovery step 30 ms
-        later and fell)."""
+        later and fell). Before a step of the walk has landed there is no sway, and the
+        whole capture offset counts, as before."""
         p = self.params
         omega = self._omega_1_s
-        yaw = self.feet_heading_rad
+        bound_m = p.stop_capture_fraction * p.robot.zmp_half_length_m
         v = self._state[1]
+        if self.machine.landed_this_walk == 0:
+            # no step has landed: a sideways motion is a lean or a push, not a gait's
+            # sway, and counts in full (a standing leader pushed sideways at 200 N would
+            # otherwise end its recovery walk before lifting a foot)
+            return float(np.hypot(*v)) / omega <= bound_m
+        yaw = self.feet_heading_rad
         forward_mps = math.cos(yaw) * float(v[0]) + math.sin(yaw) * float(v[1])
-        if abs(forward_mps) / omega > p.stop_capture_fraction * p.robot.zmp_half_length_m:
+        if abs(forward_mps) / omega > bound_m:
             return False
         box = double_support_box(self.machine.feet, p.robot)
-        d = self._model_dcm_m() - box.p_world_centre
+        d = self._dcm_under_wrench() - box.p_world_centre
         lateral_m = -math.sin(box.yaw_rad) * float(d[0]) + math.cos(box.yaw_rad) * float(d[1])
         return abs(lateral_m) <= box.half_y_m
 

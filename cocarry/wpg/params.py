@@ -494,8 +494,9 @@ class WalkingParams:
             pull asks for a speed no footstep can follow and the CoM diverges.
         stop_capture_fraction: A walk stops (feet side by side) only once the CoM's
             forward capture offset ``|c_dot| / omega`` is within this fraction of the
-            ZMP box's half-length [-], and its DCM lies sideways between the feet;
-            otherwise it keeps stepping while it slows down
+            ZMP box's half-length [-] (the whole offset before a step of the walk has
+            landed), and its DCM lies sideways between the feet; otherwise it keeps
+            stepping while it slows down
             (:meth:`~cocarry.wpg.generator.WalkingPatternGenerator._capturable`).
         stop_centre_deadband_m: A stop step lands beside the foot before it, moved
             along that foot's heading so that the final feet's midpoint comes within

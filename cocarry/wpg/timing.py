@@ -393,6 +393,11 @@ class WalkingStateMachine:
         self.mode = "stopping"
 
     @property
+    def landed_this_walk(self) -> int:
+        """How many steps of the current walk have landed."""
+        return self.steps_landed - self._steps_at_start
+
+    @property
     def before_first_lift_off(self) -> bool:
         """Whether the walk's first foot has not left the ground yet."""
         return (

@@ -20,12 +20,13 @@ def params():
     return walking_params(load_robot("g1"))  # 0.24 m stance, 7 cm soles, CoM at 0.67 m
 
 
-def _swaying(params, v_world_mps: tuple[float, float], y_world_m: float = 0.0):
+def _swaying(params, v_world_mps: tuple[float, float], y_world_m: float = 0.0, landed: int = 2):
     """A G1 generator whose model CoM sits between its feet at ``y_world_m`` [m], moving
-    at ``v_world_mps`` [m/s]."""
+    at ``v_world_mps`` [m/s], ``landed`` steps into its walk."""
     generator = make_generator("follower", params)
     generator._state[0] = np.array([generator._state[0][0], y_world_m])
     generator._state[1] = np.asarray(v_world_mps, dtype=float)
+    generator.machine.steps_landed += landed
     return generator
 
 
@@ -36,6 +37,8 @@ def test_a_fast_sideways_sway_with_the_dcm_between_the_feet_may_stop(params) -> 
     assert sway / omega > 2.0 * bound_m  # beyond the bound the speed's norm was held to
     assert _swaying(params, (0.0, sway))._capturable()
     assert _swaying(params, (0.0, -sway))._capturable()
+    # before a step of the walk has landed there is no sway: the motion counts in full
+    assert not _swaying(params, (0.0, sway), landed=0)._capturable()
 
 
 def test_a_dcm_beyond_the_feet_sideways_keeps_the_walk_stepping(params) -> None:
