@@ -349,10 +349,9 @@ def effort_metrics(
     tau_nm: np.ndarray, limit_nm: np.ndarray, joint_names: tuple[str, ...]
 ) -> EffortMetrics:
     """The effort figures of (n, joints) logged torques against per-joint limits [N m]."""
-    _require_positive(limit_nm, joint_names)
+    ratio = effort_ratio(tau_nm, limit_nm, joint_names)  # checks the limits
     if tau_nm.size == 0:
         return EffortMetrics(0.0, 0.0, "", 0.0)
-    ratio = effort_ratio(tau_nm, limit_nm, joint_names)
     saturated = ratio >= SATURATED_RATIO
     per_joint = np.mean(saturated, axis=0)
     worst = int(effort_ranking(ratio)[0])

@@ -55,7 +55,7 @@ from cocarry.interface import JointCommand, RobotSensors
 from cocarry.robot.description import SIDES, Side
 from cocarry.robot.model import RobotModel, base_tilt_deg, load_robot
 from cocarry.run.record import RunRecord, RunResult, RunTiming, result_from_log, run_metadata
-from cocarry.run.settings import apply_settings, robot_settings
+from cocarry.run.settings import apply_settings, with_robot_settings
 from cocarry.run.signals import Signals
 from cocarry.run.stages import StageClock
 from cocarry.sim.disturbance import ObjectPush
@@ -235,7 +235,7 @@ def walking_params(robot: RobotModel) -> WalkingParams:
             WalkingParams().weights, follower=0.0, follower_track=FOLLOWER_TRACK_WEIGHT
         ),
     )
-    return apply_settings(params, robot_settings(robot.description, "wpg"), "wpg")
+    return with_robot_settings(params, robot.description, "wpg")
 
 
 def _posture_weights(robot: RobotModel, frames: tuple[str, ...]) -> tuple[float, ...]:
@@ -357,16 +357,14 @@ class CarryRun:
             ),
             object=_object_gains(scenario.grasp.type),
         )
-        wbc_params = apply_settings(
-            wbc_params, robot_settings(self.robot.description, "wbc"), "wbc"
-        )
+        wbc_params = with_robot_settings(wbc_params, self.robot.description, "wbc")
         self.wbc = WholeBodyController(self.robot, self._scenario_settings(wbc_params, "wbc"))
         self.wbc.reset(self.robot.q_reference)
         wpg_params = self._scenario_settings(walking_params(self.robot), "wpg")
         self.stabilizer = DcmStabilizer(wpg_params.robot.com_height_m, gain=self.options.dcm_gain)
         self.balance = BalanceMonitor()
-        monitor_params = apply_settings(
-            ForceMonitorParams(), robot_settings(self.robot.description, "monitor"), "monitor"
+        monitor_params = with_robot_settings(
+            ForceMonitorParams(), self.robot.description, "monitor"
         )
         self.force_monitor = ForceMonitor(
             wpg_params.robot,

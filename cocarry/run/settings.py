@@ -46,8 +46,7 @@ def controller_defaults(robot: str | None = None) -> dict[str, Any]:
     model = load_robot(robot)
     out: dict[str, Any] = {"wpg": walking_params(model)}
     for controller in ("wbc", "monitor"):
-        own = robot_settings(model.description, controller)
-        out[controller] = apply_settings(defaults[controller], own, controller)
+        out[controller] = with_robot_settings(defaults[controller], model.description, controller)
     return out
 
 
@@ -167,6 +166,12 @@ def robot_settings(description: RobotDescription, controller: str) -> Mapping[st
             f"valid: {', '.join(CONTROLLERS)}"
         )
     return description.controller_settings.get(controller, {})
+
+
+def with_robot_settings(params: P, description: RobotDescription, controller: str) -> P:
+    """``params`` with the robot's own settings for ``controller`` applied
+    (:func:`robot_settings`), before a scenario's."""
+    return apply_settings(params, robot_settings(description, controller), controller)
 
 
 def check_scenario_gains(

@@ -934,9 +934,7 @@ class WalkingPatternGenerator:
         wants = wants or self._recovering
         if machine.mode == "standing" and outside is not None and not self.halted:
             self._recovering = self._recovery_walk = True
-            first_swing = recovery_swing(
-                machine.feet, self._dcm_under_wrench(), p.robot.sole_width_m
-            )
+            first_swing = recovery_swing(machine.feet, self._dcm_under_wrench(), p.robot)
             machine.start(first_swing)
             log.info(
                 "walking MPC at t = %.3f s: recovery step (DCM outside the stance), %s foot first",
@@ -1079,9 +1077,7 @@ class WalkingPatternGenerator:
         if abs(forward_mps) / omega > bound_m:
             return False
         box = double_support_box(self.machine.feet, p.robot)
-        d = self._dcm_under_wrench() - box.p_world_centre
-        lateral_m = -math.sin(box.yaw_rad) * float(d[0]) + math.cos(box.yaw_rad) * float(d[1])
-        return abs(lateral_m) <= box.half_y_m
+        return abs(box.local(self._dcm_under_wrench())[1]) <= box.half_y_m
 
     def _objective(
         self, sample_t: FloatArray, h_last: FloatArray, box: SupportBox | None

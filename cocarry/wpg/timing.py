@@ -135,12 +135,16 @@ class SupportBox:
     half_x_m: float
     half_y_m: float
 
+    def local(self, p_world: FloatArray | tuple[float, float]) -> tuple[float, float]:
+        """A world point (2,) [m] in the box's frame: (along x, along y) from its centre [m]."""
+        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
+        p_x, p_y = np.asarray(p_world, dtype=float)[:2].tolist()
+        d_x, d_y = p_x - self.p_world_centre[0], p_y - self.p_world_centre[1]
+        return c * d_x + s * d_y, -s * d_x + c * d_y
+
     def violation_m(self, p_world_zmp: FloatArray) -> float:
         """How far a point (2,) [m] is outside the box (0 inside) [m]."""
-        c, s = math.cos(self.yaw_rad), math.sin(self.yaw_rad)
-        p_x, p_y = np.asarray(p_world_zmp, dtype=float)[:2].tolist()
-        d_x, d_y = p_x - self.p_world_centre[0], p_y - self.p_world_centre[1]
-        local = (c * d_x + s * d_y, -s * d_x + c * d_y)
+        local = self.local(p_world_zmp)
         return float(max(abs(local[0]) - self.half_x_m, abs(local[1]) - self.half_y_m, 0.0))
 
 
@@ -161,12 +165,13 @@ def double_support_box(feet: dict[Side, FootPose], robot: RobotParams) -> Suppor
 
 
 def recovery_swing(
-    feet: dict[Side, FootPose], p_world_point: FloatArray, sole_width_m: float
+    feet: dict[Side, FootPose], p_world_point: FloatArray, robot: RobotParams
 ) -> Side:
     """The foot a standing robot's recovery step lifts, for a point (the DCM under the
     wrench) that has left the box around both feet (2,) [m].
 
-    Sideways beyond a sole's outer edge (``sole_width_m`` wide), that foot steps out:
+    Sideways (in the frame of the box around both feet) beyond a sole's outer edge, that
+    foot steps out:
     the other cannot cross over it. Anywhere else (ahead, behind, between the feet, or
     over a sole beyond its ZMP margin), the foot nearer the point stays as the stance:
     the ZMP can then sit closest to the point while the other foot swings, and the
@@ -175,20 +180,10 @@ def recovery_swing(
     lifted its left foot; the ZMP went to the right sole, 24 cm from the DCM, and the
     plan ran away within 0.6 s.)
     """
-    left, right = feet["left"], feet["right"]
-    yaw = math.atan2(
-        math.sin(left.yaw_rad) + math.sin(right.yaw_rad),
-        math.cos(left.yaw_rad) + math.cos(right.yaw_rad),
-    )
-    c, s = math.cos(yaw), math.sin(yaw)
-    centre_x, centre_y = 0.5 * (left.x_m + right.x_m), 0.5 * (left.y_m + right.y_m)
-
-    def lateral(x_m: float, y_m: float) -> float:
-        return -s * (x_m - centre_x) + c * (y_m - centre_y)
-
-    d = lateral(float(p_world_point[0]), float(p_world_point[1]))
-    left_y = lateral(left.x_m, left.y_m)  # +half the feet distance, the left foot's side
-    if abs(d) > abs(left_y) + 0.5 * sole_width_m:
+    box = double_support_box(feet, robot)
+    d = box.local(p_world_point)[1]
+    left_y = box.local(feet["left"].p_world_foot)[1]  # +half the feet distance
+    if abs(d) > abs(left_y) + 0.5 * robot.sole_width_m:
         return "left" if d * left_y > 0 else "right"
     return "right" if d * left_y >= 0 else "left"
 
@@ -500,9 +495,7 @@ class WalkingStateMachine:
         nominal = self.robot.feet_distance_m
         if self.stop_capture_m is None:
             return nominal
-        cx, cy = self.stop_capture_m
-        c, s = math.cos(preceding.yaw_rad), math.sin(preceding.yaw_rad)
-        lateral = sign * (-s * (cx - preceding.x_m) + c * (cy - preceding.y_m))
+        lateral = sign * preceding.local(self.stop_capture_m)[1]
         needed = lateral - self.robot.zmp_half_width_m
         return min(max(nominal, needed), self.robot.feet_distance_max_m)
 
